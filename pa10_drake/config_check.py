@@ -1,0 +1,147 @@
+"""Typed-config helpers: validation that names the field, and a YAML pre-check.
+
+`pydrake.common.yaml.yaml_load_typed` gives clear errors for unknown keys but a bare
+``could not convert string to float`` for a string where a float belongs. `CheckYamlTypes`
+walks the parsed YAML against the dataclass schema first, so every error names the dotted
+field path (``controller.osc.kp_position``) and what would be valid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Sequence
+
+
+class ConfigError(ValueError):
+    """A scenario or config value is invalid; the message names the field."""
+
+
+def CheckLength(owner: str, name: str, values: Sequence, n: int) -> None:
+    """Raises ConfigError unless ``values`` has exactly ``n`` entries."""
+    if len(values) != n:
+        raise ConfigError(f"{owner}.{name}: expected {n} values, got {len(values)}")
+
+
+def CheckFinite(owner: str, name: str, values) -> None:
+    """Raises ConfigError if a scalar or any list entry is NaN/Inf."""
+    seq = values if isinstance(values, (list, tuple)) else [values]
+    for i, x in enumerate(_flatten(seq)):
+        if not math.isfinite(float(x)):
+            raise ConfigError(f"{owner}.{name}[{i}]: {x} is not finite")
+
+
+def CheckNonNegative(owner: str, name: str, values) -> None:
+    """Raises ConfigError if a scalar or any list entry is negative or not finite."""
+    CheckFinite(owner, name, values)
+    seq = values if isinstance(values, (list, tuple)) else [values]
+    for i, x in enumerate(_flatten(seq)):
+        if x < 0:
+            suffix = f"[{i}]" if isinstance(values, (list, tuple)) else ""
+            raise ConfigError(f"{owner}.{name}{suffix}: {x} is negative; must be >= 0")
+
+
+def CheckPositive(owner: str, name: str, values) -> None:
+    """Raises ConfigError if a scalar or any list entry is <= 0 or not finite."""
+    CheckFinite(owner, name, values)
+    seq = values if isinstance(values, (list, tuple)) else [values]
+    for i, x in enumerate(_flatten(seq)):
+        if x <= 0:
+            suffix = f"[{i}]" if isinstance(values, (list, tuple)) else ""
+            raise ConfigError(f"{owner}.{name}{suffix}: {x} must be > 0")
+
+
+def CheckChoice(owner: str, name: str, value: str, choices: Sequence[str]) -> None:
+    """Raises ConfigError unless ``value`` is one of ``choices``."""
+    if value not in choices:
+        raise ConfigError(f"{owner}.{name}: '{value}' is not one of {list(choices)}")
+
+
+def CheckMultiple(owner: str, name: str, period: float, base: float, base_name: str) -> int:
+    """Returns period/base as an int; raises ConfigError unless it is an integer >= 1."""
+    ratio = period / base
+    k = int(round(ratio))
+    if k < 1 or abs(ratio - k) > 1e-6 * max(1.0, ratio):
+        raise ConfigError(
+            f"{owner}.{name}: {period:g} s is not an integer multiple of {base_name} "
+            f"({base:g} s); use e.g. {max(k, 1) * base:g} s"
+        )
+    return k
+
+
+def _flatten(seq):
+    for x in seq:
+        if isinstance(x, (list, tuple)):
+            yield from _flatten(x)
+        else:
+            yield x
+
+
+def CheckYamlTypes(data, schema, path: str = "") -> None:
+    """Walks parsed YAML ``data`` against dataclass ``schema``; raises ConfigError naming the
+    dotted field path on an unknown key or a value of the wrong type."""
+    if not dataclasses.is_dataclass(schema):
+        return
+    if data is None:
+        return
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path or 'scenario'}: expected a mapping of fields, got {data!r}")
+    hints = typing.get_type_hints(schema)
+    names = [f.name for f in dataclasses.fields(schema)]
+    for key, value in data.items():
+        field_path = f"{path}.{key}" if path else str(key)
+        if key not in hints:
+            close = [n for n in names if _similar(str(key), n)]
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise ConfigError(f"{field_path}: unknown field{hint} (valid: {', '.join(names)})")
+        _CheckValue(value, hints[key], field_path)
+
+
+def _CheckValue(value, hint, path: str) -> None:
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return
+        hint = [a for a in args if a is not type(None)][0]
+        origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if dataclasses.is_dataclass(hint):
+        CheckYamlTypes(value, hint, path)
+        return
+    if origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{path}: expected a list, got {value!r}")
+        for i, v in enumerate(value):
+            _CheckValue(v, args[0] if args else typing.Any, f"{path}[{i}]")
+        return
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{path}: expected a number, got {value!r}")
+        return
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{path}: expected an integer, got {value!r}")
+        return
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: expected true or false, got {value!r}")
+        return
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: expected a string, got {value!r}")
+        return
+
+
+def _similar(a: str, b: str) -> bool:
+    """Crude misspelling test: same letters give or take two edits."""
+    if abs(len(a) - len(b)) > 2:
+        return False
+    prev = list(range(len(b) + 1))
+    for i, ca in enumerate(a, 1):
+        cur = [i]
+        for j, cb in enumerate(b, 1):
+            cur.append(min(prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (ca != cb)))
+        prev = cur
+    return prev[-1] <= 2

@@ -1,0 +1,107 @@
+"""Joint-space computed torque (CT) on the identified model (paper Fig 3c).
+
+    e = q_d − q̃,  ė = q̇_d − ṽ
+    u = q̈_d + K_d ė + K_p e + K_i ∫e
+    τ = clamp(Â(q̃) u + Ĉ(q̃, ṽ) + ĝ(q̃) + τ̂_f(q̇_f), ±τ_max)
+
+Â, Ĉ, ĝ come from `IdentifiedModel` (perturbed), τ̂_f from the viscous + Coulomb estimate,
+evaluated at q̇_f = q̇_d (reference velocity, default: no noise amplification) or at ṽ.
+Sampled at period T, torque held between samples.
+
+.. pydrake_system::
+    name: computed_torque
+    input_ports:
+    - measured_state ([q̃; ṽ], 14)
+    - desired_state ([q_d; q̇_d], 14)
+    - desired_acceleration (q̈_d, 7)
+    output_ports:
+    - actuation (τ, 7)
+    - controller_state ([∫e (7); τ (7)])
+"""
+
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from pa10_drake.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.controllers.common import CheckFinite, SaturationAntiWindup
+from pa10_drake.friction import FrictionEstimate, FrictionEstimateConfig
+from pa10_drake.model import IdentifiedModel
+
+N = 7
+
+
+@dataclass
+class ComputedTorqueConfig:
+    """Computed-torque gains (closed loop ë + K_d ė + K_p e = 0 per joint)."""
+
+    period: float = 1e-3  # [s]
+    kp: list[float] = field(default_factory=lambda: [400.0] * N)  # [1/s²]  (ω_n = 20 rad/s)
+    kd: list[float] = field(default_factory=lambda: [40.0] * N)  # [1/s]   (ζ = 1)
+    ki: list[float] = field(default_factory=lambda: [1000.0] * N)  # [1/s³]
+    integral_limit: list[float] = field(default_factory=lambda: [0.02] * N)  # [rad·s]
+    friction_velocity: str = "desired"  # τ̂_f evaluated at "desired" or "measured" velocity
+
+    def __post_init__(self):
+        CheckPositive("ComputedTorqueConfig", "period", self.period)
+        for name in ("kp", "kd", "ki", "integral_limit"):
+            CheckLength("ComputedTorqueConfig", name, getattr(self, name), N)
+            CheckNonNegative("ComputedTorqueConfig", name, getattr(self, name))
+        CheckChoice("ComputedTorqueConfig", "friction_velocity", self.friction_velocity,
+                    ["desired", "measured"])
+
+
+class ComputedTorque(LeafSystem):
+    """Joint-space computed torque (module docstring)."""
+
+    def __init__(
+        self,
+        config: ComputedTorqueConfig,
+        model: IdentifiedModel,
+        friction_estimate: FrictionEstimateConfig,
+    ):
+        super().__init__()
+        self._T = config.period
+        self._kp = np.asarray(config.kp, float)
+        self._kd = np.asarray(config.kd, float)
+        self._ki = np.asarray(config.ki, float)
+        self._ilim = np.asarray(config.integral_limit, float)
+        self._use_desired = config.friction_velocity == "desired"
+        self._model = model
+        self._fric = friction_estimate
+        self._tau_max = model.effort_limit
+        self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
+        self._xd_port = self.DeclareVectorInputPort(name="desired_state", size=2 * N)
+        self._a_port = self.DeclareVectorInputPort(name="desired_acceleration", size=N)
+        self._state = self.DeclareDiscreteState(2 * N)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._T, offset_sec=0.0, update=self._Update
+        )
+        self.DeclareStateOutputPort("controller_state", self._state)
+        self.DeclareVectorOutputPort(
+            name="actuation", size=N, calc=self._CalcActuation,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+
+    def _CalcActuation(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[N:])
+
+    # u = q̈_d + K_d ė + K_p e + K_i ∫e;   τ = Â u + Ĉ + ĝ + τ̂_f
+    def _Update(self, context, discrete_state):
+        t = context.get_time()
+        x = self._x_port.Eval(context)
+        xd = self._xd_port.Eval(context)
+        a_d = self._a_port.Eval(context)
+        CheckFinite("measured_state", x, t)
+        s = context.get_discrete_state(self._state).get_value()
+        q, v = x[:N], x[N:]
+        e = xd[:N] - q
+        edot = xd[N:] - v
+        integral = SaturationAntiWindup(s[:N], e, self._T, s[N:], self._tau_max, self._ilim)
+        u = a_d + self._kd * edot + self._kp * e + self._ki * integral
+        A, C, g = self._model.JointDynamics(q, v)
+        tau_f = FrictionEstimate(xd[N:] if self._use_desired else v, self._fric)
+        tau = np.clip(A @ u + C + g + tau_f, -self._tau_max, self._tau_max)
+        discrete_state.set_value(self._state, np.concatenate([integral, tau]))

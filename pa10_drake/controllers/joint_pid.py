@@ -1,0 +1,101 @@
+"""Independent joint control (IJC): a PID per joint, no model (paper Fig 3c baseline).
+
+    e_k = q_d − q̃,  ė_k = q̇_d − ṽ
+    ∫⁺  = clamp(∫ + e_k T, ±I_max)   (not integrated on a joint saturated in e's direction)
+    τ_k = clamp(K_p e_k + K_i ∫⁺ + K_d ė_k, ±τ_max)
+
+Sampled at period T; the torque is held between samples (state output).
+
+.. pydrake_system::
+    name: joint_pid
+    input_ports:
+    - measured_state ([q̃; ṽ], 14)
+    - desired_state ([q_d; q̇_d], 14)
+    - desired_acceleration (q̈_d, 7; unused)
+    output_ports:
+    - actuation (τ, 7)
+    - controller_state ([∫e (7); τ (7)])
+"""
+
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from pa10_drake.config_check import CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.controllers.common import CheckFinite, SaturationAntiWindup
+
+N = 7
+
+
+@dataclass
+class JointPidConfig:
+    """Gains of the independent joint PID (tuned on the Fig 3c trajectory, see README)."""
+
+    period: float = 5e-4  # [s]
+    kp: list[float] = field(  # [N·m/rad]
+        default_factory=lambda: [3000.0, 3000.0, 1200.0, 1200.0, 150.0, 150.0, 60.0]
+    )
+    ki: list[float] = field(  # [N·m/(rad·s)]
+        default_factory=lambda: [6000.0, 6000.0, 2400.0, 2400.0, 300.0, 300.0, 120.0]
+    )
+    kd: list[float] = field(  # [N·m·s/rad]
+        default_factory=lambda: [120.0, 120.0, 40.0, 40.0, 3.0, 3.0, 1.2]
+    )
+    integral_limit: list[float] = field(  # [rad·s]
+        default_factory=lambda: [0.05] * N
+    )
+
+    def __post_init__(self):
+        CheckPositive("JointPidConfig", "period", self.period)
+        for name in ("kp", "ki", "kd", "integral_limit"):
+            CheckLength("JointPidConfig", name, getattr(self, name), N)
+            CheckNonNegative("JointPidConfig", name, getattr(self, name))
+
+
+def PidTorque(e, edot, integral, kp, ki, kd, tau_max):
+    """τ = clamp(K_p e + K_i ∫ + K_d ė, ±τ_max) (pure)."""
+    return np.clip(kp * e + ki * integral + kd * edot, -tau_max, tau_max)
+
+
+class JointPid(LeafSystem):
+    """Independent joint PID (module docstring)."""
+
+    def __init__(self, config: JointPidConfig, effort_limit: np.ndarray):
+        super().__init__()
+        self._T = config.period
+        self._kp = np.asarray(config.kp, float)
+        self._ki = np.asarray(config.ki, float)
+        self._kd = np.asarray(config.kd, float)
+        self._ilim = np.asarray(config.integral_limit, float)
+        self._tau_max = np.asarray(effort_limit, float)
+        self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
+        self._xd_port = self.DeclareVectorInputPort(name="desired_state", size=2 * N)
+        self.DeclareVectorInputPort(name="desired_acceleration", size=N)
+        self._state = self.DeclareDiscreteState(2 * N)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._T, offset_sec=0.0, update=self._Update
+        )
+        self.DeclareStateOutputPort("controller_state", self._state)
+        self.DeclareVectorOutputPort(
+            name="actuation", size=N, calc=self._CalcActuation,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+
+    def _CalcActuation(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[N:])
+
+    # ∫⁺ = clamp(∫ + e T);  τ = clamp(K_p e + K_i ∫⁺ + K_d ė)
+    def _Update(self, context, discrete_state):
+        t = context.get_time()
+        x = self._x_port.Eval(context)
+        xd = self._xd_port.Eval(context)
+        CheckFinite("measured_state", x, t)
+        CheckFinite("desired_state", xd, t)
+        s = context.get_discrete_state(self._state).get_value()
+        e = xd[:N] - x[:N]
+        edot = xd[N:] - x[N:]
+        integral = SaturationAntiWindup(s[:N], e, self._T, s[N:], self._tau_max, self._ilim)
+        tau = PidTorque(e, edot, integral, self._kp, self._ki, self._kd, self._tau_max)
+        discrete_state.set_value(self._state, np.concatenate([integral, tau]))

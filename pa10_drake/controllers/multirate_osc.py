@@ -1,0 +1,246 @@
+"""The multi-rate OSC (paper Section II.B, Fig 2): outer OSC + model integration at Δt,
+inner joint-velocity computed-torque PI at δt = Δt / k.
+
+Outer loop, at t_k = k Δt, from the measured state (q, q̇) and F_s:
+
+    τ_OSC = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ)                      (8–13, `osc_law`)
+    q̈     = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)                          (20)
+    q̇_d(t_k + Δt) = q̇ + q̈ Δt,   q_d(t_k + Δt) = q + q̇ Δt         (21, explicit Euler)
+
+Over the period the inner loop is given either the held end values (`reference_mode:
+hold`: q̇_d = q̇ + q̈ Δt) or the model trajectory itself (`interpolate`: q̇_d(t) = q̇ +
+q̈ (t − t_k)), with feed-forward q̈_d = q̈ in both cases. Â, Ĉ + Ĝ and J are held from the
+outer sample (they change little over Δt; this keeps the inner tick free of model calls).
+
+Inner loop, at every δt (eqs 18–19; the first term of (19) is the desired *acceleration*):
+
+    e     = q̇_d − ṽ
+    u     = q̈_d + K_P e + K_I ∫e dt                                 (19)
+    τ_JSC = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s                           (18)
+
+- τ̂_fric: the viscous + Coulomb estimate at the reference velocity q̇_d (default: free of
+  encoder noise, the paper's motivation) or at ṽ (`friction_velocity: measured`).
+- Anti-windup: the integral is clamped per joint and not integrated on a joint whose torque
+  is saturated in the error's direction. `integral_policy: carry` keeps ∫e across outer
+  periods (the paper); `reset` zeroes it at each new outer sample.
+
+Force path (`improved_force_path`, docs/multirate.md; `false` runs the plain paper law):
+- the outer loop low-passes F_s (`sensor_cutoff_hz`) and the inner loop uses *that* held
+  value in Jᵀ F_s, so eq (18) cancels exactly the Jᵀ F_s that eq (20) removed, instead of
+  feeding the raw sensor (and the tool's inertial force) back at the inner rate;
+- along force-controlled task directions the inner PI gains are scaled by
+  `force_axis_inner_scale`: e ← e − (1 − s) P_f e with P_f = J̄ Ω̄ J (the joint-velocity
+  component that moves the tip along the force axes), so the stiff velocity servo does not
+  fight the wall while the motion axes keep the full gains;
+- at contact engagement (force selection switching on) the inner integral is reset.
+
+.. pydrake_system::
+    name: multirate_osc
+    input_ports:
+    - measured_state, measured_wrench, pose_desired, velocity_desired,
+      acceleration_desired, force_desired, force_selection, task_frame, null_posture
+    output_ports:
+    - actuation (τ, 7)
+    - outer_reference (the outer loop's held output, layout `OUTER`)
+    - inner_state ([∫e (7); τ (7); t_k seen (1); force active seen (1)])
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+
+from pa10_drake.controllers.common import CheckFinite, SaturationAntiWindup
+from pa10_drake.controllers.osc import DeclareTaskReferencePorts, ReadTaskReferences
+from pa10_drake.controllers.osc_config import MultirateOscConfig
+from pa10_drake.controllers.osc_law import OscLaw
+from pa10_drake.friction import FrictionEstimate, FrictionEstimateConfig
+from pa10_drake.model import IdentifiedModel
+from pa10_drake.sensors import LowPassCoefficient
+
+N = 7
+
+
+def _Layout(*fields):
+    out, i = {}, 0
+    for name, size in fields:
+        out[name] = slice(i, i + size)
+        i += size
+    return out, i
+
+
+# Outer loop state / output layout.
+OUTER, OUTER_SIZE = _Layout(
+    ("force_integral", 6), ("F_filtered", 6), ("q", N), ("v", N), ("qdd", N), ("t_k", 1),
+    ("q_next", N), ("v_next", N), ("A", N * N), ("Cg", N), ("J", 6 * N), ("P_f", N * N),
+    ("F_used", 6), ("force_active", 1),
+)
+INNER, INNER_SIZE = _Layout(("integral", N), ("tau", N), ("t_k_seen", 1), ("active_seen", 1))
+
+
+def EulerStep(q: np.ndarray, v: np.ndarray, qdd: np.ndarray, dt: float):
+    """Explicit Euler over one outer period (21): (q + q̇ Δt, q̇ + q̈ Δt)."""
+    return q + v * dt, v + qdd * dt
+
+
+def ModelAcceleration(A, tau_osc, Cg, J, F_s):
+    """q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)."""
+    return np.linalg.solve(A, tau_osc - Cg - J.T @ F_s)
+
+
+class OuterOsc(LeafSystem):
+    """Outer loop at Δt: OSC torque, model acceleration (20), Euler reference (21)."""
+
+    def __init__(self, config: MultirateOscConfig, model: IdentifiedModel):
+        super().__init__()
+        self._dt = config.outer_period
+        self._law = OscLaw(config.gains, model, config.outer_period)
+        self._improved = config.improved_force_path
+        self._alpha = (LowPassCoefficient(config.sensor_cutoff_hz, config.outer_period)
+                       if (self._improved and config.sensor_cutoff_hz > 0) else 0.0)
+        self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
+        self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
+        self._ref_ports = DeclareTaskReferencePorts(self)
+        self._state = self.DeclareDiscreteState(OUTER_SIZE)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._dt, offset_sec=0.0, update=self._Update
+        )
+        self.DeclareStateOutputPort("outer_reference", self._state)
+
+    # q̈ = Â⁻¹(τ_OSC − Ĉ − Ĝ − Jᵀ F_s) (20);  {q̇, q}(t+Δt) by Euler (21)
+    def _Update(self, context, discrete_state):
+        t = context.get_time()
+        x = self._x_port.Eval(context)
+        F_raw = self._F_port.Eval(context)
+        CheckFinite("measured_state", x, t)
+        CheckFinite("measured_wrench", F_raw, t)
+        s = context.get_discrete_state(self._state).get_value()
+        # Sensor low-pass (improved force path) y⁺ = α y + (1 − α) F_s
+        F_s = self._alpha * s[OUTER["F_filtered"]] + (1.0 - self._alpha) * F_raw
+        q, v = x[:N], x[N:]
+        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context),
+                              s[OUTER["force_integral"]])
+        mq = tick.model
+        Cg = mq.C + mq.g
+        # Model acceleration (20)
+        qdd = ModelAcceleration(mq.A, tick.tau, Cg, mq.J, F_s)
+        # Euler step (21)
+        q_next, v_next = EulerStep(q, v, qdd, self._dt)
+        # Joint-velocity component along the force axes P_f = J̄ Ω̄ J
+        P_f = tick.terms.J_bar @ tick.Omega_bar @ mq.J if tick.force_active else None
+        out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
+        out[OUTER["force_integral"]] = tick.integral
+        out[OUTER["F_filtered"]] = F_s
+        out[OUTER["q"]] = q
+        out[OUTER["v"]] = v
+        out[OUTER["qdd"]] = qdd
+        out[OUTER["t_k"]] = t
+        out[OUTER["q_next"]] = q_next
+        out[OUTER["v_next"]] = v_next
+        out[OUTER["A"]] = mq.A.ravel()
+        out[OUTER["Cg"]] = Cg
+        out[OUTER["J"]] = mq.J.ravel()
+        out[OUTER["P_f"]] = P_f.ravel() if P_f is not None else 0.0
+        out[OUTER["F_used"]] = F_s
+        out[OUTER["force_active"]] = 1.0 if tick.force_active else 0.0
+
+
+class InnerVelocityLoop(LeafSystem):
+    """Inner loop at δt: joint-velocity computed-torque PI (18–19)."""
+
+    def __init__(self, config: MultirateOscConfig, model: IdentifiedModel,
+                 friction_estimate: FrictionEstimateConfig):
+        super().__init__()
+        self._dt = config.inner_period
+        self._Dt = config.outer_period
+        self._KP = np.asarray(config.inner_kp, float)
+        self._KI = np.asarray(config.inner_ki, float)
+        self._ilim = np.asarray(config.inner_integral_limit, float)
+        self._interpolate = config.reference_mode == "interpolate"
+        self._fric_at_reference = config.friction_velocity == "reference"
+        self._reset_each_outer = config.integral_policy == "reset"
+        self._improved = config.improved_force_path
+        self._scale = config.force_axis_inner_scale
+        self._fric = friction_estimate
+        self._tau_max = model.effort_limit
+        self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
+        self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
+        self._ref_port = self.DeclareVectorInputPort(name="outer_reference", size=OUTER_SIZE)
+        self._state = self.DeclareDiscreteState(INNER_SIZE)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._dt, offset_sec=0.0, update=self._Update
+        )
+        self.DeclareStateOutputPort("inner_state", self._state)
+        self.DeclareVectorOutputPort(
+            name="actuation", size=N, calc=self._CalcActuation,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+
+    def _CalcActuation(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[INNER["tau"]])
+
+    # u = q̈_d + K_P e + K_I ∫e (19);  τ = Â u + Ĉ + Ĝ + τ̂_f + Jᵀ F_s (18)
+    def _Update(self, context, discrete_state):
+        t = context.get_time()
+        x = self._x_port.Eval(context)
+        r = self._ref_port.Eval(context)
+        CheckFinite("measured_state", x, t)
+        s = context.get_discrete_state(self._state).get_value()
+        v = x[N:]
+        t_k = r[OUTER["t_k"]][0]
+        qdd = r[OUTER["qdd"]]
+        # Reference velocity: model trajectory (interpolate) or its end value (hold)
+        tau_k = min(t - t_k, self._Dt) if self._interpolate else self._Dt
+        v_d = r[OUTER["v"]] + qdd * tau_k
+        e = v_d - v
+        integral = s[INNER["integral"]]
+        active = r[OUTER["force_active"]][0] > 0.5
+        if self._reset_each_outer and t_k != s[INNER["t_k_seen"]][0]:
+            integral = np.zeros(N)
+        if self._improved:
+            if active and s[INNER["active_seen"]][0] < 0.5:
+                integral = np.zeros(N)  # contact engagement: start the integral afresh
+            if active:
+                # Scale the PI along the force directions: e ← e − (1 − s) P_f e
+                P_f = r[OUTER["P_f"]].reshape(N, N)
+                e = e - (1.0 - self._scale) * (P_f @ e)
+        tau_prev = s[INNER["tau"]]
+        integral = SaturationAntiWindup(integral, e, self._dt, tau_prev, self._tau_max, self._ilim)
+        # u = q̈_d + K_P (q̇_d − q̇) + K_I ∫(q̇_d − q̇) dt   (19)
+        u = qdd + self._KP * e + self._KI * integral
+        A = r[OUTER["A"]].reshape(N, N)
+        J = r[OUTER["J"]].reshape(6, N)
+        # Jᵀ F_s: held, filtered outer value (improved) or the raw sensor at δt (paper)
+        F_s = r[OUTER["F_used"]] if self._improved else self._F_port.Eval(context)
+        tau_f = FrictionEstimate(v_d if self._fric_at_reference else v, self._fric)
+        # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
+        tau = A @ u + r[OUTER["Cg"]] + tau_f + J.T @ F_s
+        tau = np.clip(tau, -self._tau_max, self._tau_max)
+        out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
+        out[INNER["integral"]] = integral
+        out[INNER["tau"]] = tau
+        out[INNER["t_k_seen"]] = t_k
+        out[INNER["active_seen"]] = 1.0 if active else 0.0
+
+
+def MakeMultirateOsc(config: MultirateOscConfig, model: IdentifiedModel,
+                     friction_estimate: FrictionEstimateConfig) -> Diagram:
+    """The outer and inner loops as one controller Diagram with the conventional ports."""
+    builder = DiagramBuilder()
+    outer = builder.AddNamedSystem("outer_osc", OuterOsc(config, model))
+    inner = builder.AddNamedSystem("inner_loop",
+                                   InnerVelocityLoop(config, model, friction_estimate))
+    builder.Connect(outer.GetOutputPort("outer_reference"), inner.GetInputPort("outer_reference"))
+    for name in ("measured_state", "measured_wrench"):
+        builder.ExportInput(outer.GetInputPort(name), name)
+        builder.ConnectInput(name, inner.GetInputPort(name))
+    for i in range(outer.num_input_ports()):
+        port = outer.get_input_port(i)
+        if port.get_name() not in ("measured_state", "measured_wrench"):
+            builder.ExportInput(port, port.get_name())
+    builder.ExportOutput(inner.GetOutputPort("actuation"), "actuation")
+    builder.ExportOutput(outer.GetOutputPort("outer_reference"), "outer_reference")
+    builder.ExportOutput(inner.GetOutputPort("inner_state"), "inner_state")
+    diagram = builder.Build()
+    diagram.set_name("multirate_osc")
+    return diagram

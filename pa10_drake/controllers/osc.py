@@ -1,0 +1,107 @@
+"""Conventional force-based operational space controller (paper Section II.A, eqs 3–16).
+
+One rate T. At each sample, on the identified model (`osc_law.OscLaw`):
+
+    τ = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ) + τ̂_friction(ṽ)                         (16)
+
+with F from (8–12) and τ̂_friction the viscous + Coulomb estimate at the *measured*
+velocity (the conventional scheme has no reference joint velocity). F_s may be low-passed
+(`sensor_cutoff_hz`, 0 = raw). Force integral: clamped per axis, contact-loss policy from
+the gains (`opspace.ForceIntegralStep`). Torque clamped to the effort limits, held between
+samples.
+
+.. pydrake_system::
+    name: osc
+    input_ports:
+    - measured_state ([q̃; ṽ], 14)
+    - measured_wrench (F_s, 6)
+    - pose_desired (7)
+    - velocity_desired (6)
+    - acceleration_desired (6)
+    - force_desired (6)
+    - force_selection (6)
+    - task_frame (9)
+    - null_posture (14)
+    output_ports:
+    - actuation (τ, 7)
+    - controller_state ([∫(F_d − F_s) (6); F_s filtered (6); τ (7)])
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from pa10_drake.controllers.common import CheckFinite
+from pa10_drake.controllers.osc_config import OscConfig
+from pa10_drake.controllers.osc_law import OscLaw, TaskReferences
+from pa10_drake.friction import FrictionEstimate, FrictionEstimateConfig
+from pa10_drake.model import IdentifiedModel
+from pa10_drake.sensors import LowPassCoefficient
+
+N = 7
+REFERENCE_PORTS = (
+    ("pose_desired", 7), ("velocity_desired", 6), ("acceleration_desired", 6),
+    ("force_desired", 6), ("force_selection", 6), ("task_frame", 9), ("null_posture", 14),
+)
+
+
+def DeclareTaskReferencePorts(system: LeafSystem) -> dict:
+    """Declares the task-reference input ports (same names as the reference source)."""
+    return {name: system.DeclareVectorInputPort(name=name, size=size)
+            for name, size in REFERENCE_PORTS}
+
+
+def ReadTaskReferences(ports: dict, context) -> TaskReferences:
+    return TaskReferences(**{name: ports[name].Eval(context) for name, _ in REFERENCE_PORTS})
+
+
+class OperationalSpaceController(LeafSystem):
+    """The conventional OSC (module docstring)."""
+
+    def __init__(self, config: OscConfig, model: IdentifiedModel,
+                 friction_estimate: FrictionEstimateConfig):
+        super().__init__()
+        self._T = config.period
+        self._law = OscLaw(config.gains, model, config.period)
+        self._fric = friction_estimate
+        self._use_friction = config.friction_compensation and friction_estimate.enabled
+        self._tau_max = model.effort_limit
+        self._alpha = (LowPassCoefficient(config.sensor_cutoff_hz, config.period)
+                       if config.sensor_cutoff_hz > 0 else 0.0)
+        self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
+        self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
+        self._ref_ports = DeclareTaskReferencePorts(self)
+        # Discrete state [∫ (6); F_s filtered (6); τ (7)]
+        self._state = self.DeclareDiscreteState(12 + N)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._T, offset_sec=0.0, update=self._Update
+        )
+        self.DeclareStateOutputPort("controller_state", self._state)
+        self.DeclareVectorOutputPort(
+            name="actuation", size=N, calc=self._CalcActuation,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+
+    def _CalcActuation(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[12:])
+
+    # τ_k = clamp(Jᵀ F + N (τ_null + ĝ) + τ̂_f(ṽ))   (16), F from (8–12)
+    def _Update(self, context, discrete_state):
+        t = context.get_time()
+        x = self._x_port.Eval(context)
+        F_raw = self._F_port.Eval(context)
+        CheckFinite("measured_state", x, t)
+        CheckFinite("measured_wrench", F_raw, t)
+        s = context.get_discrete_state(self._state).get_value()
+        F_s = self._alpha * s[6:12] + (1.0 - self._alpha) * F_raw
+        q, v = x[:N], x[N:]
+        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), s[:6])
+        tau = tick.tau
+        if self._use_friction:
+            tau = tau + FrictionEstimate(v, self._fric)
+        tau = np.clip(tau, -self._tau_max, self._tau_max)
+        out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
+        out[:6] = tick.integral
+        out[6:12] = F_s
+        out[12:] = tau

@@ -1,0 +1,148 @@
+"""One tick of the force-based OSC law (paper eqs 8–15), shared by the conventional
+controller and the outer loop of the multi-rate controller.
+
+    X, Ẋ          = p_WE(q̃), J ṽ                         tool-tip pose and twist
+    u_motion       = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)                       (11)
+    u_force        = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ               (12)
+    F              = Λ̂ Ω u_motion + μ̂ + p̂ + Λ̂ Ω̄ u_force + F_s                    (8–10)
+    τ_OSC          = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ)                              (13)
+    τ_null         = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)                     (14–15)
+
+All model quantities come from one `IdentifiedModel.Evaluate` and one `OpspaceTerms` per
+tick (shared between Λ, μ, p, J̄ and N). Ω, Ω̄ are rebuilt only when the force selection or
+the task frame changes. Pure NumPy apart from the model call; no Drake objects allocated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pa10_drake import opspace
+from pa10_drake.controllers.osc_config import OscGains
+from pa10_drake.model import IdentifiedModel, ModelQuantities
+
+N = 7
+
+
+def RotationToQuaternion(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion [w, x, y, z] of a rotation matrix (Shepperd's method)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0.0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        return np.array([0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
+                         (R[1, 0] - R[0, 1]) / s])
+    i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
+    q = np.empty(4)
+    q[0] = (R[k, j] - R[j, k]) / s
+    q[1 + i] = 0.25 * s
+    q[1 + j] = (R[j, i] + R[i, j]) / s
+    q[1 + k] = (R[k, i] + R[i, k]) / s
+    return q
+
+
+@dataclass
+class TaskReferences:
+    """The reference signals one tick reads (port names of `TaskReferenceSource`)."""
+
+    pose_desired: np.ndarray  # [p; quat wxyz] (7)
+    velocity_desired: np.ndarray  # (6)
+    acceleration_desired: np.ndarray  # (6)
+    force_desired: np.ndarray  # (6) world
+    force_selection: np.ndarray  # (6) 0/1 flags in the task frame
+    task_frame: np.ndarray  # (9) R_WT row-major
+    null_posture: np.ndarray  # (14) [q_rest; q̇_rest]
+
+
+@dataclass
+class OscTick:
+    """What one tick produces (besides the torque) for the callers."""
+
+    tau: np.ndarray  # τ_OSC (13), no friction compensation
+    integral: np.ndarray  # ∫(F_d − F_s) after this tick (6)
+    model: ModelQuantities
+    terms: opspace.TaskSpaceTerms
+    Omega_bar: np.ndarray  # force selection in world (6×6)
+    force_active: bool
+
+
+class OscLaw:
+    """Holds the constant gains and the selection cache of the OSC law."""
+
+    def __init__(self, gains: OscGains, model: IdentifiedModel, period: float):
+        self._model = model
+        self._dt = period
+        self._Kp = np.asarray(gains.kp_motion, float)
+        self._Kd = np.asarray(gains.kd_motion, float)
+        self._KFP = np.asarray(gains.kp_force, float)
+        self._KFI = np.asarray(gains.ki_force, float)
+        self._KFV = np.asarray(gains.kv_force, float)
+        self._I_max = np.asarray(gains.force_integral_limit, float)
+        self._KnP = np.asarray(gains.null_kp, float)
+        self._KnD = np.asarray(gains.null_kd, float)
+        self._policy = opspace.ContactLossPolicy(gains.contact_loss_policy)
+        self._loss_threshold = gains.contact_loss_threshold
+        self._feedforward = gains.sensor_feedforward
+        self._inertia_config = opspace.TaskSpaceInertiaConfig(
+            singular_threshold=gains.singular_threshold,
+            damping=max(gains.singular_damping, 1e-12),
+        )
+        self._selection_key = None
+        self._Omega = np.eye(6)
+        self._Omega_bar = np.zeros((6, 6))
+
+    def Selection(self, flags: np.ndarray, task_frame: np.ndarray):
+        """(Ω, Ω̄) in world, cached while the flags and task frame stay the same."""
+        key = (flags.tobytes(), task_frame.tobytes())
+        if key != self._selection_key:
+            if np.any(flags > 0.5):
+                self._Omega, self._Omega_bar = opspace.SelectionMatrices(
+                    task_frame.reshape(3, 3), np.where(flags > 0.5, 1.0, 0.0)
+                )
+            else:
+                self._Omega, self._Omega_bar = np.eye(6), np.zeros((6, 6))
+            self._selection_key = key
+        return self._Omega, self._Omega_bar
+
+    def Tick(self, q, v, F_sensor, ref: TaskReferences, integral) -> OscTick:
+        """One evaluation of eqs (8–15) at the measured state (module docstring)."""
+        # Model quantities Â, Ĉ, ĝ, J, J̇q̇ and tool-tip pose, once
+        mq = self._model.Evaluate(q, v)
+        # Λ̂, J̄, μ̂, p̂, N from one Cholesky of Â   (3–5, 7)
+        terms = opspace.OpspaceTerms(mq.A, mq.J, mq.C, mq.g, mq.Jdot_v,
+                                     config=self._inertia_config)
+        # Tool-tip twist Ẋ = J q̇
+        xdot = mq.J @ v
+        # Pose error [p_d − p; orientation error]
+        x_err = opspace.PoseError(ref.pose_desired[:3], ref.pose_desired[3:7], mq.p_WE,
+                                  RotationToQuaternion(mq.R_WE))
+        # u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)   (11)
+        u_motion = opspace.MotionCommand(x_err, ref.velocity_desired - xdot,
+                                         ref.acceleration_desired, self._Kp, self._Kd)
+        # Selection Ω, Ω̄ in world from the task-frame flags
+        Omega, Omega_bar = self.Selection(ref.force_selection, ref.task_frame)
+        force_active = bool(np.any(ref.force_selection > 0.5))
+        F_s = F_sensor if self._feedforward or force_active else np.zeros(6)
+        if force_active:
+            # u_force = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ   (12)
+            F_err = Omega_bar @ (ref.force_desired - F_sensor)
+            in_contact = float(np.linalg.norm(Omega_bar @ F_sensor)) > self._loss_threshold
+            integral = opspace.ForceIntegralStep(integral, F_err, self._dt, limit=self._I_max,
+                                                 in_contact=in_contact, policy=self._policy)
+            u_force = opspace.ForceCommand(ref.force_desired, F_sensor, integral, xdot,
+                                           self._KFP, self._KFI, self._KFV)
+        else:
+            integral = np.zeros(6)
+            u_force = np.zeros(6)
+        # F = Λ̂ Ω u_motion + μ̂ + p̂ + Λ̂ Ω̄ u_force + F_s   (8–10)
+        F = opspace.HybridForce(terms, Omega, Omega_bar, u_motion, u_force,
+                                F_s if self._feedforward else np.zeros(6))
+        # τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)   (14–15)
+        tau_null = opspace.NullSpaceTorque(q, v, ref.null_posture[:N], ref.null_posture[N:],
+                                           self._KnP, self._KnD)
+        # τ_OSC = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ)   (13)
+        tau = opspace.JointTorque(mq.J, F, terms.N, tau_null, np.zeros(N), g=mq.g)
+        return OscTick(tau, integral, mq, terms, Omega_bar, force_active)

@@ -1,0 +1,79 @@
+"""Summary metrics computed from a run's logs (pure NumPy on the logged arrays)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+N = 7
+
+
+def _Stats(x: np.ndarray) -> dict:
+    if x.size == 0:
+        return {"rms": float("nan"), "max": float("nan"), "final": float("nan")}
+    return {"rms": float(np.sqrt(np.mean(x**2))), "max": float(np.max(np.abs(x))),
+            "final": float(np.abs(x[-1]))}
+
+
+def JointErrorMetrics(t, q_desired, q) -> dict:
+    """joint_error_mrad: rms over all joints and samples, max |e|, final max |e| (mrad)."""
+    e = (q_desired - q) * 1e3
+    out = {
+        "rms": float(np.sqrt(np.mean(e**2))) if e.size else float("nan"),
+        "max": float(np.max(np.abs(e))) if e.size else float("nan"),
+        "final": float(np.max(np.abs(e[-1]))) if e.size else float("nan"),
+        "per_joint_rms": [float(x) for x in np.sqrt(np.mean(e**2, axis=0))] if e.size else [],
+    }
+    return out
+
+
+def QuatToMatrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def RotationAngle(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle of R_a R_bᵀ [rad]."""
+    c = (np.trace(R_a @ R_b.T) - 1.0) / 2.0
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def TaskErrorMetrics(t, p_desired, p, R_desired, R, motion_mask, window) -> dict:
+    """position_error_mm over the window (only motion-controlled axes count), orientation."""
+    sel = (t >= window[0]) & (t <= window[1])
+    e = (p_desired - p) * motion_mask
+    e_norm = np.linalg.norm(e, axis=1) * 1e3
+    ang = np.array([RotationAngle(Rd, Ra) for Rd, Ra in zip(R_desired, R)]) * 1e3
+    pos = _Stats(e_norm[sel])
+    pos["per_axis_rms"] = [float(x) for x in np.sqrt(np.mean((e[sel] * 1e3) ** 2, axis=0))] \
+        if sel.any() else []
+    pos["per_axis_max"] = [float(x) for x in np.max(np.abs(e[sel] * 1e3), axis=0)] \
+        if sel.any() else []
+    o = _Stats(ang[sel])
+    return {"position_error_mm": pos,
+            "orientation_error_mrad": {"rms": o["rms"], "max": o["max"]}}
+
+
+def ForceErrorMetrics(t, f_desired, f_contact, window) -> dict:
+    """force_error_N over the regulation window, along the commanded force direction."""
+    sel = (t >= window[0]) & (t <= window[1])
+    if not sel.any():
+        nan = float("nan")
+        return {"mean": nan, "std": nan, "peak_to_peak": nan, "contact_loss_fraction": nan,
+                "rms": nan, "window_s": [float(window[0]), float(window[1])]}
+    fd = f_desired[sel, :3]
+    mag = np.linalg.norm(fd, axis=1)
+    d = fd[np.argmax(mag)] / max(np.max(mag), 1e-12)
+    f_along = f_contact[sel, :3] @ d
+    err = fd @ d - f_along
+    return {
+        "mean": float(np.mean(err)),
+        "std": float(np.std(f_along)),
+        "rms": float(np.sqrt(np.mean(err**2))),
+        "peak_to_peak": float(np.ptp(f_along)),
+        "contact_loss_fraction": float(np.mean(np.linalg.norm(f_contact[sel, :3], axis=1) < 1e-3)),
+        "window_s": [float(window[0]), float(window[1])],
+    }

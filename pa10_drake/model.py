@@ -1,0 +1,183 @@
+"""The identified model the controllers use (never the truth plant).
+
+A second MultibodyPlant parsed from the same URDF with perturbed inertial parameters:
+per-link mass scale s_i, COM offset Δc_i, and an optional seeded random perturbation,
+
+    m̂_i = s_i m_i (1 + ε_i),   ĉ_i = c_i + Δc_i + η_i,   Î_i = s_i I_i (about the COM)
+
+with ε_i ~ N(0, σ_m²), η_i ~ N(0, σ_c² I). The sensor + tool assembly is a known payload
+(its nominal values are kept). `IdentifiedModel` owns its context and answers, for a given
+state (q, v): A (mass matrix), C (= C(q, v) v), g (gravity torque), J (6×7 at the tool tip,
+rows [linear; angular], world frame), J̇v, and the tool-tip pose.
+"""
+
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable, SpatialInertia
+
+from pa10_drake.config_check import CheckLength, CheckNonNegative, CheckPositive
+
+N_JOINTS = 7
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+PA10_URDF = MODELS_DIR / "pa10.urdf"
+LINK_NAMES = [f"link{i}" for i in range(1, 8)]
+
+
+@dataclass
+class IdentifiedModelConfig:
+    """Errors of the identified dynamic model relative to the truth."""
+
+    exact: bool = False  # True: identical to the truth plant's inertial parameters
+    # Per-link mass scale link1..link7 [-] (estimated identification errors of ±3–8 %).
+    mass_scale: list[float] = field(
+        default_factory=lambda: [1.05, 0.95, 1.06, 0.94, 1.08, 0.92, 1.05]
+    )
+    # Per-link COM offset link1..link7, in the link frame [m].
+    com_offset: list[list[float]] = field(
+        default_factory=lambda: [
+            [0.0, 0.0, 0.008],
+            [0.0, 0.0, -0.010],
+            [0.0, 0.0, 0.008],
+            [0.0, 0.0, -0.008],
+            [0.0, 0.0, 0.010],
+            [0.0, 0.0, -0.004],
+            [0.0, 0.0, 0.003],
+        ]
+    )
+    rotor_inertia_scale: float = 1.0  # [-] scale on the reflected rotor inertias
+    random_mass_std: float = 0.0  # [-] relative std of an extra random mass error
+    random_com_std: float = 0.0  # [m] std of an extra random COM offset
+    seed: int = 0
+
+    def __post_init__(self):
+        CheckLength("IdentifiedModelConfig", "mass_scale", self.mass_scale, N_JOINTS)
+        CheckPositive("IdentifiedModelConfig", "mass_scale", self.mass_scale)
+        CheckLength("IdentifiedModelConfig", "com_offset", self.com_offset, N_JOINTS)
+        for i, c in enumerate(self.com_offset):
+            CheckLength("IdentifiedModelConfig", f"com_offset[{i}]", c, 3)
+        CheckPositive("IdentifiedModelConfig", "rotor_inertia_scale", self.rotor_inertia_scale)
+        CheckNonNegative("IdentifiedModelConfig", "random_mass_std", self.random_mass_std)
+        CheckNonNegative("IdentifiedModelConfig", "random_com_std", self.random_com_std)
+
+
+def ParsePa10(plant: MultibodyPlant):
+    """Adds models/pa10.urdf to ``plant`` with base_link welded to world; returns instance."""
+    (instance,) = Parser(plant).AddModels(str(PA10_URDF))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", instance))
+    return instance
+
+
+def ArmJoints(plant: MultibodyPlant, instance):
+    """The 7 revolute joints joint1..joint7."""
+    return [plant.GetJointByName(f"joint{i}", instance) for i in range(1, 8)]
+
+
+@dataclass(frozen=True)
+class ModelQuantities:
+    """Everything a controller tick needs from the model at one state."""
+
+    A: np.ndarray  # mass matrix (7×7)
+    C: np.ndarray  # Coriolis/centrifugal torque C(q, v) v (7)
+    g: np.ndarray  # gravity torque (7), so that A q̈ + C + g = τ
+    J: np.ndarray  # tool-tip Jacobian [J_v; J_ω] (6×7), world
+    Jdot_v: np.ndarray  # J̇ v [a_bias; α_bias] (6), world
+    p_WE: np.ndarray  # tool-tip position (3)
+    R_WE: np.ndarray  # tool-tip orientation (3×3)
+
+
+class IdentifiedModel:
+    """Owns a perturbed copy of the PA10 plant and its context (module docstring)."""
+
+    def __init__(self, config: IdentifiedModelConfig):
+        self.config = config
+        self.plant = MultibodyPlant(time_step=0.0)
+        self.instance = ParsePa10(self.plant)
+        self.plant.Finalize()
+        self.context = self.plant.CreateDefaultContext()
+        self._tip = self.plant.GetFrameByName("tool_tip")
+        self._world = self.plant.world_frame()
+        self._joints = ArmJoints(self.plant, self.instance)
+        self.effort_limit = np.array(
+            [
+                self.plant.get_joint_actuator(a).effort_limit()
+                for a in self.plant.GetJointActuatorIndices(self.instance)
+            ]
+        )
+        if not config.exact:
+            self._Perturb()
+
+    def _Perturb(self):
+        cfg = self.config
+        rng = np.random.default_rng(cfg.seed)
+        for i, name in enumerate(LINK_NAMES):
+            body = self.plant.GetBodyByName(name, self.instance)
+            M = body.default_spatial_inertia()  # about the body origin
+            m = M.get_mass()
+            p_com = M.get_com()
+            I_com = M.Shift(p_com).CalcRotationalInertia()  # about the COM
+            scale = cfg.mass_scale[i] * (1.0 + cfg.random_mass_std * rng.standard_normal())
+            dc = np.asarray(cfg.com_offset[i]) + cfg.random_com_std * rng.standard_normal(3)
+            # m̂ = s m, ĉ = c + Δc, Î_com = s I_com
+            M_hat = SpatialInertia.MakeFromCentralInertia(m * scale, p_com + dc, I_com * scale)
+            body.SetSpatialInertiaInBodyFrame(self.context, M_hat)
+        if cfg.rotor_inertia_scale != 1.0:
+            for a in self.plant.GetJointActuatorIndices(self.instance):
+                act = self.plant.get_joint_actuator(a)
+                act.SetRotorInertia(self.context, act.default_rotor_inertia() * cfg.rotor_inertia_scale)
+
+    def SetState(self, q: np.ndarray, v: np.ndarray) -> None:
+        self.plant.SetPositions(self.context, self.instance, q)
+        self.plant.SetVelocities(self.context, self.instance, v)
+
+    def Evaluate(self, q: np.ndarray, v: np.ndarray) -> ModelQuantities:
+        """All model quantities at (q, v), each computed once."""
+        plant, ctx = self.plant, self.context
+        self.SetState(q, v)
+        A = plant.CalcMassMatrix(ctx)
+        C = plant.CalcBiasTerm(ctx)
+        g = -plant.CalcGravityGeneralizedForces(ctx)
+        J_wv = plant.CalcJacobianSpatialVelocity(
+            ctx, JacobianWrtVariable.kV, self._tip, np.zeros(3), self._world, self._world
+        )
+        J = np.vstack([J_wv[3:], J_wv[:3]])
+        Ab = plant.CalcBiasSpatialAcceleration(
+            ctx, JacobianWrtVariable.kV, self._tip, np.zeros(3), self._world, self._world
+        )
+        Jdot_v = np.concatenate([Ab.translational(), Ab.rotational()])
+        X = self._tip.CalcPoseInWorld(ctx)
+        return ModelQuantities(A, C, g, J, Jdot_v, X.translation(), X.rotation().matrix())
+
+    def MassMatrix(self, q: np.ndarray) -> np.ndarray:
+        self.SetState(q, np.zeros(N_JOINTS))
+        return self.plant.CalcMassMatrix(self.context)
+
+    def Gravity(self, q: np.ndarray) -> np.ndarray:
+        self.SetState(q, np.zeros(N_JOINTS))
+        return -self.plant.CalcGravityGeneralizedForces(self.context)
+
+    def JointDynamics(self, q: np.ndarray, v: np.ndarray):
+        """(A, C, g) only: the cheaper subset a joint-space controller needs."""
+        self.SetState(q, v)
+        ctx = self.plant
+        return (
+            ctx.CalcMassMatrix(self.context),
+            ctx.CalcBiasTerm(self.context),
+            -ctx.CalcGravityGeneralizedForces(self.context),
+        )
+
+    def ToolTipPose(self, q: np.ndarray) -> RigidTransform:
+        self.plant.SetPositions(self.context, self.instance, q)
+        return self._tip.CalcPoseInWorld(self.context)
+
+    def TipJacobian(self, q: np.ndarray) -> np.ndarray:
+        self.plant.SetPositions(self.context, self.instance, q)
+        J_wv = self.plant.CalcJacobianSpatialVelocity(
+            self.context, JacobianWrtVariable.kV, self._tip, np.zeros(3), self._world, self._world
+        )
+        return np.vstack([J_wv[3:], J_wv[:3]])

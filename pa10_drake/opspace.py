@@ -1,0 +1,664 @@
+"""Operational-space quantities and control laws, in pure NumPy (no Drake).
+
+Force-based operational space control (Khatib 1987) as used by the outer loop of
+Vuong, Ang, Lim & Lim, "Multi-rate operational space control of compliant motion in
+robotic manipulators", Section II. Equation numbers are the paper's.
+
+Joint-space dynamics and their task-space image::
+
+    A(q) q̈ + C(q, q̇) + g(q) + τ_fric + D_τ = τ − Jᵀ F_contact          (1)
+    Λ(x) ẍ + μ(x, ẋ) + p(x) + D_F = F − F_contact                      (2)
+    Λ = (J A⁻¹ Jᵀ)⁻¹                                                    (3)
+    μ = J̄ᵀ C − Λ J̇ q̇                                                   (4)
+    p = J̄ᵀ g                                                            (5)
+    J̄ = A⁻¹ Jᵀ Λ                                                        (7)
+
+Unified motion and force control::
+
+    F = Λ Ω u_motion + μ + p + Λ Ω̄ u_active-force + F_sensor           (8–10)
+    u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)                   (11)
+    u_active-force = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ     (12)
+    τ = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ) + τ̂_friction                    (13, 16)
+    τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)                    (14–15)
+
+Gravity compensation. The paper compensates gravity only through p = J̄ᵀ g in F. For
+a redundant arm (n = 7 > m = 6) the joint torque it produces is Jᵀ p = Jᵀ J̄ᵀ g, which is
+not g: the null-space share (I − Jᵀ J̄ᵀ) g is left uncompensated and the elbow sags
+until the posture spring K_nP balances it. Since
+
+    Jᵀ J̄ᵀ g + (I − Jᵀ J̄ᵀ) g = g        (holds for any J̄, so also with a damped Λ),
+
+``JointTorque`` adds ĝ to the null-space torque: τ = Jᵀ F + N (τ_null + ĝ) + τ̂_friction.
+This is exactly ``τ = Jᵀ (F − p) + N τ_null + ĝ + τ̂_friction`` (p dropped from F, ĝ
+compensated in joint space), keeps every paper equation as printed, leaves the task
+dynamics unchanged (J A⁻¹ N = 0), and makes "zero error and zero velocity ⇒ τ = ĝ" hold
+for every Jacobian. Pass ``g=np.zeros(n)`` to get the paper's literal (16).
+
+Singularity policy (Λ must stay bounded). Λ⁻¹ = J A⁻¹ Jᵀ is formed from one Cholesky
+factor A = L Lᵀ as Yᵀ Y with Y = L⁻¹ Jᵀ (symmetric positive semidefinite by construction,
+no inverse of A), then eigen-decomposed, Λ⁻¹ = V diag(σ) Vᵀ, σ₁ ≤ … ≤ σ_m. With
+κ_max = ``singular_threshold`` and ε = σ_max / κ_max:
+
+- σ_min ≥ ε (condition number κ(Λ⁻¹) ≤ κ_max): exact inverse Λ = V diag(1/σ) Vᵀ;
+- σ_min < ε: variable damped least squares (Nakamura & Hanafusa 1986),
+  Λ = V diag(σ / (σ² + λ²)) Vᵀ with λ² = λ_max² (1 − (σ_min/ε)²), λ_max = ``damping``·σ_max.
+
+λ → 0 as σ_min → ε, so Λ is continuous across the threshold. λ_max is relative to σ_max,
+so the policy is invariant to the mass scale (Λ(s A, J) = s Λ(A, J)). Every eigenvalue of
+the result obeys σ/(σ² + λ²) ≤ min(1/σ_min, 1/(2λ)); maximising over σ_min ∈ [0, ε) gives
+
+    ‖Λ‖₂ ≤ √((2 λ_max)⁻² + ε⁻²) = √((2·damping)⁻² + κ_max²) / σ_max.
+
+In the damped regime J J̄ = Λ⁻¹ Λ ≠ I along the weak directions and N is no longer an
+exact projector: decoupling is traded for bounded torques there, as in any damped
+inverse.
+
+Conventions (docs/CONVENTIONS.md): task 6-vectors are [linear (3); angular (3)] in world
+coordinates, J = [J_v; J_ω]; quaternions are [w, x, y, z]. Only the lower triangle of A is
+read. Gains are diagonal (6-vectors in task space, n-vectors in joint space, or scalars),
+checked once at configuration time with ``ValidateGains``; the per-tick laws do not
+re-check them. A non-finite A or J raises ValueError; non-finite C, g, J̇q̇ or commands
+propagate as NaN (never masked).
+"""
+
+from __future__ import annotations
+
+import enum
+import functools
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+# Tolerance on ‖Rᵀ R − I‖ and |det R − 1| for a task frame rotation [-].
+_ROTATION_TOLERANCE = 1e-6
+# Below this ‖vec(q)‖ the rotation vector uses its first-order series [-].
+_SMALL_ANGLE = 1e-8
+
+
+@dataclass(frozen=True)
+class TaskSpaceInertiaConfig:
+    """Singularity handling of Λ = (J A⁻¹ Jᵀ)⁻¹ (3); see the module docstring.
+
+    Attributes:
+        singular_threshold: κ_max, condition number of Λ⁻¹ above which Λ is damped.
+        damping: λ_max / σ_max(Λ⁻¹), the damping reached when Λ⁻¹ is exactly singular.
+    """
+
+    singular_threshold: float = 1e5  # [-] κ_max of Λ⁻¹ = J A⁻¹ Jᵀ
+    damping: float = 1e-5  # [-] λ_max as a fraction of σ_max(Λ⁻¹)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.singular_threshold) and self.singular_threshold > 1.0):
+            raise ValueError(
+                f"TaskSpaceInertiaConfig.singular_threshold: got {self.singular_threshold!r};"
+                " must be a finite condition number > 1"
+            )
+        if not (np.isfinite(self.damping) and self.damping > 0.0):
+            raise ValueError(
+                f"TaskSpaceInertiaConfig.damping: got {self.damping!r}; must be finite and > 0"
+            )
+
+
+class TaskSpaceTerms(NamedTuple):
+    """Everything the outer loop needs from one (A, J, C, g, J̇q̇), computed once.
+
+    Attributes:
+        A_inv_JT: A⁻¹ Jᵀ, n×m.
+        Lambda: Λ, task-space inertia (3), m×m, damped near singularities.
+        J_bar: J̄ = A⁻¹ Jᵀ Λ, dynamically consistent inverse (7), n×m.
+        mu: μ = J̄ᵀ C − Λ J̇ q̇, task Coriolis/centrifugal force (4), m.
+        p: p = J̄ᵀ g, task gravity force (5), m.
+        N: N = I − Jᵀ J̄ᵀ, null-space projector of (13), n×n.
+        condition_number: κ(Λ⁻¹) = σ_max / σ_min (inf when singular).
+        damped: True when κ(Λ⁻¹) exceeded the threshold and Λ is the damped inverse.
+    """
+
+    A_inv_JT: Array
+    Lambda: Array
+    J_bar: Array
+    mu: Array
+    p: Array
+    N: Array
+    condition_number: float
+    damped: bool
+
+
+class ContactLossPolicy(enum.Enum):
+    """What the force integral ∫(F_d − F_s) does while the tool is out of contact.
+
+    RESET: set to zero, so the next contact starts from the P and V terms alone.
+    FREEZE: hold the last value (clamped), so re-contact resumes the learned offset.
+    LEAK: decay as exp(−Δt/T_leak) per step, a compromise between the two.
+    """
+
+    RESET = "reset"
+    FREEZE = "freeze"
+    LEAK = "leak"
+
+
+@functools.lru_cache(maxsize=8)
+def _Identity(n: int) -> Array:
+    """Read-only n×n identity, shared between calls (a constant, not state)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
+def _CholeskyFactor(A: Array) -> Array:
+    """Lower Cholesky factor L of A = L Lᵀ; ValueError if A is not positive definite."""
+    try:
+        return np.linalg.cholesky(A)
+    except np.linalg.LinAlgError as error:
+        raise ValueError(
+            "A: joint mass matrix must be symmetric positive definite (Cholesky failed)"
+        ) from error
+
+
+def _DampedSymmetricInverse(
+    Lambda_inv: Array, singular_threshold: float, damping: float
+) -> tuple[Array, float, bool]:
+    """Λ from the symmetric PSD Λ⁻¹ by the policy of the module docstring (3).
+
+    Returns:
+        (Λ, κ(Λ⁻¹), damped).
+    """
+    # Non-finite A or J would make eigh fail or return NaN: refuse them
+    if not math.isfinite(Lambda_inv.sum()):
+        raise ValueError("A, J: J A⁻¹ Jᵀ is not finite; A and J must be finite")
+    # Eigen-decomposition Λ⁻¹ = V diag(σ) Vᵀ, σ ascending
+    sigma, V = np.linalg.eigh(Lambda_inv)
+    # Extreme eigenvalues σ_min, σ_max
+    sigma_min, sigma_max = float(sigma[0]), float(sigma[-1])
+    # No task authority at all (J = 0): Λ = 0
+    if sigma_max <= 0.0:
+        return np.zeros_like(Lambda_inv), np.inf, True
+    # Condition number κ(Λ⁻¹) = σ_max / σ_min
+    condition_number = sigma_max / sigma_min if sigma_min > 0.0 else np.inf
+    # Well conditioned: exact inverse Λ = V diag(1/σ) Vᵀ
+    if condition_number <= singular_threshold:
+        return (V / sigma) @ V.T, condition_number, False
+    # Damping onset ε = σ_max / κ_max
+    epsilon = sigma_max / singular_threshold
+    # Variable damping λ² = λ_max² (1 − (σ_min/ε)²), λ_max = damping·σ_max
+    lambda_sq = (damping * sigma_max) ** 2 * (1.0 - (max(sigma_min, 0.0) / epsilon) ** 2)
+    # Round-off can make σ slightly negative for a PSD matrix
+    sigma = np.maximum(sigma, 0.0)
+    # Damped inverse Λ = V diag(σ / (σ² + λ²)) Vᵀ
+    return (V * (sigma / (sigma * sigma + lambda_sq))) @ V.T, condition_number, True
+
+
+def TaskSpaceInertia(
+    A: Array,
+    J: Array,
+    *,
+    singular_threshold: float = TaskSpaceInertiaConfig.singular_threshold,
+    damping: float = TaskSpaceInertiaConfig.damping,
+) -> Array:
+    """Task-space inertia Λ = (J A⁻¹ Jᵀ)⁻¹   (3), bounded near singularities.
+
+    Λ⁻¹ = J A⁻¹ Jᵀ is formed by Cholesky solves (A is never inverted) and inverted exactly
+    when κ(Λ⁻¹) ≤ ``singular_threshold``, otherwise by the variable damped inverse of the
+    module docstring, which guarantees ‖Λ‖₂ ≤ √((2·damping)⁻² + κ_max²) / σ_max(Λ⁻¹).
+
+    Args:
+        A: Joint mass matrix, n×n, symmetric positive definite [kg·m², kg].
+        J: Task Jacobian, m×n, rows [linear; angular] [m, 1].
+        singular_threshold: κ_max, condition number of Λ⁻¹ at which damping starts [-].
+        damping: λ_max / σ_max(Λ⁻¹), damping at an exact singularity [-].
+
+    Returns:
+        Λ, m×m, symmetric positive semidefinite [kg, kg·m²].
+
+    Raises:
+        ValueError: A is not positive definite, A or J is not finite, or the threshold /
+            damping is invalid.
+    """
+    config = TaskSpaceInertiaConfig(singular_threshold=singular_threshold, damping=damping)
+    # Cholesky factor A = L Lᵀ
+    L = _CholeskyFactor(A)
+    # Y = L⁻¹ Jᵀ
+    Y = np.linalg.solve(L, J.T)
+    # Inverse task-space inertia Λ⁻¹ = J A⁻¹ Jᵀ = Yᵀ Y   (3)
+    Lambda_inv = Y.T @ Y
+    # Task-space inertia Λ = (Λ⁻¹)⁻¹, damped near singularities   (3)
+    Lambda, _, _ = _DampedSymmetricInverse(Lambda_inv, config.singular_threshold, config.damping)
+    return Lambda
+
+
+def DynamicallyConsistentInverse(A: Array, J: Array, Lambda: Array) -> Array:
+    """Dynamically consistent generalised inverse J̄ = A⁻¹ Jᵀ Λ   (7).
+
+    Args:
+        A: Joint mass matrix, n×n, symmetric positive definite.
+        J: Task Jacobian, m×n.
+        Lambda: Task-space inertia Λ, m×m (from ``TaskSpaceInertia``).
+
+    Returns:
+        J̄, n×m. J J̄ = I when Λ is the exact inverse.
+
+    Raises:
+        ValueError: A is not positive definite.
+    """
+    # Cholesky factor A = L Lᵀ
+    L = _CholeskyFactor(A)
+    # A⁻¹ Jᵀ = L⁻ᵀ (L⁻¹ Jᵀ)
+    A_inv_JT = np.linalg.solve(L.T, np.linalg.solve(L, J.T))
+    # Dynamically consistent inverse J̄ = A⁻¹ Jᵀ Λ   (7)
+    return A_inv_JT @ Lambda
+
+
+def TaskCoriolis(J_bar: Array, C: Array, Lambda: Array, Jdot_qdot: Array) -> Array:
+    """Task-space Coriolis/centrifugal force μ = J̄ᵀ C − Λ J̇ q̇   (4).
+
+    Args:
+        J_bar: Dynamically consistent inverse J̄, n×m.
+        C: Joint Coriolis/centrifugal torque vector C(q, q̇), n [N·m].
+        Lambda: Task-space inertia Λ, m×m.
+        Jdot_qdot: Task bias acceleration J̇ q̇, m, [linear; angular] [m/s², rad/s²].
+
+    Returns:
+        μ, m [N, N·m].
+    """
+    # Task Coriolis/centrifugal force μ = J̄ᵀ C − Λ J̇ q̇   (4)
+    return J_bar.T @ C - Lambda @ Jdot_qdot
+
+
+def TaskGravity(J_bar: Array, g: Array) -> Array:
+    """Task-space gravity force p = J̄ᵀ g   (5).
+
+    Args:
+        J_bar: Dynamically consistent inverse J̄, n×m.
+        g: Joint gravity torque vector g(q), n [N·m].
+
+    Returns:
+        p, m [N, N·m].
+    """
+    # Task gravity force p = J̄ᵀ g   (5)
+    return J_bar.T @ g
+
+
+def OpspaceTerms(
+    A: Array,
+    J: Array,
+    C: Array,
+    g: Array,
+    Jdot_qdot: Array,
+    *,
+    config: TaskSpaceInertiaConfig,
+) -> TaskSpaceTerms:
+    """All operational-space terms (3)–(5), (7), (13) from one Cholesky factor of A.
+
+    The hot path of the outer loop: one Cholesky factorisation, two triangular solves,
+    one symmetric eigen-decomposition, and matrix products; no inverse of A.
+
+    Args:
+        A: Joint mass matrix, n×n, symmetric positive definite [kg·m², kg].
+        J: Task Jacobian, m×n, rows [linear; angular].
+        C: Joint Coriolis/centrifugal torque vector C(q, q̇), n [N·m].
+        g: Joint gravity torque vector g(q), n [N·m].
+        Jdot_qdot: Task bias acceleration J̇ q̇, m [m/s², rad/s²].
+        config: Singularity handling of Λ.
+
+    Returns:
+        TaskSpaceTerms (A⁻¹Jᵀ, Λ, J̄, μ, p, N, κ(Λ⁻¹), damped).
+
+    Raises:
+        ValueError: A is not positive definite, or A or J is not finite.
+    """
+    # Cholesky factor A = L Lᵀ (the only factorisation of A)
+    L = _CholeskyFactor(A)
+    # Y = L⁻¹ Jᵀ
+    Y = np.linalg.solve(L, J.T)
+    # Inverse task-space inertia Λ⁻¹ = J A⁻¹ Jᵀ = Yᵀ Y   (3)
+    Lambda_inv = Y.T @ Y
+    # A⁻¹ Jᵀ = L⁻ᵀ Y
+    A_inv_JT = np.linalg.solve(L.T, Y)
+    # Task-space inertia Λ = (Λ⁻¹)⁻¹, damped near singularities   (3)
+    Lambda, condition_number, damped = _DampedSymmetricInverse(
+        Lambda_inv, config.singular_threshold, config.damping
+    )
+    # Dynamically consistent inverse J̄ = A⁻¹ Jᵀ Λ   (7)
+    J_bar = A_inv_JT @ Lambda
+    # Task Coriolis/centrifugal force μ = J̄ᵀ C − Λ J̇ q̇   (4)
+    mu = TaskCoriolis(J_bar, C, Lambda, Jdot_qdot)
+    # Task gravity force p = J̄ᵀ g   (5)
+    p = TaskGravity(J_bar, g)
+    # Null-space projector N = I − Jᵀ J̄ᵀ   (13)
+    N = _Identity(J.shape[1]) - J.T @ J_bar.T
+    return TaskSpaceTerms(A_inv_JT, Lambda, J_bar, mu, p, N, condition_number, damped)
+
+
+def SelectionMatrices(R_WT: Array, axes_force: Array) -> tuple[Array, Array]:
+    """Generalised task specification matrices (Ω, Ω̄) of (9)–(10), in world coordinates.
+
+    Ω̄ = R₆ diag(s) R₆ᵀ,  Ω = I − Ω̄,  R₆ = blockdiag(R_WT, R_WT),
+    where s holds the force-controlled flags along the task frame's axes. R_WT is
+    projected onto the nearest rotation (polar decomposition) after validation, so Ω and
+    Ω̄ are complementary orthogonal projectors to round-off.
+
+    Args:
+        R_WT: Rotation of task frame T in world W, 3×3, orthonormal with det +1.
+        axes_force: s, 6 flags in T, [x, y, z, rx, ry, rz]: 1 = force-controlled,
+            0 = motion-controlled.
+
+    Returns:
+        (Ω, Ω̄), each 6×6 and symmetric, Ω + Ω̄ = I.
+
+    Raises:
+        ValueError: R_WT is not a rotation, or axes_force is not a 0/1 6-vector.
+    """
+    R_WT = np.asarray(R_WT, dtype=float)
+    if R_WT.shape != (3, 3) or not np.all(np.isfinite(R_WT)):
+        raise ValueError(
+            f"R_WT: task frame rotation must be a finite 3×3 matrix; got shape {R_WT.shape}"
+        )
+    orthonormality_error = float(np.max(np.abs(R_WT.T @ R_WT - np.eye(3))))
+    determinant = float(np.linalg.det(R_WT))
+    if orthonormality_error > _ROTATION_TOLERANCE or abs(determinant - 1.0) > _ROTATION_TOLERANCE:
+        raise ValueError(
+            "R_WT: task frame rotation must be orthonormal with det +1; got "
+            f"max|RᵀR − I| = {orthonormality_error:.3g}, det = {determinant:.6g}"
+        )
+    s = np.asarray(axes_force, dtype=float)
+    if s.shape != (6,) or not np.all((s == 0.0) | (s == 1.0)):
+        raise ValueError(
+            f"axes_force: must be 6 flags of a 0/1 diagonal selection (1 = force); got {s}"
+        )
+    # Nearest rotation to R_WT (polar decomposition R = U Vᵀ)
+    U, _, Vt = np.linalg.svd(R_WT)
+    R_WT = U @ Vt
+    # R₆ = blockdiag(R_WT, R_WT)
+    R6 = np.zeros((6, 6))
+    R6[:3, :3] = R_WT
+    R6[3:, 3:] = R_WT
+    # Force selection Ω̄ = R₆ diag(s) R₆ᵀ
+    Omega_bar = (R6 * s) @ R6.T
+    # Motion selection Ω = I − Ω̄
+    Omega = np.eye(6) - Omega_bar
+    return Omega, Omega_bar
+
+
+def _UnitQuaternion(quat: Array, name: str) -> Array:
+    """quat / ‖quat‖; ValueError naming ``name`` if it is not a finite nonzero 4-vector."""
+    quat = np.asarray(quat, dtype=float)
+    norm = float(np.linalg.norm(quat)) if quat.shape == (4,) else 0.0
+    if not (np.isfinite(norm) and norm > 0.0):
+        raise ValueError(f"{name}: must be a finite nonzero quaternion [w, x, y, z]; got {quat}")
+    return quat / norm
+
+
+def OrientationError(quat_desired: Array, quat_current: Array) -> Array:
+    """Orientation part of X_d − X in (11): rotation vector of q_e = q_d ⊗ q⁻¹, in world.
+
+    Δθ = θ·k̂ with R(q_e) = R_WD R_WCᵀ = exp([θ k̂]×), θ ∈ [0, π]. Both inputs are
+    normalised; q_e is taken in the w ≥ 0 hemisphere, so q and −q give the same error;
+    at zero angle the first-order series Δθ = 2 vec(q_e) / w is used (no NaN).
+
+    Args:
+        quat_desired: Desired orientation q_d = [w, x, y, z] of the task frame in world.
+        quat_current: Current orientation q = [w, x, y, z] of the task frame in world.
+
+    Returns:
+        Δθ, 3 [rad], expressed in world.
+
+    Raises:
+        ValueError: an input is not a finite nonzero 4-vector.
+    """
+    # Unit quaternions q_d = (w_d, v_d), q = (w, v)
+    w_d, x_d, y_d, z_d = _UnitQuaternion(quat_desired, "quat_desired").tolist()
+    w, x, y, z = _UnitQuaternion(quat_current, "quat_current").tolist()
+    # Error quaternion q_e = q_d ⊗ q⁻¹: w_e = w_d w + v_d·v
+    w_e = w_d * w + x_d * x + y_d * y + z_d * z
+    # vec(q_e) = w v_d − w_d v − v_d × v
+    v_e = np.array(
+        (
+            w * x_d - w_d * x - (y_d * z - z_d * y),
+            w * y_d - w_d * y - (z_d * x - x_d * z),
+            w * z_d - w_d * z - (x_d * y - y_d * x),
+        )
+    )
+    # Shortest-way hemisphere w_e ≥ 0 (q and −q are the same rotation)
+    if w_e < 0.0:
+        w_e, v_e = -w_e, -v_e
+    # sin(θ/2) = ‖vec(q_e)‖
+    sin_half = math.sqrt(float(v_e @ v_e))
+    # Zero angle: Δθ = 2 vec(q_e) / w_e (first order, θ = 2 atan2(s, w) ≈ 2 s / w)
+    if sin_half < _SMALL_ANGLE:
+        return (2.0 / w_e) * v_e
+    # Rotation vector Δθ = θ k̂ = 2 atan2(‖vec(q_e)‖, w_e) vec(q_e) / ‖vec(q_e)‖
+    return (2.0 * math.atan2(sin_half, w_e) / sin_half) * v_e
+
+
+def PoseError(p_desired: Array, quat_desired: Array, p: Array, quat: Array) -> Array:
+    """Pose error X_d − X of (11) as a 6-vector [Δp; Δθ] in world.
+
+    Args:
+        p_desired: Desired task-point position in world, 3 [m].
+        quat_desired: Desired orientation [w, x, y, z].
+        p: Current task-point position in world, 3 [m].
+        quat: Current orientation [w, x, y, z].
+
+    Returns:
+        [p_d − p; Δθ], 6 [m, rad] (Δθ from ``OrientationError``).
+    """
+    # Pose error [Δp; Δθ]
+    return np.concatenate(
+        (np.asarray(p_desired) - np.asarray(p), OrientationError(quat_desired, quat))
+    )
+
+
+def MotionCommand(
+    x_err: Array, xdot_err: Array, xddot_desired: Array, Kp: Array, Kd: Array
+) -> Array:
+    """Motion command u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)   (11).
+
+    Args:
+        x_err: X_d − X, 6 [m, rad] (from ``PoseError``).
+        xdot_err: Ẋ_d − Ẋ, 6 [m/s, rad/s].
+        xddot_desired: Ẍ_d, 6 [m/s², rad/s²].
+        Kp: K_mp, diagonal, 6 (or scalar) [1/s²].
+        Kd: K_md, diagonal, 6 (or scalar) [1/s].
+
+    Returns:
+        u_motion, 6 [m/s², rad/s²].
+    """
+    # Motion command u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)   (11)
+    return xddot_desired + Kd * xdot_err + Kp * x_err
+
+
+def ForceCommand(
+    F_desired: Array,
+    F_sensor: Array,
+    F_integral: Array,
+    xdot: Array,
+    K_FP: Array,
+    K_FI: Array,
+    K_FV: Array,
+) -> Array:
+    """Active-force command u = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ   (12).
+
+    Only the Ω̄ components of the result take effect, through Λ Ω̄ u in (10).
+
+    Args:
+        F_desired: F_d, wrench the tool should exert on the environment, 6 [N, N·m].
+        F_sensor: F_s, measured wrench exerted on the environment, 6 [N, N·m].
+        F_integral: ∫(F_d − F_s) dt, 6 [N·s, N·m·s] (from ``ForceIntegralStep``).
+        xdot: Ẋ, task twist [v; ω], 6 [m/s, rad/s].
+        K_FP: Proportional force gain, 6 (or scalar) [1/kg, 1/(kg·m²)].
+        K_FI: Integral force gain, 6 (or scalar) [1/(kg·s), 1/(kg·m²·s)].
+        K_FV: Velocity damping gain, 6 (or scalar) [1/s].
+
+    Returns:
+        u_active-force, 6 [m/s², rad/s²].
+    """
+    # Active-force command u = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ   (12)
+    return K_FP * (F_desired - F_sensor) + K_FI * F_integral - K_FV * xdot
+
+
+def ForceIntegralStep(
+    F_integral: Array,
+    F_err: Array,
+    dt: float,
+    *,
+    limit: Array,
+    in_contact: bool,
+    policy: ContactLossPolicy,
+    leak_time_constant: float = 0.1,
+) -> Array:
+    """One step of ∫(F_d − F_s) dt in (12), with anti-windup and a contact-loss policy.
+
+    In contact (forward Euler, clamped per axis):   I[k+1] = clip(I[k] + Δt e[k], −I_max, I_max)
+    Out of contact, by ``policy``:
+    RESET: I[k+1] = 0;  FREEZE: I[k+1] = clip(I[k]);  LEAK: I[k+1] = clip(I[k]) e^(−Δt/T_leak).
+
+    Args:
+        F_integral: I[k], 6 [N·s, N·m·s].
+        F_err: e[k] = F_d − F_s, 6 [N, N·m].
+        dt: Δt, sample period of the force loop [s], > 0.
+        limit: I_max, per-axis clamp |I| ≤ I_max, 6 or scalar, ≥ 0 [N·s, N·m·s].
+        in_contact: Whether the tool is in contact at this sample.
+        policy: Behaviour out of contact.
+        leak_time_constant: T_leak for ``ContactLossPolicy.LEAK`` [s], > 0.
+
+    Returns:
+        I[k+1], 6.
+
+    Raises:
+        ValueError: dt, limit, policy or leak_time_constant is invalid.
+    """
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"dt: got {dt!r}; must be a finite period > 0 [s]")
+    limit = np.asarray(limit, dtype=float)
+    if np.any(~(limit >= 0.0)):
+        raise ValueError(f"limit: got {limit}; must be ≥ 0 (or +inf) per axis [N·s]")
+    if not isinstance(policy, ContactLossPolicy):
+        raise ValueError(f"policy: got {policy!r}; must be a ContactLossPolicy")
+    if in_contact:
+        # Forward-Euler integral with anti-windup clamp |I| ≤ I_max
+        return np.clip(F_integral + dt * F_err, -limit, limit)
+    if policy is ContactLossPolicy.RESET:
+        # Contact lost, RESET: I = 0
+        return np.zeros_like(F_integral, dtype=float)
+    if policy is ContactLossPolicy.FREEZE:
+        # Contact lost, FREEZE: I held (clamped)
+        return np.clip(F_integral, -limit, limit)
+    if not (np.isfinite(leak_time_constant) and leak_time_constant > 0.0):
+        raise ValueError(
+            f"leak_time_constant: got {leak_time_constant!r}; must be a finite time > 0 [s]"
+        )
+    # Contact lost, LEAK: I decays as e^(−Δt/T_leak)
+    return np.clip(F_integral, -limit, limit) * np.exp(-dt / leak_time_constant)
+
+
+def HybridForce(
+    terms: TaskSpaceTerms,
+    Omega: Array,
+    Omega_bar: Array,
+    u_motion: Array,
+    u_force: Array,
+    F_sensor: Array,
+    *,
+    sensor_feedforward_projected: bool = False,
+) -> Array:
+    """Unified motion/force command F = Λ Ω u_motion + μ + p + Λ Ω̄ u_force + F_s  (8–10).
+
+    The paper feeds the full F_sensor forward (10): with F_contact = F_sensor this cancels
+    the contact wrench in (2) on every axis, and the closed loop is the double integrator
+    ẍ = Ω u_motion + Ω̄ u_force. Friction or sensor noise on the motion axes is then fed
+    forward too. With ``sensor_feedforward_projected=True`` only Ω̄ F_s is fed forward,
+    so the motion axes see the contact wrench Ω F_contact as a disturbance rejected by
+    (11) instead of sensor noise; the two agree when Ω F_sensor = 0.
+
+    Args:
+        terms: Output of ``OpspaceTerms`` (Λ, μ, p).
+        Omega: Ω, motion selection, 6×6 (from ``SelectionMatrices``).
+        Omega_bar: Ω̄, force selection, 6×6.
+        u_motion: From ``MotionCommand``, 6 [m/s², rad/s²].
+        u_force: From ``ForceCommand``, 6 [m/s², rad/s²].
+        F_sensor: Measured wrench exerted on the environment, world, 6 [N, N·m].
+        sensor_feedforward_projected: Feed Ω̄ F_s forward instead of F_s (paper: False).
+
+    Returns:
+        F, task wrench command [f; m], 6 [N, N·m].
+    """
+    # Sensor feedforward: F_s (paper) or Ω̄ F_s
+    F_feedforward = Omega_bar @ F_sensor if sensor_feedforward_projected else F_sensor
+    # Selected task acceleration Ω u_motion + Ω̄ u_force
+    u = Omega @ u_motion + Omega_bar @ u_force
+    # F = Λ (Ω u_motion + Ω̄ u_force) + μ + p + F_s   (8–10)
+    return terms.Lambda @ u + terms.mu + terms.p + F_feedforward
+
+
+def NullSpaceTorque(
+    q: Array, qdot: Array, q_rest: Array, qdot_rest: Array, K_nP: Array, K_nD: Array
+) -> Array:
+    """Posture torque τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)   (14–15).
+
+    −∇V₀ with V₀ = ½ (q − q_rest)ᵀ K_nP (q − q_rest) (15); a moving posture adds q̇_rest,
+    and q̇_rest = 0 gives exactly (14). The PA10 joints turn less than ±π, so q − q_rest is
+    not wrapped.
+
+    Args:
+        q: Joint positions, n [rad].
+        qdot: Joint velocities, n [rad/s].
+        q_rest: Preferred posture, n [rad].
+        qdot_rest: Posture velocity, n [rad/s].
+        K_nP: Posture stiffness, diagonal, n (or scalar) [N·m/rad].
+        K_nD: Posture damping, diagonal, n (or scalar) [N·m·s/rad].
+
+    Returns:
+        τ_null, n [N·m] (projected by N in ``JointTorque``).
+    """
+    # Posture torque τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)   (14–15)
+    return -K_nD * (qdot - qdot_rest) - K_nP * (q - q_rest)
+
+
+def JointTorque(
+    J: Array, F: Array, N: Array, tau_null: Array, tau_friction: Array, *, g: Array
+) -> Array:
+    """Joint torque τ = Jᵀ F + N (τ_null + ĝ) + τ̂_friction   (13, 16).
+
+    N ĝ is the null-space share of gravity that p = J̄ᵀ g in F cannot supply (module
+    docstring): Jᵀ p + N ĝ = ĝ, so zero error at rest gives τ = ĝ (+ τ̂_friction), and the
+    task acceleration is unchanged since J A⁻¹ N = 0. ``g=np.zeros(n)`` is the paper's (16).
+
+    Args:
+        J: Task Jacobian, m×n.
+        F: Task wrench command from ``HybridForce`` (includes p), m [N, N·m].
+        N: Null-space projector I − Jᵀ J̄ᵀ, n×n (``TaskSpaceTerms.N``).
+        tau_null: Posture torque from ``NullSpaceTorque``, n [N·m].
+        tau_friction: Friction compensation τ̂_friction, n [N·m].
+        g: Gravity torque ĝ(q) used for p, n [N·m].
+
+    Returns:
+        τ, n [N·m].
+    """
+    # Joint torque τ = Jᵀ F + N (τ_null + ĝ) + τ̂_friction   (13, 16)
+    return J.T @ F + N @ (tau_null + g) + tau_friction
+
+
+def ValidateGains(name: str, values: Array) -> Array:
+    """Check a gain (scalar or diagonal vector) for configuration ``__post_init__``.
+
+    Args:
+        name: Field named in the error, e.g. ``"OscConfig.kp_position"``.
+        values: Gain(s), each finite and ≥ 0.
+
+    Returns:
+        The gains as a float array (a copy).
+
+    Raises:
+        ValueError: a gain is negative, NaN, infinite or not a number.
+    """
+    try:
+        gains = np.array(values, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name}: got {values!r}; gains must be numbers") from error
+    if gains.size == 0 or not np.all(np.isfinite(gains) & (gains >= 0.0)):
+        raise ValueError(f"{name}: got {values!r}; gains must be finite and ≥ 0")
+    return gains

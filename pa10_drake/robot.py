@@ -1,0 +1,229 @@
+"""The truth robot: PA10-7C + wrist sensor + probe, a compliant wall, drive, friction, sensors.
+
+`MakeRobot(config)` returns a Diagram that a controller can only reach through what a real
+arm offers — torque commands in, encoder and F/T readings out — plus truth outputs for
+logging:
+
+.. pydrake_system::
+    name: robot
+    input_ports:
+    - actuation (7 joint torque commands [N·m])
+    output_ports:
+    - measured_state ([q̃; ṽ] from the encoders, 14)
+    - measured_wrench (wrist F/T reading: tool on environment, [f; n about tip], world, 6)
+    - true_state ([q; v], 14; logging only)
+    - contact_wrench (true wrench on the wall, same convention; logging only)
+    - applied_torque (joint torque after saturation and torque-constant error, 7)
+    - query_object, contact_results, body_poses (visualisation and logging)
+
+Inside: a discrete MultibodyPlant (SAP family solver, time step from the scenario) with the
+PA10 welded to the world and a box wall welded at the scenario's pose; the drive stage
+(`drive.py`); the joint-friction element (`friction.py`): implicit presliding/Coulomb part
+through PD-only friction actuators, viscous part as joint damping, bristle update as a
+LeafSystem; encoders and the F/T sensor (`sensors.py`).
+"""
+
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import Box, ProximityProperties, Rgba
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    MultibodyPlantConfig,
+)
+from pydrake.geometry import AddContactMaterial
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, Multiplexer, PassThrough
+
+from pa10_drake.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.drive import AddDrive, DriveConfig
+from pa10_drake.friction import (
+    AddJointFrictionActuators,
+    ConnectJointFriction,
+    FrictionConfig,
+    JointFriction,
+)
+from pa10_drake.model import ArmJoints, ParsePa10
+from pa10_drake.sensors import (
+    ContactWrench,
+    EncoderConfig,
+    ForceSensorConfig,
+    JointEncoders,
+    WristForceSensor,
+)
+
+N_JOINTS = 7
+
+
+@dataclass
+class PlantConfig:
+    """The discrete truth plant."""
+
+    time_step: float = 5e-4  # [s]
+    # SAP-family solver (needed for the implicit PD friction actuators): "lagged" uses
+    # Hunt–Crossley dissipation for point contact, "sap" a linear Kelvin–Voigt model.
+    discrete_contact_approximation: str = "lagged"
+    # Initial joint angles [rad] (a documented pose away from singularities; see diagrams/).
+    initial_q: list[float] = field(
+        default_factory=lambda: [0.0, 0.5236, 0.0, 1.5708, 0.0, 1.0472, 0.0]
+    )
+    initial_v: list[float] = field(default_factory=lambda: [0.0] * N_JOINTS)  # [rad/s]
+
+    def __post_init__(self):
+        CheckPositive("PlantConfig", "time_step", self.time_step)
+        CheckChoice(
+            "PlantConfig",
+            "discrete_contact_approximation",
+            self.discrete_contact_approximation,
+            ["sap", "similar", "lagged"],
+        )
+        CheckLength("PlantConfig", "initial_q", self.initial_q, N_JOINTS)
+        CheckLength("PlantConfig", "initial_v", self.initial_v, N_JOINTS)
+
+
+@dataclass
+class WallConfig:
+    """A compliant box wall. Its frame Wa has its origin on the contact face and its x axis
+    pointing *into* the wall (the face normal towards the robot is −x_Wa)."""
+
+    enabled: bool = True
+    position: list[float] = field(default_factory=lambda: [0.85, 0.0, 0.75])  # [m] face point
+    rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # [rad] orientation
+    size: list[float] = field(default_factory=lambda: [0.05, 1.2, 1.2])  # [m] depth, width, h
+    # Point-contact stiffness of the wall [N/m]; in series with the stiff tip (1e6 N/m),
+    # 5e4 gives ≈ 4.8e4 N/m effective (pa10_parameters.md: a compliant wall 1e4–1e5).
+    stiffness: float = 5e4
+    dissipation: float = 8.0  # [s/m] Hunt–Crossley
+    friction: float = 0.1  # [-] Coulomb coefficient (static = dynamic)
+
+    def __post_init__(self):
+        CheckLength("WallConfig", "position", self.position, 3)
+        CheckLength("WallConfig", "rpy", self.rpy, 3)
+        CheckLength("WallConfig", "size", self.size, 3)
+        CheckPositive("WallConfig", "size", self.size)
+        CheckPositive("WallConfig", "stiffness", self.stiffness)
+        CheckNonNegative("WallConfig", "dissipation", self.dissipation)
+        CheckNonNegative("WallConfig", "friction", self.friction)
+
+
+@dataclass
+class RobotConfig:
+    """Everything about the truth robot (the controllers never see any of it)."""
+
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    wall: WallConfig = field(default_factory=WallConfig)
+    drive: DriveConfig = field(default_factory=DriveConfig)
+    friction: FrictionConfig = field(default_factory=FrictionConfig)
+    encoders: EncoderConfig = field(default_factory=EncoderConfig)
+    ft_sensor: ForceSensorConfig = field(default_factory=ForceSensorConfig)
+
+
+def X_WWall(wall: WallConfig) -> RigidTransform:
+    """Pose of the wall frame Wa (origin on the contact face, x into the wall)."""
+    return RigidTransform(RollPitchYaw(wall.rpy), wall.position)
+
+
+def AddWall(plant, wall: WallConfig):
+    """Welds a box wall to the world; point-contact compliance from the config."""
+    X_WWa = X_WWall(wall)
+    X_WaBox = RigidTransform([wall.size[0] / 2.0, 0.0, 0.0])
+    X_WB = X_WWa @ X_WaBox
+    box = Box(*wall.size)
+    props = ProximityProperties()
+    AddContactMaterial(
+        dissipation=wall.dissipation,
+        point_stiffness=wall.stiffness,
+        friction=CoulombFriction(wall.friction, wall.friction),
+        properties=props,
+    )
+    world = plant.world_body()
+    plant.RegisterCollisionGeometry(world, X_WB, box, "wall_collision", props)
+    plant.RegisterVisualGeometry(world, X_WB, box, "wall_visual", Rgba(0.55, 0.7, 0.85, 0.6))
+
+
+def MakeRobot(config: RobotConfig):
+    """Builds the robot Diagram (module docstring). Returns (diagram, plant, instance)."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=config.plant.time_step,
+            discrete_contact_approximation=config.plant.discrete_contact_approximation,
+        ),
+        builder,
+    )
+    plant.set_name("plant")
+    instance = ParsePa10(plant)
+    if config.wall.enabled:
+        AddWall(plant, config.wall)
+    joints = ArmJoints(plant, instance)
+    # Friction element (before Finalize): PD-only friction actuators + joint damping.
+    if config.friction.enabled:
+        AddJointFrictionActuators(plant, instance, joints, config.friction)
+    plant.Finalize()
+
+    motor_indices = [
+        plant.GetJointActuatorByName(f"joint{i}_motor", instance).index() for i in range(1, 8)
+    ]
+    effort_limit = np.array([plant.get_joint_actuator(a).effort_limit() for a in motor_indices])
+
+    # Drive stage: command → saturation → torque-constant error.
+    drive_in, drive_out = AddDrive(builder, config.drive, effort_limit)
+    applied = builder.AddNamedSystem("applied_torque", PassThrough(N_JOINTS))
+    builder.Connect(drive_out, applied.get_input_port())
+    n_act = plant.num_actuated_dofs(instance)
+    if n_act > N_JOINTS:
+        # Friction actuators carry zero feed-forward; their force is the implicit PD term.
+        mux = builder.AddNamedSystem("actuation_mux", Multiplexer([N_JOINTS, n_act - N_JOINTS]))
+        zeros = builder.AddNamedSystem(
+            "friction_feedforward", ConstantVectorSource(np.zeros(n_act - N_JOINTS))
+        )
+        builder.Connect(applied.get_output_port(), mux.get_input_port(0))
+        builder.Connect(zeros.get_output_port(), mux.get_input_port(1))
+        builder.Connect(mux.get_output_port(), plant.get_actuation_input_port(instance))
+    else:
+        builder.Connect(applied.get_output_port(), plant.get_actuation_input_port(instance))
+    builder.ExportInput(drive_in, "actuation")
+
+    if config.friction.enabled:
+        friction = builder.AddNamedSystem(
+            "friction", JointFriction(config.friction, config.plant.time_step)
+        )
+        ConnectJointFriction(builder, plant, instance, friction)
+
+    state_port = plant.get_state_output_port(instance)
+    builder.ExportOutput(state_port, "true_state")
+
+    if config.encoders.ideal:
+        builder.ExportOutput(state_port, "measured_state")
+    else:
+        encoders = builder.AddNamedSystem("encoders", JointEncoders(config.encoders))
+        builder.Connect(state_port, encoders.get_input_port())
+        builder.ExportOutput(encoders.GetOutputPort("measured_state"), "measured_state")
+
+    ft = builder.AddNamedSystem("ft_sensor", WristForceSensor(plant, config.ft_sensor))
+    builder.Connect(plant.get_reaction_forces_output_port(), ft.GetInputPort("reaction_forces"))
+    builder.Connect(plant.get_body_poses_output_port(), ft.GetInputPort("body_poses"))
+    builder.ExportOutput(ft.GetOutputPort("measured_wrench"), "measured_wrench")
+
+    cw = builder.AddNamedSystem("contact_wrench", ContactWrench(plant))
+    builder.Connect(plant.get_contact_results_output_port(), cw.GetInputPort("contact_results"))
+    builder.Connect(plant.get_body_poses_output_port(), cw.GetInputPort("body_poses"))
+    builder.ExportOutput(cw.get_output_port(), "contact_wrench")
+
+    builder.ExportOutput(applied.get_output_port(), "applied_torque")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    diagram = builder.Build()
+    diagram.set_name("robot")
+    return diagram, plant, instance
+
+
+def SetRobotInitialState(plant, instance, root_context, config: RobotConfig) -> None:
+    """Sets the truth plant's initial joint state from the config (root diagram context)."""
+    plant_context = plant.GetMyMutableContextFromRoot(root_context)
+    plant.SetPositions(plant_context, instance, np.asarray(config.plant.initial_q))
+    plant.SetVelocities(plant_context, instance, np.asarray(config.plant.initial_v))

@@ -1,0 +1,115 @@
+"""Safety monitor: stops a run that has gone wrong, saying what, where and when.
+
+Checked every `check_period` (a periodic publish event returning
+`EventStatus.ReachedTermination`, so the simulator stops cleanly and everything logged so
+far is kept):
+
+- NaN/Inf in any watched signal → status "nan";
+- a joint past its URDF position limit by more than `joint_limit_margin` → "joint_limit";
+- joint tracking error ‖q_d − q‖_∞ > `max_joint_error` (joint references) or tool-tip
+  position error ‖p_d − p‖ > `max_position_error` (task references) → "tracking_error";
+- contact force above `max_contact_force` → "contact_force";
+- the approach phase found no contact → "approach_failed".
+
+.. pydrake_system::
+    name: safety
+    input_ports:
+    - true_state, measured_state, measured_wrench, actuation, contact_wrench
+    - desired_state (joint references) | pose_desired, approach_failed (task references)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+N = 7
+
+
+@dataclass
+class Stop:
+    status: str
+    message: str
+    time: float
+
+
+class SafetyMonitor(LeafSystem):
+    """Watches the run (module docstring); `stop` holds the reason after termination."""
+
+    def __init__(self, config, q_lower, q_upper, *, task_space: bool, tip_position=None):
+        super().__init__()
+        self._cfg = config
+        self._lo = np.asarray(q_lower) - config.joint_limit_margin
+        self._hi = np.asarray(q_upper) + config.joint_limit_margin
+        self._task = task_space
+        self._tip_position = tip_position  # callable q → p_WE (kinematics only)
+        self.stop: Stop | None = None
+        self._ports = {}
+        for name, size in (("true_state", 2 * N), ("measured_state", 2 * N),
+                           ("measured_wrench", 6), ("actuation", N), ("contact_wrench", 6)):
+            self._ports[name] = self.DeclareVectorInputPort(name=name, size=size)
+        if task_space:
+            self._ports["pose_desired"] = self.DeclareVectorInputPort(name="pose_desired", size=7)
+            self._ports["approach_failed"] = self.DeclareVectorInputPort(
+                name="approach_failed", size=1
+            )
+        else:
+            self._ports["desired_state"] = self.DeclareVectorInputPort(
+                name="desired_state", size=2 * N
+            )
+        self.DeclarePeriodicPublishEvent(
+            period_sec=config.check_period, offset_sec=0.0, publish=self._Check
+        )
+
+    def _Terminate(self, status: str, message: str, t: float):
+        self.stop = Stop(status, f"{message} at t = {t:.4f} s", t)
+        return EventStatus.ReachedTermination(self, self.stop.message)
+
+    def _Check(self, context):
+        t = context.get_time()
+        values = {name: port.Eval(context) for name, port in self._ports.items()}
+        for name, x in values.items():
+            if not np.isfinite(x).all():
+                i = int(np.flatnonzero(~np.isfinite(x))[0])
+                return self._Terminate("nan", f"non-finite value in '{name}'[{i}]", t)
+        q = values["true_state"][:N]
+        bad = np.flatnonzero((q < self._lo) | (q > self._hi))
+        if bad.size:
+            j = int(bad[0])
+            return self._Terminate(
+                "joint_limit",
+                f"joint{j + 1} at {q[j]:.3f} rad is past its limit "
+                f"[{self._lo[j] + self._cfg.joint_limit_margin:.3f}, "
+                f"{self._hi[j] - self._cfg.joint_limit_margin:.3f}] by more than "
+                f"{self._cfg.joint_limit_margin} rad",
+                t,
+            )
+        f = np.linalg.norm(values["contact_wrench"][:3])
+        if f > self._cfg.max_contact_force:
+            return self._Terminate(
+                "contact_force", f"contact force {f:.1f} N exceeds "
+                f"safety.max_contact_force = {self._cfg.max_contact_force} N", t
+            )
+        if self._task:
+            if values["approach_failed"][0] > 0.5:
+                return self._Terminate(
+                    "approach_failed", "the approach found no contact before its timeout", t
+                )
+            err = np.linalg.norm(values["pose_desired"][:3] - self._tip_position(q))
+            if err > self._cfg.max_position_error:
+                return self._Terminate(
+                    "tracking_error", f"tool-tip position error {err * 1e3:.1f} mm exceeds "
+                    f"safety.max_position_error = {self._cfg.max_position_error * 1e3:.0f} mm",
+                    t,
+                )
+        else:
+            e = values["desired_state"][:N] - q
+            j = int(np.argmax(np.abs(e)))
+            if abs(e[j]) > self._cfg.max_joint_error:
+                return self._Terminate(
+                    "tracking_error", f"joint{j + 1} error {e[j]:.3f} rad exceeds "
+                    f"safety.max_joint_error = {self._cfg.max_joint_error} rad", t
+                )
+        return EventStatus.Succeeded()

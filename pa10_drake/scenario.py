@@ -1,0 +1,215 @@
+"""Typed scenarios: one YAML file per experiment, top-level keys are scenario names.
+
+As in Drake's `hardware_sim`: `LoadScenario(filename=..., scenario_name=..., scenario_text=...)`
+reads `filename`, takes the mapping under `scenario_name` (YAML anchors and `<<:` merge keys
+share settings between scenarios of a file), then applies `scenario_text` (YAML) on top.
+Every error names the dotted field path and what would be valid.
+"""
+
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+from pa10_drake.config_check import (
+    CheckChoice,
+    CheckMultiple,
+    CheckNonNegative,
+    CheckPositive,
+    CheckYamlTypes,
+    ConfigError,
+)
+from pa10_drake.controllers.computed_torque import ComputedTorqueConfig
+from pa10_drake.controllers.joint_pid import JointPidConfig
+from pa10_drake.controllers.osc_config import MultirateOscConfig, OscConfig
+from pa10_drake.friction import FrictionEstimateConfig
+from pa10_drake.model import IdentifiedModelConfig
+from pa10_drake.references import JointReferenceConfig
+from pa10_drake.robot import RobotConfig
+from pa10_drake.task_references import TaskReferenceConfig
+
+REPO_DIR = Path(__file__).resolve().parent.parent
+JOINT_CONTROLLERS = ("joint_pid", "computed_torque")
+TASK_CONTROLLERS = ("osc", "multirate_osc")
+CONTROLLERS = JOINT_CONTROLLERS + TASK_CONTROLLERS
+
+
+@dataclass
+class ControllerConfig:
+    """Which controller runs (`name`) and the settings of each."""
+
+    name: str = "computed_torque"  # one of joint_pid, computed_torque, osc, multirate_osc
+    joint_pid: JointPidConfig = field(default_factory=JointPidConfig)
+    computed_torque: ComputedTorqueConfig = field(default_factory=ComputedTorqueConfig)
+    osc: OscConfig = field(default_factory=OscConfig)
+    multirate_osc: MultirateOscConfig = field(default_factory=MultirateOscConfig)
+
+    def __post_init__(self):
+        CheckChoice("controller", "name", self.name, CONTROLLERS)
+
+
+@dataclass
+class SafetyConfig:
+    """The safety monitor stops the run (status + message) when any bound is crossed."""
+
+    check_period: float = 2e-3  # [s]
+    joint_limit_margin: float = 0.02  # [rad] allowed overshoot past a URDF position limit
+    max_joint_error: float = 0.5  # [rad] joint-space tracking error bound
+    max_position_error: float = 0.05  # [m] tool-tip position error bound (task space)
+    max_contact_force: float = 400.0  # [N]
+
+    def __post_init__(self):
+        CheckPositive("SafetyConfig", "check_period", self.check_period)
+        for name in ("joint_limit_margin", "max_joint_error", "max_position_error",
+                     "max_contact_force"):
+            CheckPositive("SafetyConfig", name, getattr(self, name))
+
+
+@dataclass
+class LoggingConfig:
+    period: float = 1e-3  # [s] sample period of every logger
+    meshcat_fps: float = 32.0  # [1/s] visualisation / recording rate
+
+    def __post_init__(self):
+        CheckPositive("LoggingConfig", "period", self.period)
+        CheckPositive("LoggingConfig", "meshcat_fps", self.meshcat_fps)
+
+
+@dataclass
+class MetricsConfig:
+    """Windows over which the summary metrics are computed."""
+
+    # Force regulation window starts this long after contact is latched (after the ramp) [s].
+    force_settle_time: float = 0.5
+    # Motion metrics ignore the first `motion_start` seconds [s] (0: whole run).
+    motion_start: float = 0.0
+
+    def __post_init__(self):
+        CheckNonNegative("MetricsConfig", "force_settle_time", self.force_settle_time)
+        CheckNonNegative("MetricsConfig", "motion_start", self.motion_start)
+
+
+@dataclass
+class Scenario:
+    """One simulated experiment."""
+
+    description: str = ""
+    duration: float = 6.0  # [s] simulated time
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    identified_model: IdentifiedModelConfig = field(default_factory=IdentifiedModelConfig)
+    friction_estimate: FrictionEstimateConfig = field(default_factory=FrictionEstimateConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    joint_reference: JointReferenceConfig = field(default_factory=JointReferenceConfig)
+    task_reference: TaskReferenceConfig = field(default_factory=TaskReferenceConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    logging: LoggingConfig = field(default_factory=LoggingConfig)
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
+
+    def __post_init__(self):
+        CheckPositive("Scenario", "duration", self.duration)
+
+
+def ValidateScenario(scenario: Scenario) -> None:
+    """Cross-field checks: every period an integer multiple of the plant step, etc."""
+    h = scenario.robot.plant.time_step
+    base = "robot.plant.time_step"
+    r = scenario.robot
+    if not r.encoders.ideal:
+        CheckMultiple("robot.encoders", "period", r.encoders.period, h, base)
+    if not r.ft_sensor.ideal:
+        CheckMultiple("robot.ft_sensor", "period", r.ft_sensor.period, h, base)
+    c = scenario.controller
+    name = c.name
+    if name == "multirate_osc":
+        m = c.multirate_osc
+        CheckMultiple("controller.multirate_osc", "inner_period", m.inner_period, h, base)
+        CheckMultiple("controller.multirate_osc", "outer_period", m.outer_period, h, base)
+        CheckMultiple(
+            "controller.multirate_osc", "outer_period", m.outer_period, m.inner_period,
+            "controller.multirate_osc.inner_period",
+        )
+    else:
+        CheckMultiple(f"controller.{name}", "period", getattr(c, name).period, h, base)
+    CheckMultiple("safety", "check_period", scenario.safety.check_period, h, base)
+    CheckMultiple("logging", "period", scenario.logging.period, h, base)
+
+
+def _ScenarioSchemaCheck(data: dict, filename: str, scenario_name: str) -> None:
+    try:
+        CheckYamlTypes(data, Scenario)
+    except ConfigError as e:
+        raise ConfigError(f"{filename} [{scenario_name}]: {e}") from None
+
+
+def ScenarioNames(filename: str | Path) -> list[str]:
+    """Names of the scenarios in a file (top-level keys that are not hidden anchors)."""
+    data = yaml.safe_load(Path(filename).read_text())
+    return [k for k in data if not str(k).startswith("_")]
+
+
+def LoadScenario(
+    *, filename: str | Path, scenario_name: str | None = None, scenario_text: str = "{}"
+) -> Scenario:
+    """Loads, type-checks, overrides and validates one scenario.
+
+    Args:
+        filename: a YAML file under `diagrams/`.
+        scenario_name: a top-level key of that file (default: its first scenario).
+        scenario_text: YAML applied on top (like `hardware_sim`'s `--scenario_text`).
+
+    Raises:
+        ConfigError: naming the file, scenario and dotted field on any invalid input.
+    """
+    path = Path(filename)
+    if not path.exists():
+        raise ConfigError(f"scenario file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML: {e}") from None
+    names = [k for k in data if not str(k).startswith("_")]
+    if scenario_name is None:
+        scenario_name = names[0]
+    if scenario_name not in names:
+        raise ConfigError(f"{path}: no scenario '{scenario_name}' (available: {', '.join(names)})")
+    _ScenarioSchemaCheck(data[scenario_name], str(path), scenario_name)
+    try:
+        overrides = yaml.safe_load(scenario_text) or {}
+    except yaml.YAMLError as e:
+        raise ConfigError(f"--scenario-text is not valid YAML: {e}") from None
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"--scenario-text must be a YAML mapping, got {scenario_text!r}")
+    _ScenarioSchemaCheck(overrides, "--scenario-text", scenario_name)
+    try:
+        scenario = yaml_load_typed(
+            schema=Scenario, data=yaml.safe_dump({scenario_name: data[scenario_name]}),
+            child_name=scenario_name, defaults=Scenario(),
+        )
+        if overrides:
+            scenario = yaml_load_typed(
+                schema=Scenario, data=yaml.safe_dump(overrides), defaults=scenario,
+                retain_map_defaults=True,
+            )
+    except (RuntimeError, ValueError) as e:
+        raise ConfigError(f"{path} [{scenario_name}]: {e}") from None
+    # yaml_load_typed fills dataclasses field by field: re-run every __post_init__ check.
+    _RevalidateTree(scenario)
+    ValidateScenario(scenario)
+    return scenario
+
+
+def _RevalidateTree(obj) -> None:
+    if dataclasses.is_dataclass(obj):
+        for f in dataclasses.fields(obj):
+            _RevalidateTree(getattr(obj, f.name))
+        post = getattr(obj, "__post_init__", None)
+        if post is not None:
+            post()
+
+
+def ScenarioLabel(scenario_file: str | Path, scenario_name: str) -> str:
+    """`fig4_line/multirate` style label."""
+    return f"{Path(scenario_file).stem}/{scenario_name}"

@@ -1,0 +1,303 @@
+"""Sensors of the robot diagram: joint encoders and the wrist force/torque sensor.
+
+Encoders (sampled at T_enc), per joint:
+
+    q̃_k  = res · round(q(t_k) / res)                       quantised angle
+    v_k  = (q̃_k − q̃_{k−1}) / T_enc                         backward difference
+    ṽ_k  = α ṽ_{k−1} + (1 − α) v_k,  α = exp(−2π f_c T_enc)  first-order low-pass
+
+Wrist F/T sensor (sampled at T_ft): the reaction of the weld `ft_sensor_weld` (force of the
+flange on the sensor+tool assembly, F_pc, at the sensor origin Co, in the sensor frame C)
+is turned into the wrench the tool exerts on its environment, tool weight compensated, with
+the moment about the tool tip P, expressed in world:
+
+    f = R_WC f_pc + m_t g_W
+    n = R_WC n_pc + (p_WCo − p_WP) × (R_WC f_pc) + (p_WCm − p_WP) × m_t g_W
+
+(m_t, Cm: mass and COM of sensor+tool; from Newton–Euler of the assembly at rest:
+F_pc + W_gravity + F_env→tool = 0, and the tool pushes on the environment with −F_env→tool).
+When the tool accelerates the sensor also reads the tool's inertial force, as a real one does.
+Then bias b, Gaussian noise (seeded), quantisation to `resolution`, and a first-order
+low-pass as above. The `ideal` switch returns the compensated wrench at every plant step.
+
+All wrenches are [f (3); n (3)] (see docs/CONVENTIONS.md).
+"""
+
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from pa10_drake.config_check import CheckLength, CheckNonNegative, CheckPositive
+
+N_JOINTS = 7
+
+
+@dataclass
+class EncoderConfig:
+    """Joint encoders: quantised angle, differenced and filtered velocity."""
+
+    ideal: bool = False  # True: measured_state = true state
+    # PA10: 2048-line encoder ×4 on the motor, gear 50 → 2π/409600 ≈ 1.53e-5 rad (estimated).
+    resolution: float = 1.53e-5  # [rad]
+    period: float = 5e-4  # [s] sampling period, integer multiple of the plant step
+    velocity_cutoff_hz: float = 150.0  # [Hz] first-order low-pass on the differenced velocity
+
+    def __post_init__(self):
+        CheckNonNegative("EncoderConfig", "resolution", self.resolution)
+        CheckPositive("EncoderConfig", "period", self.period)
+        CheckPositive("EncoderConfig", "velocity_cutoff_hz", self.velocity_cutoff_hz)
+
+
+@dataclass
+class ForceSensorConfig:
+    """Wrist 6-axis F/T sensor (JR3-like)."""
+
+    ideal: bool = False  # True: the exact weight-compensated wrench, no sampling
+    period: float = 5e-4  # [s]
+    # Residual offset after taring [N, N, N, N·m, N·m, N·m] (estimated, JR3 drift order).
+    bias: list[float] = field(default_factory=lambda: [0.03, -0.02, 0.02, 0.001, -0.001, 0.0])
+    noise_std: list[float] = field(  # [N ×3, N·m ×3] white noise per sample (estimated)
+        default_factory=lambda: [0.03, 0.03, 0.03, 0.002, 0.002, 0.002]
+    )
+    resolution: list[float] = field(  # [N ×3, N·m ×3] quantisation step (estimated)
+        default_factory=lambda: [0.01, 0.01, 0.01, 0.0005, 0.0005, 0.0005]
+    )
+    cutoff_hz: float = 300.0  # [Hz] first-order low-pass of the sensor electronics
+    seed: int = 0  # noise seed
+
+    def __post_init__(self):
+        CheckPositive("ForceSensorConfig", "period", self.period)
+        for name in ("bias", "noise_std", "resolution"):
+            CheckLength("ForceSensorConfig", name, getattr(self, name), 6)
+        CheckNonNegative("ForceSensorConfig", "noise_std", self.noise_std)
+        CheckNonNegative("ForceSensorConfig", "resolution", self.resolution)
+        CheckPositive("ForceSensorConfig", "cutoff_hz", self.cutoff_hz)
+
+
+def Quantise(x: np.ndarray, resolution) -> np.ndarray:
+    """x rounded to the nearest multiple of ``resolution`` (0 = no quantisation)."""
+    resolution = np.asarray(resolution, dtype=float)
+    if np.all(resolution == 0):
+        return np.asarray(x, dtype=float)
+    r = np.where(resolution > 0, resolution, 1.0)
+    return np.where(resolution > 0, np.round(x / r) * r, x)
+
+
+def LowPassCoefficient(cutoff_hz: float, period: float) -> float:
+    """α of the discrete first-order low-pass y⁺ = α y + (1 − α) u."""
+    return float(np.exp(-2.0 * np.pi * cutoff_hz * period))
+
+
+class JointEncoders(LeafSystem):
+    """Sampled joint encoders (law in the module docstring).
+
+    .. pydrake_system::
+        name: encoders
+        input_ports: - state (true [q; v], 14)
+        output_ports: - measured_state ([q̃; ṽ], 14)
+    """
+
+    def __init__(self, config: EncoderConfig):
+        super().__init__()
+        self._res = float(config.resolution)
+        self._T = float(config.period)
+        self._alpha = LowPassCoefficient(config.velocity_cutoff_hz, config.period)
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * N_JOINTS)
+        # Discrete state [q̃ (7); ṽ (7); q̃_prev (7)].
+        self._xd = self.DeclareDiscreteState(3 * N_JOINTS)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._T, offset_sec=0.0, update=self._Update
+        )
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._Initialize)
+        self.DeclareVectorOutputPort(
+            name="measured_state",
+            size=2 * N_JOINTS,
+            calc=self._CalcOutput,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+
+    def _Initialize(self, context, discrete_state):
+        q = Quantise(self._state_port.Eval(context)[:N_JOINTS], self._res)
+        discrete_state.set_value(self._xd, np.concatenate([q, np.zeros(N_JOINTS), q]))
+
+    # q̃_k = res·round(q/res);  ṽ_k = α ṽ_{k−1} + (1−α)(q̃_k − q̃_{k−1})/T
+    def _Update(self, context, discrete_state):
+        xd = context.get_discrete_state(self._xd).get_value()
+        q = self._state_port.Eval(context)[:N_JOINTS]
+        q_new = np.round(q / self._res) * self._res if self._res > 0 else q.copy()
+        v_raw = (q_new - xd[:N_JOINTS]) / self._T
+        v_new = self._alpha * xd[N_JOINTS : 2 * N_JOINTS] + (1.0 - self._alpha) * v_raw
+        out = discrete_state.get_mutable_vector(self._xd).get_mutable_value()
+        out[2 * N_JOINTS :] = xd[:N_JOINTS]
+        out[:N_JOINTS] = q_new
+        out[N_JOINTS : 2 * N_JOINTS] = v_new
+
+    def _CalcOutput(self, context, output: BasicVector):
+        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[: 2 * N_JOINTS])
+
+
+def CompensatedToolWrench(
+    F_pc_C: np.ndarray,
+    R_WC: np.ndarray,
+    p_WCo: np.ndarray,
+    p_WP: np.ndarray,
+    p_WCm: np.ndarray,
+    tool_mass: float,
+    gravity_W: np.ndarray,
+) -> np.ndarray:
+    """Wrench [f; n about P, in W] the tool exerts on its environment (module docstring).
+
+    Args:
+        F_pc_C: weld reaction [n; f] as Drake gives it (moment first), at Co, in frame C.
+        R_WC: rotation of the sensor frame in world.
+        p_WCo, p_WP, p_WCm: sensor origin, tool tip, sensor+tool COM, in world.
+        tool_mass: mass of sensor + tool [kg].
+        gravity_W: gravity vector [m/s²].
+    """
+    n_pc_W = R_WC @ F_pc_C[:3]
+    f_pc_W = R_WC @ F_pc_C[3:]
+    weight = tool_mass * gravity_W
+    f = f_pc_W + weight
+    n = n_pc_W + np.cross(p_WCo - p_WP, f_pc_W) + np.cross(p_WCm - p_WP, weight)
+    return np.concatenate([f, n])
+
+
+class WristForceSensor(LeafSystem):
+    """Wrist F/T sensor at the `ft_sensor_weld` (law in the module docstring).
+
+    .. pydrake_system::
+        name: ft_sensor
+        input_ports:
+        - reaction_forces (plant's reaction forces, abstract)
+        - body_poses (plant's body poses, abstract)
+        output_ports:
+        - measured_wrench ([f; n] tool on environment, about the tip, in world, 6)
+    """
+
+    def __init__(self, plant, config: ForceSensorConfig):
+        super().__init__()
+        self._config = config
+        self._weld_index = int(plant.GetJointByName("ft_sensor_weld").index())
+        self._sensor_body = int(plant.GetBodyByName("ft_sensor").index())
+        tool = plant.GetBodyByName("tool")
+        self._tool_body = int(tool.index())
+        sensor = plant.GetBodyByName("ft_sensor")
+        tip = plant.GetFrameByName("tool_tip")
+        X_TP = tip.GetFixedPoseInBodyFrame()
+        # Fixed geometry of the sensor+tool assembly, from the model's default inertias.
+        m_s = sensor.default_mass()
+        m_t = tool.default_mass()
+        p_SScm = sensor.default_com()
+        p_TTcm = tool.default_com()
+        # Pose of tool body in sensor frame (welded): from the default context.
+        ctx = plant.CreateDefaultContext()
+        X_WS = plant.EvalBodyPoseInWorld(ctx, sensor)
+        X_WT = plant.EvalBodyPoseInWorld(ctx, tool)
+        X_ST = X_WS.inverse() @ X_WT
+        self._mass = m_s + m_t
+        self._p_SCm = (m_s * p_SScm + m_t * (X_ST @ p_TTcm)) / self._mass
+        self._p_SP = (X_ST @ X_TP).translation()
+        self._gravity = plant.gravity_field().gravity_vector()
+        self._rng = np.random.default_rng(config.seed)
+        self._alpha = LowPassCoefficient(config.cutoff_hz, config.period)
+        self._bias = np.asarray(config.bias, dtype=float)
+        self._noise = np.asarray(config.noise_std, dtype=float)
+        self._res = np.asarray(config.resolution, dtype=float)
+
+        self._reaction_port = self.DeclareAbstractInputPort(
+            name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate()
+        )
+        self._poses_port = self.DeclareAbstractInputPort(
+            name="body_poses", model_value=plant.get_body_poses_output_port().Allocate()
+        )
+        if config.ideal:
+            self.DeclareVectorOutputPort(
+                name="measured_wrench", size=6, calc=self._CalcIdeal
+            )
+        else:
+            self._xd = self.DeclareDiscreteState(6)
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                period_sec=config.period, offset_sec=0.0, update=self._Update
+            )
+            self.DeclareInitializationDiscreteUpdateEvent(update=self._Initialize)
+            self.DeclareStateOutputPort("measured_wrench", self._xd)
+
+    def TrueWrench(self, context) -> np.ndarray:
+        """The exact compensated wrench (no sensor effects)."""
+        F = self._reaction_port.Eval(context)[self._weld_index]
+        poses = self._poses_port.Eval(context)
+        X_WS = poses[self._sensor_body]
+        R_WS = X_WS.rotation().matrix()
+        p_WS = X_WS.translation()
+        F_C = np.concatenate([F.rotational(), F.translational()])
+        return CompensatedToolWrench(
+            F_C, R_WS, p_WS, p_WS + R_WS @ self._p_SP, p_WS + R_WS @ self._p_SCm,
+            self._mass, self._gravity,
+        )
+
+    def _CalcIdeal(self, context, output):
+        output.SetFromVector(self.TrueWrench(context))
+
+    def _Initialize(self, context, discrete_state):
+        discrete_state.set_value(self._xd, self.TrueWrench(context) + self._bias)
+
+    # y⁺ = α y + (1 − α) · Q(F_true + b + w),  w ~ N(0, σ²)
+    def _Update(self, context, discrete_state):
+        raw = self.TrueWrench(context) + self._bias + self._noise * self._rng.standard_normal(6)
+        y = context.get_discrete_state(self._xd).get_value()
+        discrete_state.set_value(
+            self._xd, self._alpha * y + (1.0 - self._alpha) * Quantise(raw, self._res)
+        )
+
+
+class ContactWrench(LeafSystem):
+    """Truth (logging only): the wrench the tool exerts on the wall, [f; n about tip], world.
+
+    Sums the point-contact forces of `contact_results` that involve the tool body.
+
+    .. pydrake_system::
+        name: contact_wrench
+        input_ports:
+        - contact_results
+        - body_poses
+        output_ports: - contact_wrench
+    """
+
+    def __init__(self, plant):
+        super().__init__()
+        self._tool = plant.GetBodyByName("tool").index()
+        tip = plant.GetFrameByName("tool_tip")
+        self._p_TP = tip.GetFixedPoseInBodyFrame().translation()
+        self._tool_int = int(self._tool)
+        self._results_port = self.DeclareAbstractInputPort(
+            name="contact_results", model_value=AbstractValue.Make(ContactResults())
+        )
+        self._poses_port = self.DeclareAbstractInputPort(
+            name="body_poses", model_value=plant.get_body_poses_output_port().Allocate()
+        )
+        self._plant = plant
+        self.DeclareVectorOutputPort(name="contact_wrench", size=6, calc=self._Calc)
+
+    def _Calc(self, context, output):
+        results = self._results_port.Eval(context)
+        X_WT = self._poses_port.Eval(context)[self._tool_int]
+        p_WP = X_WT @ self._p_TP
+        f = np.zeros(3)
+        n = np.zeros(3)
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            # contact_force() is the force on body B, applied at the contact point, in W.
+            f_B = info.contact_force()
+            if info.bodyA_index() == self._tool:
+                f_tool_on_env = f_B  # force on B (environment) from A (tool)
+            elif info.bodyB_index() == self._tool:
+                f_tool_on_env = -f_B
+            else:
+                continue
+            f += f_tool_on_env
+            n += np.cross(info.contact_point() - p_WP, f_tool_on_env)
+        output.SetFromVector(np.concatenate([f, n]))

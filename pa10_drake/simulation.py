@@ -1,0 +1,210 @@
+"""Runs a scenario and writes its results: `Run(scenario=..., meshcat=None, out_dir=...)`.
+
+Every run writes into `out_dir`: `summary.json` (metrics), `log.npz` (time, q, v, torques,
+measured and true wrench, references), PNG plots, and `replay.html` (a self-contained
+Meshcat recording) when a Meshcat is given. A run that the safety monitor stops, or whose
+simulation throws, still writes everything up to that time, with `status` and `message`.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from pa10_drake import metrics, plots
+from pa10_drake.controllers.common import SensorFault
+from pa10_drake.diagram import MakeDiagram, Station
+from pa10_drake.metrics import QuatToMatrix
+from pa10_drake.robot import SetRobotInitialState
+from pa10_drake.scenario import Scenario
+
+N = 7
+
+
+@dataclass
+class Result:
+    summary: dict
+    logs: dict = field(default_factory=dict)
+    out_dir: Path | None = None
+
+
+def _Logs(station: Station, context) -> dict:
+    logs = {}
+    t = None
+    for name, logger in station.loggers.items():
+        log = logger.FindLog(context)
+        if t is None:
+            t = log.sample_times().copy()
+        data = log.data().T.copy()
+        logs[name] = data[: len(t)]
+    n = min(len(v) for v in logs.values()) if logs else 0
+    logs = {k: v[:n] for k, v in logs.items()}
+    logs["t"] = t[:n] if t is not None else np.zeros(0)
+    return logs
+
+
+def _TipTrajectory(station: Station, q: np.ndarray):
+    """Tool-tip position and rotation of the truth kinematics along the logged q."""
+    plant = station.plant
+    ctx = plant.CreateDefaultContext()
+    tip = plant.GetFrameByName("tool_tip")
+    p = np.zeros((len(q), 3))
+    R = np.zeros((len(q), 3, 3))
+    for k, qk in enumerate(q):
+        plant.SetPositions(ctx, station.instance, qk)
+        X = tip.CalcPoseInWorld(ctx)
+        p[k] = X.translation()
+        R[k] = X.rotation().matrix()
+    return p, R
+
+
+def ComputeMetrics(scenario: Scenario, station: Station, logs: dict) -> dict:
+    t = logs["t"]
+    q = logs["true_state"][:, :N]
+    out = {}
+    if not station.task_space:
+        out["joint_error_mrad"] = metrics.JointErrorMetrics(t, logs["desired_state"][:, :N], q)
+        return out
+    p, R = _TipTrajectory(station, q)
+    logs["tip_position"] = p
+    pose_d = logs["pose_desired"]
+    R_d = np.array([QuatToMatrix(x) for x in pose_d[:, 3:7]]) if len(t) else np.zeros((0, 3, 3))
+    fsel = logs["force_selection"][:, :3] > 0.5
+    motion_mask = np.where(fsel, 0.0, 1.0)
+    t_end = float(t[-1]) if len(t) else 0.0
+    out.update(metrics.TaskErrorMetrics(
+        t, pose_d[:, :3], p, R_d, R, motion_mask, (scenario.metrics.motion_start, t_end)))
+    cfg = scenario.task_reference
+    if cfg.force_enabled:
+        t_c = float(logs["contact_time"][-1, 0]) if len(t) else -1.0
+        start = (max(t_c, 0.0) if cfg.approach_enabled else cfg.start_delay) \
+            + cfg.force_ramp_time + scenario.metrics.force_settle_time
+        if cfg.approach_enabled and t_c < 0:
+            start = float("inf")
+        out["force_error_N"] = metrics.ForceErrorMetrics(
+            t, logs["force_desired"], logs["contact_wrench"], (start, t_end))
+        out["contact_time_s"] = t_c
+    return out
+
+
+def WritePlots(out_dir: Path, scenario_label: str, station: Station, logs: dict) -> list[str]:
+    t = logs["t"]
+    written = []
+    if len(t) < 2:
+        return written
+    if not station.task_space:
+        path = out_dir / "joint_errors.png"
+        plots.PlotJointErrors(path, t, logs["desired_state"][:, :N], logs["true_state"][:, :N],
+                              f"{scenario_label}: joint errors")
+        written.append(path.name)
+        return written
+    path = out_dir / "task_errors.png"
+    plots.PlotTaskErrors(path, t, logs["pose_desired"][:, :3], logs["tip_position"],
+                         f"{scenario_label}: tool-tip position errors")
+    written.append(path.name)
+    if np.any(logs["force_desired"][:, :3] != 0) or np.any(logs["contact_wrench"][:, :3] != 0):
+        path = out_dir / "force.png"
+        plots.PlotForce(path, t, logs["force_desired"], logs["contact_wrench"],
+                        logs["measured_wrench"], f"{scenario_label}: contact force")
+        written.append(path.name)
+    return written
+
+
+def Run(
+    *,
+    scenario: Scenario,
+    meshcat=None,
+    out_dir: str | Path | None = None,
+    label: str = "scenario",
+    duration: float | None = None,
+    progress: bool = False,
+) -> Result:
+    """Builds, simulates and (if out_dir) writes a scenario's results."""
+    duration = scenario.duration if duration is None else duration
+    station = MakeDiagram(scenario, meshcat=meshcat)
+    diagram = station.diagram
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(0.0)
+    root = simulator.get_mutable_context()
+    SetRobotInitialState(station.plant, station.instance, root, scenario.robot)
+    if meshcat is not None:
+        meshcat.Delete()
+        meshcat.DeleteRecording()
+        meshcat.StartRecording(frames_per_second=scenario.logging.meshcat_fps)
+    status, message = "ok", ""
+    wall0 = time.perf_counter()
+    try:
+        simulator.Initialize()
+        chunk = max(0.25, duration / 20.0)
+        t = 0.0
+        while t < duration - 1e-12:
+            t = min(duration, t + chunk)
+            sim_status = simulator.AdvanceTo(t)
+            if station.safety.stop is not None or sim_status.reason() != sim_status.reason().kReachedBoundaryTime:
+                break
+            if progress and duration > 2.0:
+                elapsed = time.perf_counter() - wall0
+                print(f"\r  {label}: t = {t:5.2f} / {duration:.2f} s  "
+                      f"(real-time factor {t / max(elapsed, 1e-9):.2f})", end="", file=sys.stderr)
+        if progress and duration > 2.0:
+            print(file=sys.stderr)
+    except SensorFault as e:
+        status, message = "sensor_fault", str(e)
+    except RuntimeError as e:
+        text = str(e).strip().splitlines()
+        first = text[0] if text else "simulation error"
+        status = "sensor_fault" if "non-finite value" in first else "diverged"
+        message = f"{first} (simulation stopped at t = {root.get_time():.4f} s)"
+    wall = time.perf_counter() - wall0
+    if station.safety.stop is not None:
+        status, message = station.safety.stop.status, station.safety.stop.message
+    simulated = float(root.get_time())
+
+    logs = _Logs(station, root)
+    summary = {
+        "scenario": label,
+        "controller": scenario.controller.name,
+        "status": status,
+        "message": message,
+        "simulated_s": simulated,
+        "wall_s": wall,
+        "real_time_factor": simulated / wall if wall > 0 else float("nan"),
+    }
+    try:
+        summary.update(ComputeMetrics(scenario, station, logs))
+    except Exception as e:  # metrics of a truncated run must not hide its status
+        summary["metrics_error"] = str(e)
+    result = Result(summary=summary, logs=logs)
+
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(out / "log.npz", **logs)
+        summary["plots"] = WritePlots(out, label, station, logs)
+        if meshcat is not None:
+            (out / "replay.html").write_text(meshcat.StaticHtml())
+            summary["replay"] = "replay.html"
+        (out / "summary.json").write_text(json.dumps(_Jsonable(summary), indent=2))
+        result.out_dir = out
+    return result
+
+
+def _Jsonable(x):
+    if isinstance(x, dict):
+        return {k: _Jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_Jsonable(v) for v in x]
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    if isinstance(x, (np.floating, np.integer)):
+        return _Jsonable(x.item())
+    return x

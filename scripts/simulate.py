@@ -1,0 +1,110 @@
+#!/usr/bin/env python3
+"""The main job: simulate one scenario, write its results, optionally watch it in Meshcat.
+
+    python scripts/simulate.py                       # the default scenario
+    python scripts/simulate.py diagrams/fig4_line.yaml --scenario-name multirate --meshcat
+
+Writes summary.json, log.npz, PNG plots and replay.html into --out (default
+results/<file>/<scenario>/).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from pa10_drake.config_check import ConfigError  # noqa: E402
+
+DEFAULT_FILE = REPO / "diagrams" / "fig9_contour.yaml"
+DEFAULT_NAME = "multirate"
+
+
+def DefaultScenario() -> tuple[Path, str]:
+    """The most complete scenario available: the multi-rate run along the wall (Fig 9)."""
+    return DEFAULT_FILE, DEFAULT_NAME
+
+
+def run(*, scenario, meshcat=None, out_dir, label, duration=None):
+    from pa10_drake.simulation import Run
+
+    return Run(scenario=scenario, meshcat=meshcat, out_dir=out_dir, label=label,
+               duration=duration, progress=True)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("scenario_file", nargs="?", default=None,
+                        help="a YAML file under diagrams/ (default: the Fig 9 contour file)")
+    parser.add_argument("--scenario-name", default=None,
+                        help="a top-level key of the file (default: multirate, or the first)")
+    parser.add_argument("--scenario-text", default="{}",
+                        help="YAML overrides applied on top, e.g. '{duration: 1.0}'")
+    parser.add_argument("--duration", type=float, default=None, help="simulated seconds")
+    parser.add_argument("--out", default=None, help="results folder")
+    parser.add_argument("--meshcat", action="store_true",
+                        help="print the Meshcat URL and keep serving until Enter")
+    parser.add_argument("--wait", type=float, default=None,
+                        help="with --meshcat: serve this many seconds instead of waiting "
+                             "for Enter")
+    args = parser.parse_args(argv)
+
+    from pa10_drake.scenario import LoadScenario, ScenarioNames
+
+    if args.scenario_file is None:
+        path, name = DefaultScenario()
+        name = args.scenario_name or name
+    else:
+        path = Path(args.scenario_file)
+        name = args.scenario_name
+    try:
+        if name is None:
+            name = ScenarioNames(path)[0] if path.exists() else None
+        scenario = LoadScenario(filename=path, scenario_name=name,
+                                scenario_text=args.scenario_text)
+        if args.duration is not None and not args.duration > 0:
+            raise ConfigError(f"--duration: {args.duration} must be > 0")
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    label = f"{path.stem}/{name}"
+    out = Path(args.out) if args.out else REPO / "results" / path.stem / name
+
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    # One Meshcat per run, created here: live view with --meshcat, always the replay.
+    meshcat = Meshcat(MeshcatParams() if args.meshcat else MeshcatParams(port=0))
+    if args.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    result = run(scenario=scenario, meshcat=meshcat, out_dir=out, label=label,
+                 duration=args.duration)
+    s = result.summary
+    keys = [k for k in ("joint_error_mrad", "position_error_mm", "orientation_error_mrad",
+                        "force_error_N") if k in s]
+    print(f"{label}: status={s['status']} simulated {s['simulated_s']:.2f} s in "
+          f"{s['wall_s']:.1f} s (real-time factor {s['real_time_factor']:.2f})")
+    if s["message"]:
+        print(f"  {s['message']}")
+    for k in keys:
+        print(f"  {k}: " + json.dumps({a: b for a, b in s[k].items()
+                                       if not isinstance(b, list)}))
+    print(f"results: {out}")
+    if args.meshcat:
+        if args.wait is not None:
+            time.sleep(args.wait)
+        else:
+            try:
+                input("Meshcat is serving; press Enter to quit. ")
+            except EOFError:
+                pass
+    return 0 if s["status"] == "ok" else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
