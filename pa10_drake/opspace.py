@@ -18,7 +18,7 @@ Unified motion and force control::
     F = Λ Ω u_motion + μ + p + Λ Ω̄ u_active-force + F_sensor           (8–10)
     u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)                   (11)
     u_active-force = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ     (12)
-    τ = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ) + τ̂_friction                    (13, 16)
+    τ = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ) + τ̂_friction        (13, 16) + ĝ share, below
     τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)                    (14–15)
 
 Gravity compensation. The paper compensates gravity only through p = J̄ᵀ g in F. For
@@ -83,6 +83,11 @@ _SMALL_ANGLE = 1e-8
 @dataclass(frozen=True)
 class TaskSpaceInertiaConfig:
     """Singularity handling of Λ = (J A⁻¹ Jᵀ)⁻¹ (3); see the module docstring.
+
+    Λ⁻¹ mixes 1/kg (linear) and 1/(kg·m²) (angular) rows, so even a regular PA10 pose has
+    κ(Λ⁻¹) of order 1e2–1e3 (an estimate; check it on the plant). κ_max = 1e5 leaves a
+    factor ~100 in κ (~10 in the Jacobian's weakest singular value) before damping starts;
+    with the defaults ‖Λ‖₂ ≤ √((2·1e-5)⁻² + 1e10) / σ_max ≈ 1.12e5 / σ_max(Λ⁻¹).
 
     Attributes:
         singular_threshold: κ_max, condition number of Λ⁻¹ above which Λ is damped.
@@ -294,7 +299,9 @@ def OpspaceTerms(
     """All operational-space terms (3)–(5), (7), (13) from one Cholesky factor of A.
 
     The hot path of the outer loop: one Cholesky factorisation, two triangular solves,
-    one symmetric eigen-decomposition, and matrix products; no inverse of A.
+    one symmetric eigen-decomposition, and matrix products; no inverse of A. (NumPy has
+    no triangular solver, so the solves go through ``np.linalg.solve``; at n = 7 their
+    cost is call overhead either way.)
 
     Args:
         A: Joint mass matrix, n×n, symmetric positive definite [kg·m², kg].

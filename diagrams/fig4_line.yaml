@@ -1,0 +1,51 @@
+# Paper Fig 4: the tool tip moves 0.2 m in +y (base frame) in 2 s, conventional OSC vs
+# multi-rate OSC, same truth, sensors and identified model.
+# Start pose q0 = [0, 0.35, 0, 1.75, 0, -0.53, 0] rad: elbow bent 100°, tool horizontal
+# along +x, tip at (0.779, 0, 0.498) m; J's condition number ≈ 12 along the whole line
+# (σ_min(J) ≈ 0.17), well away from singularities. No wall in reach.
+_base: &base
+  description: "Fig 4: 0.2 m straight line in +y in 2 s"
+  duration: 3.0
+  robot:
+    plant:
+      initial_q: [0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]
+    wall:
+      enabled: false
+  task_reference:
+    kind: line
+    start_delay: 0.5
+    line_displacement: [0.0, 0.2, 0.0]
+    line_duration: 2.0
+# Exact model, no friction, ideal sensors, exact drive (the "simulation" of the paper).
+# The plant integrates at 1e-4 s here: at 5e-4 s the discrete plant's own step leaves
+# ~0.1 mm of lag at 0.17 m/s whatever the gains (measured: 0.097 mm at K_mp 4000,
+# 0.094 mm at 16000, 0.035 mm with a 1e-4 s step).
+_ideal: &ideal
+  identified_model: {exact: true}
+  friction_estimate: {enabled: false}
+  safety: {check_period: 0.001}
+  robot:
+    plant:
+      time_step: 0.0001
+      initial_q: [0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]
+    wall: {enabled: false}
+    friction: {enabled: false}
+    encoders: {ideal: true}
+    ft_sensor: {ideal: true}
+    drive: {torque_constant_gain: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]}
+conventional:
+  <<: *base
+  controller:
+    name: osc
+conventional_ideal:
+  <<: [*ideal, *base]
+  controller:
+    name: osc
+multirate:
+  <<: *base
+  controller:
+    name: multirate_osc
+multirate_ideal:
+  <<: [*ideal, *base]
+  controller:
+    name: multirate_osc
