@@ -141,7 +141,7 @@ def AddWall(plant, wall: WallConfig):
     )
     world = plant.world_body()
     plant.RegisterCollisionGeometry(world, X_WB, box, "wall_collision", props)
-    plant.RegisterVisualGeometry(world, X_WB, box, "wall_visual", Rgba(0.55, 0.7, 0.85, 0.6))
+    plant.RegisterVisualGeometry(world, X_WB, box, "wall_visual", np.array([0.55, 0.7, 0.85, 0.6]))
 
 
 def MakeRobot(config: RobotConfig):

@@ -75,11 +75,14 @@ class _Rig:
     friction_log: object
 
 
-def _BuildDiscs(h, config, torque_source=None, drive_damping=None, drive_velocity=None):
+def _BuildDiscs(
+    h, config, torque_source=None, drive_damping=None, drive_velocity=None, log=True, python=True
+):
     """7 discs; motors `jointN_motor` (then friction actuators); motor torque from a source.
 
     With `drive_damping`, the motors are PD velocity servos (p = 0, d = drive_damping)
-    towards `drive_velocity`, and the desired state is wired by hand.
+    towards `drive_velocity`, and the desired state is wired by hand. `python=False` (for the
+    benchmark only) replaces JointFriction by a constant zero desired state.
     """
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(
@@ -104,7 +107,10 @@ def _BuildDiscs(h, config, torque_source=None, drive_damping=None, drive_velocit
     AddJointFrictionActuators(plant, pa10, joints, config)
     plant.Finalize()
     friction = None
-    if config.enabled:
+    if config.enabled and not python:
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(4 * N_JOINTS)))
+        builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(pa10))
+    elif config.enabled:
         friction = builder.AddNamedSystem("joint_friction", JointFriction(config, h))
         if drive_damping is None:
             ConnectJointFriction(builder, plant, pa10, friction)
@@ -124,9 +130,10 @@ def _BuildDiscs(h, config, torque_source=None, drive_damping=None, drive_velocit
     source = builder.AddSystem(torque_source or ConstantVectorSource(np.zeros(N_JOINTS)))
     builder.Connect(source.get_output_port(0), actuation.get_input_port())
     builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port(pa10))
-    state_log = LogVectorOutput(plant.get_state_output_port(pa10), builder, publish_period=h)
-    friction_log = None
-    if friction is not None:
+    state_log = friction_log = None
+    if log:
+        state_log = LogVectorOutput(plant.get_state_output_port(pa10), builder, publish_period=h)
+    if log and friction is not None:
         friction_log = LogVectorOutput(
             friction.GetOutputPort("desired_state"), builder, publish_period=h
         )
@@ -566,21 +573,24 @@ def test_friction_dissipates_energy(h):
 
 def test_benchmark_rtf_and_update_cost(capsys):
     lines = []
+    amplitude = 2.0 * np.array(FrictionConfig().static)  # slides both ways
+    cases = [
+        ("LuGre (JointFriction + SAP PD)", FrictionConfig(), True),
+        ("SAP PD actuators only, xd = 0 ", FrictionConfig(), False),
+        ("friction disabled            ", FrictionConfig(enabled=False), True),
+    ]
     for h in STEPS:
-        for enabled in (True, False):
-            rig = _BuildDiscs(
-                h,
-                FrictionConfig(enabled=enabled),
-                Sine(2.0 * np.array(FrictionConfig().static), 2 * np.pi * np.ones(7), np.zeros(7)),
-            )
+        for name, config, python in cases:
+            torque = Sine(amplitude, 2 * np.pi * np.ones(7), np.zeros(7))
+            rig = _BuildDiscs(h, config, torque, log=False, python=python)
             simulator = Simulator(rig.diagram)
             simulator.Initialize()
             start = time.perf_counter()
             simulator.AdvanceTo(0.5)
             wall = time.perf_counter() - start
             lines.append(
-                f"7-DOF friction-only plant h={h:g} friction={'on ' if enabled else 'off'}: "
-                f"RTF {0.5 / wall:.2f}, {wall / (0.5 / h) * 1e6:.0f} µs per step"
+                f"7-DOF friction plant, h={h:g}, {name}: RTF {0.5 / wall:5.2f}, "
+                f"{wall / (0.5 / h) * 1e6:4.0f} µs per step"
             )
     dut = JointFriction(FrictionConfig(), 1e-4)
     context = dut.CreateDefaultContext()

@@ -23,12 +23,16 @@ class OscGains:
 
     kp_motion: list[float] = field(default_factory=lambda: _six(4000.0))  # K_mp [1/s²]
     kd_motion: list[float] = field(default_factory=lambda: _six(120.0))  # K_md [1/s]
-    kp_force: list[float] = field(default_factory=lambda: _six(2.0))  # K_FP [1/(kg·s²)]… m/s²/N
-    ki_force: list[float] = field(default_factory=lambda: _six(20.0))  # K_FI [m/(s³·N)]
-    kv_force: list[float] = field(default_factory=lambda: _six(40.0))  # K_FV [1/s]
-    force_integral_limit: list[float] = field(default_factory=lambda: _six(5.0))  # [N·s]
+    # Force gains: along a force axis with contact stiffness k the ideal loop is
+    # s³ + K_FV s² + K_FP k s + K_FI k = 0; defaults place a triple pole at −30 rad/s for
+    # the default wall (k ≈ 4.8e4 N/m in series with the tip): K_FV = 90, K_FP = 2700/k,
+    # K_FI = 27000/k.
+    kp_force: list[float] = field(default_factory=lambda: _six(0.056))  # K_FP [m/(s²·N)]
+    ki_force: list[float] = field(default_factory=lambda: _six(0.56))  # K_FI [m/(s³·N)]
+    kv_force: list[float] = field(default_factory=lambda: _six(90.0))  # K_FV [1/s]
+    force_integral_limit: list[float] = field(default_factory=lambda: _six(20.0))  # [N·s]
     # What the force integral does when contact is lost: "freeze", "reset" or "leak".
-    contact_loss_policy: str = "freeze"
+    contact_loss_policy: str = "reset"
     contact_loss_threshold: float = 0.2  # [N] |F_sensor| below which contact is lost
     null_kp: list[float] = field(default_factory=lambda: [50.0] * N)  # K_nP [N·m/rad]
     null_kd: list[float] = field(default_factory=lambda: [10.0] * N)  # K_nD [N·m·s/rad]

@@ -1,0 +1,37 @@
+# Paper Fig 6: hold the tool-tip pose while the null-space posture moves joint 1 along a
+# sinusoid (eqs 13–15), two different null trajectories: (a) 0.15 rad at 0.2 Hz,
+# (b) 0.30 rad at 0.4 Hz. Start pose as Fig 4, no wall in reach.
+_base: &base
+  description: "Fig 6: null-space sinusoid on joint 1 while holding the pose"
+  duration: 6.0
+  robot:
+    plant:
+      initial_q: [0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]
+    wall:
+      enabled: false
+_a: &a
+  task_reference:
+    kind: hold
+    start_delay: 0.5
+    null_joint: 0
+    null_amplitude: 0.15
+    null_frequency: 0.2
+_b: &b
+  task_reference:
+    kind: hold
+    start_delay: 0.5
+    null_joint: 0
+    null_amplitude: 0.30
+    null_frequency: 0.4
+conventional_null_a:
+  <<: [*a, *base]
+  controller: {name: osc}
+conventional_null_b:
+  <<: [*b, *base]
+  controller: {name: osc}
+multirate_null_a:
+  <<: [*a, *base]
+  controller: {name: multirate_osc}
+multirate_null_b:
+  <<: [*b, *base]
+  controller: {name: multirate_osc}

@@ -1,0 +1,62 @@
+# Paper Fig 7: contact force regulation along x (base frame); y, z and orientation are
+# motion controlled. The tool tip starts 6 mm from a compliant wall (face at x = 0.795 m,
+# normal −x, 5e4 N/m in series with the stiff tip), approaches at 4 mm/s (impact peak ≈ v·√(kΛ) ≈ 2 N) until the wrist
+# sensor reads 0.5 N along x, then ramps the force set-point to the target in 1 s and holds.
+_base: &base
+  description: "Fig 7: force regulation along x"
+  duration: 7.0
+  robot:
+    plant:
+      initial_q: [0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]
+    wall:
+      enabled: true
+      position: [0.795, 0.0, 0.5]
+      rpy: [0.0, 0.0, 0.0]
+  task_reference: &force
+    kind: hold
+    force_enabled: true
+    force_axis: 0
+    force_target: 1.0
+    force_ramp_time: 1.0
+    approach_enabled: true
+    approach_direction: [1.0, 0.0, 0.0]
+    approach_speed: 0.004
+    contact_threshold: 0.5
+    approach_timeout: 4.0
+_10N: &ten
+  task_reference:
+    <<: *force
+    force_target: 10.0
+_ideal: &ideal
+  identified_model: {exact: true}
+  friction_estimate: {enabled: false}
+  safety: {check_period: 0.001}
+  robot:
+    plant:
+      time_step: 0.0001
+      initial_q: [0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]
+    wall:
+      enabled: true
+      position: [0.795, 0.0, 0.5]
+    friction: {enabled: false}
+    encoders: {ideal: true}
+    ft_sensor: {ideal: true}
+    drive: {torque_constant_gain: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]}
+conventional_1N:
+  <<: *base
+  controller: {name: osc}
+conventional_10N:
+  <<: [*ten, *base]
+  controller: {name: osc}
+conventional_1N_ideal:
+  <<: [*ideal, *base]
+  controller: {name: osc}
+multirate_1N:
+  <<: *base
+  controller: {name: multirate_osc}
+multirate_10N:
+  <<: [*ten, *base]
+  controller: {name: multirate_osc}
+multirate_1N_ideal:
+  <<: [*ideal, *base]
+  controller: {name: multirate_osc}
