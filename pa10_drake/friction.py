@@ -25,33 +25,31 @@ Realisation in Drake (stiff part implicit through SAP, see docs/drake_notes):
       τ_pd = clamp(σ0 (w_k − q_{k+1}) + σ1 (ẇ_k − v_{k+1}), ±effort_limit),
 
   where w = q − z is the bristle anchor, supplied as desired state [w; ẇ].
-* `JointFriction` computes the anchor once per plant step from the plant state x_k. The
-  discrete consistency (elastic part implicit, plastic flow exact-exponential with v
-  frozen at v_k):
+* `JointFriction` computes the anchor once per plant step. Timing (measured, drake 1.51):
+  with `MultibodyPlantConfig.use_sampled_output_ports=True` (the default) the plant steps
+  in an *unrestricted* update, which Drake applies before the discrete updates of the
+  same instant; so `JointFriction`'s discrete update at t_k already sees x_{k+1}, and its
+  stored state at t_{k+1} is what the plant uses for the step k+1 → k+2: no lag and no
+  direct feedthrough. The discrete consistency (elastic part implicit in SAP, plastic
+  flow exact-exponential with v frozen at the step's start):
 
-      z_k     = ζ_k + h v_k                          bristle deflection at t_k
-      z⁺      = z_k e^(−a h) + (v_k/a)(1 − e^(−a h)),  a = σ0|v_k|/g(v_k, q_k, t_k)
-      w_k     = q_k + h v_k − z⁺                     anchor for the coming step
-      ẇ_k     = v_k − (z⁺ − z_k)/h                   anchor (plastic-flow) velocity
-      ζ_{k+1} = q_k − w_k                            stored discrete state
+      z_{k+1} = q_{k+1} − w_k                         exact bristle deflection at t_{k+1}
+      a       = σ0 |v_{k+1}| / g(v_{k+1}, q_{k+1}, t_{k+1})
+      z⁺      = z_{k+1} e^(−a h) + (v_{k+1}/a)(1 − e^(−a h))
+      w_{k+1} = q_{k+1} + h v_{k+1} − z⁺              anchor for the step k+1 → k+2
+      ẇ_{k+1} = v_{k+1} − (z⁺ − z_{k+1})/h            anchor (plastic-flow) velocity
 
-  so that SAP's spring sees z_{k+1} = q_{k+1} − w_k = z⁺ + h (v_{k+1} − v_k) and its damper
-  σ1 (ẇ_k − v_{k+1}) = −σ1 (z_{k+1} − z_k)/h. In steady sliding v_{k+1} = v_k, z⁺ = z_k =
-  sign(v) g/σ0 and ẇ = v: the friction torque is exactly sign(v) g(v) + σ2 v at any h.
-  In sticking a → 0, z⁺ = z_k + h v_k, ẇ = 0 and the anchor stays put.
-
-  The stored state is ζ = q_{k−1} − w_{k−1} (the deflection minus the step's elastic
-  increment h v_k) rather than z or w: it needs no knowledge of q_{k+1}, and its default
-  0 means relaxed bristles wherever the plant starts. The output `desired_state` is a
-  direct-feedthrough function of the plant state x_k and ζ_k: the plant's state output
-  does not depend on its inputs, so there is no algebraic loop, and the output uses the
-  same x_k as the plant's own step (no one-step lag).
+  SAP's spring then sees z_{k+2} = q_{k+2} − w_{k+1} = z⁺ + h (v_{k+2} − v_{k+1}) and its
+  damper σ1 (ẇ_{k+1} − v_{k+2}) = −σ1 (z_{k+2} − z_{k+1})/h. In steady sliding z⁺ = z =
+  sign(v) g/σ0 and ẇ = v, so the friction torque is exactly sign(v) g(v) + σ2 v at any h.
+  In sticking a → 0, z⁺ = z + h v, ẇ = 0 and the anchor stays put. An initialization
+  event sets the first anchor from the plant's initial state with relaxed bristles
+  (z_0 = 0), wherever the plant starts.
 
 Controllers' estimate (paper eq. 16/18, "viscous and Coulomb"):
 
     τ̂_f(v) = Fc tanh(v / w) + σ2 v          (smooth sign of width w [rad/s])
 """
-
 
 import dataclasses
 import math
@@ -66,7 +64,6 @@ from pydrake.multibody.tree import (
     PdControllerGains,
 )
 from pydrake.systems.framework import (
-    BasicVector,
     Context,
     DiagramBuilder,
     DiscreteValues,
@@ -227,9 +224,7 @@ class FrictionConfig:
         if not (self.drift_period > 0.0):
             raise ValueError(f"{c}.drift_period: {self.drift_period}; must be > 0 s")
         if not (self.effort_limit_margin >= 1.0):
-            raise ValueError(
-                f"{c}.effort_limit_margin: {self.effort_limit_margin}; must be >= 1"
-            )
+            raise ValueError(f"{c}.effort_limit_margin: {self.effort_limit_margin}; must be >= 1")
 
 
 class FrictionParams(NamedTuple):
@@ -265,8 +260,8 @@ def MakeFrictionParams(config: FrictionConfig) -> FrictionParams:
     amplitude = np.array([h.amplitude for h in config.ripple], dtype=float).reshape(H, N_JOINTS)
     frequency = np.array([h.frequency for h in config.ripple], dtype=float).reshape(H, 1)
     phase = np.array([h.phase for h in config.ripple], dtype=float).reshape(H, N_JOINTS)
-    largest = fs * (1.0 + np.abs(alpha)) * (1.0 + amplitude.sum(axis=0)) * (
-        1.0 + config.drift_fraction
+    largest = (
+        fs * (1.0 + np.abs(alpha)) * (1.0 + amplitude.sum(axis=0)) * (1.0 + config.drift_fraction)
     )
     return FrictionParams(
         coulomb=fc,
@@ -303,7 +298,7 @@ def StribeckCurve(
     Symmetric, no ripple or drift; the torque has the sign of v (friction opposes it).
     """
     # Stribeck level g(v) = Fc + (Fs − Fc) exp(−|v/vs|^δ)
-    g = Fc + (Fs - Fc) * np.exp(-np.abs(v / vs) ** delta)
+    g = Fc + (Fs - Fc) * np.exp(-(np.abs(v / vs) ** delta))
     # τ = sign(v) g(v) + σ2 v
     return np.sign(v) * g + sigma2 * v
 
@@ -336,7 +331,7 @@ def FrictionLevel(v: np.ndarray, q: np.ndarray, t: float, params: FrictionParams
     """
     p = params
     g = p.coulomb + p.static_minus_coulomb * np.exp(
-        -np.abs(v / p.stribeck_velocity) ** p.stribeck_exponent
+        -(np.abs(v / p.stribeck_velocity) ** p.stribeck_exponent)
     )
     g = g * (1.0 + p.asymmetry * np.sign(v))
     if p.ripple_amplitude.shape[0]:
@@ -380,32 +375,30 @@ def LuGreSteadyState(
 def LuGreAnchorStep(
     q: np.ndarray,
     v: np.ndarray,
-    zeta: np.ndarray,
+    z: np.ndarray,
     g: np.ndarray,
     sigma0: np.ndarray,
     h: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Anchor [w; ẇ] for SAP's implicit bristle spring over the step t_k → t_k + h.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Anchor [w; ẇ] for SAP's implicit bristle spring over the coming step t → t + h.
 
     Args:
-        q, v: plant state at t_k [rad], [rad/s].
-        zeta: stored state ζ_k = q_{k−1} − w_{k−1} [rad].
-        g: friction level g(v_k, q_k, t_k) [N·m].
+        q, v: plant state at the step's start [rad], [rad/s].
+        z: bristle deflection there, q − w_previous [rad].
+        g: friction level g(v, q, t) [N·m].
         sigma0: bristle stiffness σ0 [N·m/rad].
         h: plant time step [s].
 
     Returns:
-        (w_k, ẇ_k, z_k); the next stored state is ζ_{k+1} = q_k − w_k.
+        (w, ẇ) [rad], [rad/s].
     """
-    # Bristle deflection at t_k: z_k = q_k − w_{k−1} = ζ_k + h v_k
-    z = zeta + h * v
-    # Exact plastic flow with v frozen at v_k: z⁺ = z e^(−ah) + (v/a)(1 − e^(−ah))
+    # Exact plastic flow with v frozen: z⁺ = z e^(−ah) + (v/a)(1 − e^(−ah)), a = σ0|v|/g
     z_next = LuGreBristleStep(z, v, BristleRelaxationRate(v, g, sigma0), h)
     # Anchor velocity ẇ = v − (z⁺ − z)/h  (= a·z in the continuous limit)
     w_dot = v - (z_next - z) / h
-    # Anchor w = q + h v − z⁺, so that SAP's q_{k+1} − w = z⁺ + h (v_{k+1} − v_k)
+    # Anchor w = q + h v − z⁺, so that SAP's q_next − w = z⁺ + h (v_next − v)
     w = q + h * v - z_next
-    return w, w_dot, z
+    return w, w_dot
 
 
 # ----------------------------------------------------------------------------------------
@@ -413,14 +406,17 @@ def LuGreAnchorStep(
 
 
 class JointFriction(LeafSystem):
-    """LuGre bristle dynamics of the 7 joints; outputs the anchor for SAP's PD friction actuators.
+    """LuGre bristle dynamics of the 7 joints; holds the anchor for SAP's PD friction actuators.
 
-    Per plant step h (see the module docstring for the derivation):
+    Every plant step h, at t_k, seeing the plant state x_{k+1} (plant with sampled output
+    ports, see the module docstring for the derivation and the timing):
 
-        z_k = ζ_k + h v_k
-        z⁺  = z_k e^(−a h) + (v_k/a)(1 − e^(−a h)),   a = σ0 |v_k| / g(v_k, q_k, t_k)
-        desired_state = [w_k; ẇ_k] = [q_k + h v_k − z⁺;  v_k − (z⁺ − z_k)/h]
-        ζ_{k+1} = q_k − w_k
+        z_{k+1} = q_{k+1} − w_k
+        z⁺      = z_{k+1} e^(−a h) + (v_{k+1}/a)(1 − e^(−a h)),  a = σ0 |v_{k+1}| / g
+        [w_{k+1}; ẇ_{k+1}] = [q_{k+1} + h v_{k+1} − z⁺;  v_{k+1} − (z⁺ − z_{k+1})/h]
+
+    with g = g(v_{k+1}, q_{k+1}, t_k + h). At initialization z_0 = 0 and [w_0; ẇ_0] follow
+    from x_0 the same way.
 
     .. pydrake_system::
 
@@ -432,12 +428,11 @@ class JointFriction(LeafSystem):
         - bristle_deflection
 
     * ``state`` (14): plant state [q; v] of the 7 joints [rad, rad/s].
-    * ``desired_state`` (14): bristle anchor [w; ẇ] [rad, rad/s] (direct feedthrough of
-      ``state``), for the friction actuators' slots of the plant's desired-state input.
-    * ``bristle_deflection`` (7): z_k [rad].
+    * ``desired_state`` (14): bristle anchor [w; ẇ] [rad, rad/s], a state output (no
+      direct feedthrough), for the friction actuators' slots of the plant's desired state.
+    * ``bristle_deflection`` (7): z [rad] at the last update (state output).
 
-    Discrete state: ζ (7) [rad], updated every `time_step` (must equal the plant step),
-    default 0 (relaxed bristles).
+    Discrete state: [w; ẇ] (14) and z (7), updated every `time_step` (= the plant step).
     """
 
     def __init__(self, config: FrictionConfig, time_step: float) -> None:
@@ -451,15 +446,12 @@ class JointFriction(LeafSystem):
             raise ValueError(f"JointFriction.time_step: {time_step}; must be > 0 s")
         self._params = MakeFrictionParams(config)
         self._h = float(time_step)
-        self._memo: tuple = (None, None)  # (key, [w; ẇ]) of the last `_AnchorStep`
         self._state_port = self.DeclareVectorInputPort(name="state", size=2 * N_JOINTS)
-        self._zeta_index = self.DeclareDiscreteState(N_JOINTS)
-        self._desired_state_port = self.DeclareVectorOutputPort(
-            name="desired_state", size=2 * N_JOINTS, calc=self._CalcDesiredState
-        )
-        self._bristle_port = self.DeclareVectorOutputPort(
-            name="bristle_deflection", size=N_JOINTS, calc=self._CalcBristleDeflection
-        )
+        self._anchor_index = self.DeclareDiscreteState(2 * N_JOINTS)
+        self._bristle_index = self.DeclareDiscreteState(N_JOINTS)
+        self.DeclareStateOutputPort(name="desired_state", state_index=self._anchor_index)
+        self.DeclareStateOutputPort(name="bristle_deflection", state_index=self._bristle_index)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._InitializeBristles)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._h, offset_sec=0.0, update=self._UpdateBristles
         )
@@ -472,37 +464,25 @@ class JointFriction(LeafSystem):
         """The friction parameters as arrays."""
         return self._params
 
-    def _AnchorStep(self, context: Context) -> np.ndarray:
-        # [w_k; ẇ_k] from x_k, ζ_k, t_k. Memoised on exactly these inputs: the plant's
-        # discrete update invalidates its state output (measured), so a plain
-        # `desired_state` Eval inside `_UpdateBristles` would redo the whole step.
-        x = self._state_port.Eval(context)
-        zeta = context.get_discrete_state(self._zeta_index).value()
-        t = context.get_time()
-        key = (t, x.tobytes(), zeta.tobytes())
-        memo = self._memo
-        if memo[0] == key:
-            return memo[1]
+    def _SetAnchor(
+        self, discrete_state: DiscreteValues, x: np.ndarray, z: np.ndarray, t: float
+    ) -> None:
         q, v = x[:N_JOINTS], x[N_JOINTS:]
         g = FrictionLevel(v, q, t, self._params)
-        w, w_dot, _ = LuGreAnchorStep(q, v, zeta, g, self._params.bristle_stiffness, self._h)
-        desired_state = np.concatenate((w, w_dot))
-        self._memo = (key, desired_state)
-        return desired_state
+        w, w_dot = LuGreAnchorStep(q, v, z, g, self._params.bristle_stiffness, self._h)
+        discrete_state.set_value(self._anchor_index, np.concatenate((w, w_dot)))
+        discrete_state.set_value(self._bristle_index, z)
 
-    def _CalcDesiredState(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self._AnchorStep(context))
+    # z_0 = 0, [w_0; ẇ_0] from x_0
+    def _InitializeBristles(self, context: Context, discrete_state: DiscreteValues) -> None:
+        x = self._state_port.Eval(context)
+        self._SetAnchor(discrete_state, x, np.zeros(N_JOINTS), context.get_time())
 
-    def _CalcBristleDeflection(self, context: Context, output: BasicVector) -> None:
-        # z_k = ζ_k + h v_k
-        v = self._state_port.Eval(context)[N_JOINTS:]
-        zeta = context.get_discrete_state(self._zeta_index).value()
-        output.SetFromVector(zeta + self._h * v)
-
-    # ζ_{k+1} = q_k − w_k
+    # z_{k+1} = q_{k+1} − w_k, then [w_{k+1}; ẇ_{k+1}] from x_{k+1}, z_{k+1}
     def _UpdateBristles(self, context: Context, discrete_state: DiscreteValues) -> None:
-        q = self._state_port.Eval(context)[:N_JOINTS]
-        discrete_state.set_value(self._zeta_index, q - self._AnchorStep(context)[:N_JOINTS])
+        x = self._state_port.Eval(context)
+        w = context.get_discrete_state(self._anchor_index).value()[:N_JOINTS]
+        self._SetAnchor(discrete_state, x, x[:N_JOINTS] - w, context.get_time() + self._h)
 
 
 # ----------------------------------------------------------------------------------------
@@ -622,13 +602,20 @@ def ConnectJointFriction(
     """Wires plant state → `friction_system` → S → plant desired state of `model_instance`.
 
     `friction_system` must already be in `builder`. Adds a MatrixGain named
-    ``joint_friction_desired_state`` (S from `FrictionDesiredStateMatrix`). The instance's
-    other PD-controlled actuators, if any, would get zero desired state: refused.
+    ``joint_friction_desired_state`` (S from `FrictionDesiredStateMatrix`). Refused: a
+    plant without sampled output ports (JointFriction would lag one step), a time step
+    different from the friction system's, and other PD-controlled actuators in the
+    instance (they would get zero desired state).
     """
     if friction_system.time_step() != plant.time_step():
         raise ValueError(
             f"ConnectJointFriction.friction_system: time_step {friction_system.time_step()} "
             f"!= plant time step {plant.time_step()}; must be equal"
+        )
+    if not plant.has_sampled_output_ports():
+        raise ValueError(
+            "ConnectJointFriction.plant: needs use_sampled_output_ports=True (the default), "
+            "so that the plant steps before JointFriction's update at the same instant"
         )
     for index in plant.GetJointActuatorIndices(model_instance):
         actuator = plant.get_joint_actuator(index)
@@ -644,12 +631,8 @@ def ConnectJointFriction(
     builder.Connect(
         plant.get_state_output_port(model_instance), friction_system.GetInputPort("state")
     )
-    builder.Connect(
-        friction_system.GetOutputPort("desired_state"), selector.get_input_port()
-    )
-    builder.Connect(
-        selector.get_output_port(), plant.get_desired_state_input_port(model_instance)
-    )
+    builder.Connect(friction_system.GetOutputPort("desired_state"), selector.get_input_port())
+    builder.Connect(selector.get_output_port(), plant.get_desired_state_input_port(model_instance))
 
 
 # ----------------------------------------------------------------------------------------
@@ -661,9 +644,7 @@ class FrictionEstimateConfig:
     """Viscous + Coulomb friction model used by the controllers (paper eq. 16, 18)."""
 
     enabled: bool = True  # [-] False: the estimate is zero
-    coulomb: list[float] = dataclasses.field(
-        default_factory=lambda: list(PA10_COULOMB)
-    )  # [N·m] F̂c
+    coulomb: list[float] = dataclasses.field(default_factory=lambda: list(PA10_COULOMB))  # [N·m] F̂c
     viscous: list[float] = dataclasses.field(
         default_factory=lambda: list(PA10_VISCOUS)
     )  # [N·m·s/rad] σ̂2
@@ -687,6 +668,6 @@ def FrictionEstimate(v: np.ndarray, config: FrictionEstimateConfig) -> np.ndarra
     if not config.enabled:
         return np.zeros(N_JOINTS)
     # τ̂_f = F̂c tanh(v/w) + σ̂2 v
-    return np.asarray(config.coulomb) * np.tanh(v / config.sign_width) + np.asarray(
-        config.viscous
-    ) * v
+    return (
+        np.asarray(config.coulomb) * np.tanh(v / config.sign_width) + np.asarray(config.viscous) * v
+    )

@@ -73,10 +73,18 @@ class _Rig:
     friction: object
     state_log: object
     friction_log: object
+    bristle_log: object
 
 
 def _BuildDiscs(
-    h, config, torque_source=None, drive_damping=None, drive_velocity=None, log=True, python=True
+    h,
+    config,
+    torque_source=None,
+    drive_damping=None,
+    drive_velocity=None,
+    log=True,
+    python=True,
+    sampled=True,
 ):
     """7 discs; motors `jointN_motor` (then friction actuators); motor torque from a source.
 
@@ -86,7 +94,10 @@ def _BuildDiscs(
     """
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=h, discrete_contact_approximation="sap"), builder
+        MultibodyPlantConfig(
+            time_step=h, discrete_contact_approximation="sap", use_sampled_output_ports=sampled
+        ),
+        builder,
     )
     pa10 = plant.AddModelInstance("pa10")
     plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
@@ -130,14 +141,17 @@ def _BuildDiscs(
     source = builder.AddSystem(torque_source or ConstantVectorSource(np.zeros(N_JOINTS)))
     builder.Connect(source.get_output_port(0), actuation.get_input_port())
     builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port(pa10))
-    state_log = friction_log = None
+    state_log = friction_log = bristle_log = None
     if log:
         state_log = LogVectorOutput(plant.get_state_output_port(pa10), builder, publish_period=h)
     if log and friction is not None:
         friction_log = LogVectorOutput(
             friction.GetOutputPort("desired_state"), builder, publish_period=h
         )
-    return _Rig(builder.Build(), plant, pa10, friction, state_log, friction_log)
+        bristle_log = LogVectorOutput(
+            friction.GetOutputPort("bristle_deflection"), builder, publish_period=h
+        )
+    return _Rig(builder.Build(), plant, pa10, friction, state_log, friction_log, bristle_log)
 
 
 def _Run(rig, duration, q0=None):
@@ -299,35 +313,36 @@ def test_ripple_and_drift_closed_form():
 
 
 def test_anchor_step_with_sap_pd_law_reproduces_lugre():
-    """Pure replica of SAP's PD actuator: τ = σ0 (w − q_{k+1}) + σ1 (ẇ − v_{k+1}), q_{k+1} = q + h v_{k+1}."""
-    config = _NoRipple()
-    p = MakeFrictionParams(config)
+    """Pure replica of SAP's PD actuator, τ = σ0 (w − q_{k+1}) + σ1 (ẇ − v_{k+1}).
+
+    SAP uses q_{k+1} = q_k + h v_{k+1} inside the PD term (measured).
+    """
+    p = MakeFrictionParams(_NoRipple())
+    s0, s1, s2 = p.bristle_stiffness, p.bristle_damping, p.viscous
     for h in STEPS:
         # torque giving steady sliding at v* on the stable branch (σ2 + g'(v*) > 0; inside
         # the hump a torque-driven equilibrium is unstable, see the velocity-servo test)
         v_star = SIGNS * np.array([0.2, 0.1, 0.3, 0.2, 1.0, 1.5, 2.0])
         q = np.zeros(7)
         tau = np.sign(v_star) * FrictionLevel(v_star, q, 0.0, p) + p.viscous * v_star
-        # start on LuGre's steady state: z = z_ss ⇒ ζ = z_ss − h v*
-        z_ss, _ = LuGreSteadyState(v_star, q, 0.0, p)
-        v, zeta = v_star.copy(), z_ss - h * v_star
+        # start on LuGre's steady state z_ss = sign(v) g/σ0
+        v, z = v_star.copy(), LuGreSteadyState(v_star, q, 0.0, p)[0]
         for _ in range(int(0.2 / h)):
-            g = FrictionLevel(v, q, 0.0, p)
-            w, w_dot, z = LuGreAnchorStep(q, v, zeta, g, p.bristle_stiffness, h)
+            w, w_dot = LuGreAnchorStep(q, v, z, FrictionLevel(v, q, 0.0, p), s0, h)
             # I (v⁺ − v) = h [τ + σ0 (w − q − h v⁺) + σ1 (ẇ − v⁺) − σ2 v⁺]
-            s0, s1, s2 = p.bristle_stiffness, p.bristle_damping, p.viscous
             v_next = (INERTIA * v + h * (tau + s0 * (w - q) + s1 * w_dot)) / (
                 INERTIA + h * h * s0 + h * s1 + h * s2
             )
-            zeta = q - w  # ζ_{k+1} = q_k − w_k
             q, v = q + h * v_next, v_next
+            z = q - w  # z_{k+1} = q_{k+1} − w_k
         # steady sliding is a fixed point of the discrete scheme: v stays v*, the spring
         # alone holds g(v) (σ1 ż = 0): friction = sign(v) g(v) + σ2 v at any h
         np.testing.assert_allclose(v, v_star, rtol=1e-9)
-        z = zeta + h * v
-        np.testing.assert_allclose(
-            p.bristle_stiffness * z, np.sign(v) * FrictionLevel(v, q, 0.0, p), rtol=1e-9
-        )
+        np.testing.assert_allclose(s0 * z, np.sign(v) * FrictionLevel(v, q, 0.0, p), rtol=1e-9)
+        # sticking: v = 0 ⇒ a = 0 ⇒ the anchor does not move (w = q − z, ẇ = 0)
+        w, w_dot = LuGreAnchorStep(q, 0 * v, z, FrictionLevel(0 * v, q, 0.0, p), s0, h)
+        np.testing.assert_allclose(w, q - z, rtol=1e-14)
+        np.testing.assert_array_equal(w_dot, 0.0)
 
 
 def test_friction_estimate_closed_form():
@@ -349,36 +364,35 @@ def test_friction_estimate_closed_form():
 # The system and the wiring
 
 
-def test_joint_friction_output_closed_form():
+def test_joint_friction_update_closed_form():
     h = 5e-4
     config = _NoRipple()
     dut = JointFriction(config, h)
     context = dut.CreateDefaultContext()
-    p = dut.params()
-    # Sticking (v = 0, ζ = c): a = 0 ⇒ z⁺ = z = c, w = q − c, ẇ = 0
     q = np.linspace(0.1, 0.7, 7)
-    c = np.full(7, 3e-5)
-    context.SetDiscreteState(c)
+    # Initialization at rest: z_0 = 0, a = 0 ⇒ w_0 = q_0, ẇ_0 = 0
     dut.GetInputPort("state").FixValue(context, np.concatenate((q, np.zeros(7))))
-    xd = dut.GetOutputPort("desired_state").Eval(context)
-    np.testing.assert_allclose(xd, np.concatenate((q - c, np.zeros(7))), atol=1e-15)
-    # ζ_{k+1} = q − w = c: the anchor stays put
-    np.testing.assert_allclose(dut.EvalUniquePeriodicDiscreteUpdate(context).value(), c)
-    # Sliding at v = 1 from z = ζ + h v: z⁺ = z e^(−ah) + (v/a)(1 − e^(−ah)), a = σ0 v/g
+    dut.ExecuteInitializationEvents(context)
+    np.testing.assert_allclose(dut.GetOutputPort("desired_state").Eval(context), np.r_[q, 0 * q])
+    np.testing.assert_array_equal(dut.GetOutputPort("bristle_deflection").Eval(context), 0.0)
+    # Sticking: the plant moved to q + c at rest ⇒ z = c, w and ẇ unchanged
+    c = np.full(7, 3e-5)
+    dut.GetInputPort("state").FixValue(context, np.concatenate((q + c, np.zeros(7))))
+    update = dut.EvalUniquePeriodicDiscreteUpdate(context)
+    np.testing.assert_allclose(update.get_vector(0).value(), np.r_[q, 0 * q], atol=1e-15)
+    np.testing.assert_allclose(update.get_vector(1).value(), c, rtol=1e-9)
+    # Sliding at v = 1 ≫ vs (g = Fc (1 + α)) with z = c:
+    # z⁺ = z e^(−ah) + (v/a)(1 − e^(−ah)), a = σ0 v/g; w = q + h v − z⁺; ẇ = v − (z⁺ − z)/h
     v = np.ones(7)
-    dut.GetInputPort("state").FixValue(context, np.concatenate((q, v)))
-    z = c + h * v
-    g = np.array(config.coulomb) * 1.05  # v = 1 ≫ vs: g = Fc (1 + α)
+    dut.GetInputPort("state").FixValue(context, np.concatenate((q + c, v)))
+    g = np.array(config.coulomb) * 1.05
     a = np.array(config.bristle_stiffness) * v / g
-    z_next = z * np.exp(-a * h) + (v / a) * (1 - np.exp(-a * h))
-    xd = dut.GetOutputPort("desired_state").Eval(context)
-    np.testing.assert_allclose(xd[:7], q + h * v - z_next, rtol=1e-12)
-    np.testing.assert_allclose(xd[7:], v - (z_next - z) / h, rtol=1e-9)
-    np.testing.assert_allclose(dut.GetOutputPort("bristle_deflection").Eval(context), z)
-    np.testing.assert_allclose(
-        dut.EvalUniquePeriodicDiscreteUpdate(context).value(), z_next - h * v, rtol=1e-9
-    )
-    assert p.bristle_stiffness[0] == 1e5
+    z_next = c * np.exp(-a * h) + (v / a) * (1 - np.exp(-a * h))
+    update = dut.EvalUniquePeriodicDiscreteUpdate(context)
+    np.testing.assert_allclose(update.get_vector(0).value()[:7], q + c + h * v - z_next)
+    np.testing.assert_allclose(update.get_vector(0).value()[7:], v - (z_next - c) / h)
+    # no direct feedthrough: the plant's state → JointFriction → plant is no loop
+    assert not dut.HasDirectFeedthrough(0, 0)
 
 
 def test_actuators_damping_and_ordering():
@@ -418,6 +432,11 @@ def test_actuators_damping_and_ordering():
     assert rig.plant.GetJointByName("joint1").default_damping_vector()[0] == 0.0
     with pytest.raises(ValueError, match="enabled"):
         JointFriction(FrictionConfig(enabled=False), h)
+
+
+def test_connect_refuses_plant_without_sampled_outputs():
+    with pytest.raises(ValueError, match="use_sampled_output_ports"):
+        _BuildDiscs(5e-4, FrictionConfig(), sampled=False)
 
 
 def test_motor_torque_reaches_its_own_joint():
@@ -462,10 +481,13 @@ def test_constant_torque_steady_sliding(h):
     context = rig.diagram.CreateDefaultContext()
     plant_context = rig.plant.GetMyMutableContextFromRoot(context)
     rig.plant.SetVelocities(plant_context, rig.model_instance, v_star)
-    # bristles on their steady state z_ss = sign(v) g/σ0: ζ = z_ss − h v*
-    z_ss, _ = LuGreSteadyState(v_star, np.zeros(7), 0.0, p)
-    rig.friction.GetMyMutableContextFromRoot(context).SetDiscreteState(z_ss - h * v_star)
     simulator = Simulator(rig.diagram, context)
+    simulator.Initialize()
+    # bristles on their steady state z_ss = sign(v) g/σ0 instead of relaxed
+    z_ss, _ = LuGreSteadyState(v_star, np.zeros(7), 0.0, p)
+    g = FrictionLevel(v_star, np.zeros(7), 0.0, p)
+    w, w_dot = LuGreAnchorStep(np.zeros(7), v_star, z_ss, g, p.bristle_stiffness, h)
+    rig.friction.GetMyMutableContextFromRoot(context).SetDiscreteState(0, np.r_[w, w_dot])
     simulator.AdvanceTo(0.3)
     v = rig.state_log.FindLog(context).data()[7:, -1]
     friction = np.sign(v) * FrictionLevel(v, np.zeros(7), 0.0, p) + p.viscous * v
@@ -523,7 +545,10 @@ def test_ripple_modulates_breakaway(h):
 
 
 def _FrictionTorquePerStep(config, x, w):
-    """F_k over step k → k+1 (opposing v): −[σ0 (w_k − q_{k+1}) + σ1 (ẇ_k − v_{k+1})] + σ2 v_{k+1}."""
+    """Friction torque over step k → k+1 (opposing v).
+
+    F_k = −[σ0 (w_k − q_{k+1}) + σ1 (ẇ_k − v_{k+1})] + σ2 v_{k+1}.
+    """
     s0 = np.array(config.bristle_stiffness)[:, None]
     s1 = np.array(config.bristle_damping)[:, None]
     s2 = np.array(config.viscous)[:, None]
@@ -554,13 +579,22 @@ def test_friction_dissipates_energy(h):
     config = _NoRipple()
     Fs = np.array(config.static)
     source = Sine(2.0 * Fs, 2 * np.pi * np.ones(7), np.zeros(7))
-    t, x, w = _Run(_BuildDiscs(h, config, source), 2.0)
+    rig = _BuildDiscs(h, config, source)
+    rig_context = rig.diagram.CreateDefaultContext()
+    Simulator(rig.diagram, rig_context).AdvanceTo(2.0)
+    x_log = rig.state_log.FindLog(rig_context)
+    t, x = x_log.sample_times(), x_log.data()
+    w = rig.friction_log.FindLog(rig_context).data()
     F = _FrictionTorquePerStep(config, x, w)
     v_next = x[7:, 1:]
     tau = 2.0 * Fs[:, None] * np.sin(2 * np.pi * t[None, :-1])
     # I (v_{k+1} − v_k) = h (τ_k − F_k): the reconstruction of SAP's friction torque is exact
     momentum = INERTIA[:, None] * np.diff(x[7:], axis=1)
     np.testing.assert_allclose(momentum, h * (tau - F), atol=1e-9 * np.abs(momentum).max())
+    # the stored bristle deflection is the one SAP's spring saw: z_{k+1} = q_{k+1} − w_k
+    # (holds only because the sampled-output plant steps before JointFriction's update)
+    z = rig.bristle_log.FindLog(rig_context).data()
+    np.testing.assert_allclose(z[:, 1:], x[:7, 1:] - w[:7, :-1], rtol=0, atol=1e-15)
     k0 = int(round(1.0 / h))  # second cycle
     dissipated = np.sum(F[:, k0:] * v_next[:, k0:], axis=1) * h  # ∮ F v dt [J]
     assert np.all(dissipated > 0.0)
@@ -595,7 +629,6 @@ def test_benchmark_rtf_and_update_cost(capsys):
     dut = JointFriction(FrictionConfig(), 1e-4)
     context = dut.CreateDefaultContext()
     state_port = dut.GetInputPort("state")
-    output_port = dut.GetOutputPort("desired_state")
     x = np.concatenate((np.linspace(0, 1, 7), np.linspace(-0.5, 0.5, 7)))
     n = 5000
     start = time.perf_counter()
@@ -607,15 +640,8 @@ def test_benchmark_rtf_and_update_cost(capsys):
     for i in range(n):
         x[0] = i * 1e-9
         state_port.FixValue(context, x)
-        output_port.Eval(context)
-    calc = (time.perf_counter() - start) / n - fix
-    start = time.perf_counter()
-    for i in range(n):
-        x[0] = i * 1e-9
-        state_port.FixValue(context, x)
-        output_port.Eval(context)
         dut.EvalUniquePeriodicDiscreteUpdate(context)
-    update = (time.perf_counter() - start) / n - fix - calc
+    update = (time.perf_counter() - start) / n - fix
     estimate_config = FrictionEstimateConfig()
     v = x[7:]
     start = time.perf_counter()
@@ -623,8 +649,8 @@ def test_benchmark_rtf_and_update_cost(capsys):
         FrictionEstimate(v, estimate_config)
     estimate = (time.perf_counter() - start) / n
     lines.append(
-        f"JointFriction: desired_state calc {calc * 1e6:.1f} µs, discrete update "
-        f"{update * 1e6:.1f} µs (memo hit), per plant step; FrictionEstimate {estimate * 1e6:.1f} µs"
+        f"JointFriction discrete update: {update * 1e6:.1f} µs (once per plant step; the "
+        f"output is a state port, no Python); FrictionEstimate: {estimate * 1e6:.1f} µs"
     )
     with capsys.disabled():
         print("\n" + "\n".join(lines))

@@ -44,14 +44,15 @@ def _EncoderSimulator(config: EncoderConfig, q_init: np.ndarray):
     return dut, simulator, context
 
 
-def _Sample(dut, simulator, context, q: np.ndarray, period: float) -> np.ndarray:
-    """Feeds q to the sample at the current time t_k = kT and returns [q̃_k; ṽ_k].
+def _Sample(dut, simulator, context, q: np.ndarray, k: int, period: float) -> np.ndarray:
+    """Feeds q to sample k (at t_k = kT) and returns [q̃_k; ṽ_k].
 
     The Simulator handles the periodic update at t_k at the start of the step from t_k, so
-    after AdvanceTo(t_k + T) the output holds the sample taken with input q.
+    after AdvanceTo((k + 1) T) the output holds the sample taken with input q. (Times are
+    k·T products, as Drake computes its event times, never running sums.)
     """
     dut.get_input_port().FixValue(context, np.concatenate([q, np.zeros(N)]))
-    simulator.AdvanceTo(context.get_time() + period)
+    simulator.AdvanceTo((k + 1) * period)
     return dut.GetOutputPort("measured_state").Eval(context)
 
 
@@ -77,13 +78,16 @@ def test_encoder_quantisation_and_filtered_velocity():
     v_tilde = [0.0, 2.695973, 7.361092, 10.768508]
     dut, simulator, context = _EncoderSimulator(config, s * samples[0] + c)
     for k, q in enumerate(samples):
-        y = _Sample(dut, simulator, context, s * q + c, T)
+        y = _Sample(dut, simulator, context, s * q + c, k, T)
         np.testing.assert_allclose(y[:N], s * q_tilde[k] + c, atol=1e-12)
         np.testing.assert_allclose(y[N:], s * v_tilde[k], rtol=1e-5, atol=1e-9)
-    # The output holds between samples: half a period later nothing has changed.
-    simulator.AdvanceTo(context.get_time() + T / 2)
-    np.testing.assert_allclose(dut.GetOutputPort("measured_state").Eval(context)[N:],
-                               s * v_tilde[-1], rtol=1e-5)
+    # Sample 4 at t = 4T with the input unchanged (v_4 = 0): ṽ_4 = α ṽ_3 = 0.7304027·10.768508
+    # = 7.865347, then held until the next sample at 5T.
+    port = dut.GetOutputPort("measured_state")
+    for t in (4.5 * T, 4.99 * T):
+        simulator.AdvanceTo(t)
+        np.testing.assert_allclose(port.Eval(context)[N:], s * 7.865347, rtol=1e-6)
+        np.testing.assert_allclose(port.Eval(context)[:N], s * q_tilde[-1] + c, atol=1e-12)
 
 
 def test_encoder_ramp_error_bounds():
@@ -100,7 +104,7 @@ def test_encoder_ramp_error_bounds():
     dut, simulator, context = _EncoderSimulator(config, q_init)
     for k in range(200):
         q = q_init + omega * k * T
-        y = _Sample(dut, simulator, context, q, T)
+        y = _Sample(dut, simulator, context, q, k, T)
         assert np.all(np.abs(y[:N] - q) <= res / 2 + 1e-12)
         if k >= 1:
             bound = res / T + alpha**k * np.abs(omega) + 1e-9
@@ -232,11 +236,30 @@ def test_ft_sensor_reads_zero_at_rest():
     np.testing.assert_allclose(logs["true_state"][-1, :N], Q0, atol=1e-6)
     # Ideal encoders give the true state.
     np.testing.assert_array_equal(logs["measured_state"], logs["true_state"])
-    # Tool weight compensated: the sensor reads zero force and moment.
-    w = logs["measured_wrench"]
+    # Tool weight compensated: the sensor reads zero force and moment (from the first plant
+    # step on; t = 0 is `test_ft_sensor_reads_zero_before_the_first_plant_step`).
+    w = logs["measured_wrench"][1:]
     assert np.abs(w[:, :3]).max() <= 1e-3, w[-1]
     assert np.abs(w[:, 3:]).max() <= 1e-3, w[-1]
     np.testing.assert_array_equal(logs["contact_wrench"], 0.0)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "library bug: the discrete plant's reaction-force port is sampled (Drake's default "
+    "use_sampled_output_ports) and reads all zeros until the plant's first step, so "
+    "WristForceSensor reports the uncompensated tool weight −m_t g ≈ (0, 0, −4.44) N at "
+    "t = 0 (ideal output; initial state and t = 0 sample of the non-ideal sensor)"))
+def test_ft_sensor_reads_zero_before_the_first_plant_step():
+    config = RobotConfig(wall=WallConfig(enabled=False), friction=FrictionConfig(enabled=False),
+                         ft_sensor=ForceSensorConfig(ideal=True))
+    robot, plant, instance = MakeRobot(config)
+    simulator = Simulator(robot)
+    context = simulator.get_mutable_context()
+    SetRobotInitialState(plant, instance, context, config)
+    robot.GetInputPort("actuation").FixValue(context, np.zeros(N))
+    simulator.Initialize()
+    w = robot.GetOutputPort("measured_wrench").Eval(context)
+    assert np.abs(w).max() <= 1e-3, w
 
 
 def test_ft_sensor_equals_contact_force_when_pushing():

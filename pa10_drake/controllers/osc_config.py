@@ -31,8 +31,10 @@ class OscGains:
     ki_force: list[float] = field(default_factory=lambda: _six(0.56))  # K_FI [m/(s³·N)]
     kv_force: list[float] = field(default_factory=lambda: _six(90.0))  # K_FV [1/s]
     force_integral_limit: list[float] = field(default_factory=lambda: _six(20.0))  # [N·s]
-    # What the force integral does when contact is lost: "freeze", "reset" or "leak".
-    contact_loss_policy: str = "reset"
+    # What the force integral does when contact is lost: "integrate" (keep integrating the
+    # clamped error F_d − 0, so a PI pushes back to the surface through friction), or
+    # "freeze", "reset", "leak" (opspace.ContactLossPolicy).
+    contact_loss_policy: str = "integrate"
     contact_loss_threshold: float = 0.2  # [N] |F_sensor| below which contact is lost
     null_kp: list[float] = field(default_factory=lambda: [50.0] * N)  # K_nP [N·m/rad]
     null_kd: list[float] = field(default_factory=lambda: [10.0] * N)  # K_nD [N·m·s/rad]
@@ -49,7 +51,7 @@ class OscGains:
             CheckLength("OscGains", name, getattr(self, name), N)
             CheckNonNegative("OscGains", name, getattr(self, name))
         CheckChoice("OscGains", "contact_loss_policy", self.contact_loss_policy,
-                    ["freeze", "reset", "leak"])
+                    ["integrate", "freeze", "reset", "leak"])
         CheckPositive("OscGains", "singular_threshold", self.singular_threshold)
         CheckNonNegative("OscGains", "singular_damping", self.singular_damping)
         CheckNonNegative("OscGains", "contact_loss_threshold", self.contact_loss_threshold)

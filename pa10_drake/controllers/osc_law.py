@@ -83,7 +83,9 @@ class OscLaw:
         self._I_max = np.asarray(gains.force_integral_limit, float)
         self._KnP = np.asarray(gains.null_kp, float)
         self._KnD = np.asarray(gains.null_kd, float)
-        self._policy = opspace.ContactLossPolicy(gains.contact_loss_policy)
+        self._always_integrate = gains.contact_loss_policy == "integrate"
+        self._policy = (opspace.ContactLossPolicy.FREEZE if self._always_integrate
+                        else opspace.ContactLossPolicy(gains.contact_loss_policy))
         self._loss_threshold = gains.contact_loss_threshold
         self._feedforward = gains.sensor_feedforward
         self._inertia_config = opspace.TaskSpaceInertiaConfig(
@@ -129,7 +131,8 @@ class OscLaw:
         if force_active:
             # u_force = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ   (12)
             F_err = Omega_bar @ (ref.force_desired - F_sensor)
-            in_contact = float(np.linalg.norm(Omega_bar @ F_sensor)) > self._loss_threshold
+            in_contact = self._always_integrate or (
+                float(np.linalg.norm(Omega_bar @ F_sensor)) > self._loss_threshold)
             integral = opspace.ForceIntegralStep(integral, F_err, self._dt, limit=self._I_max,
                                                  in_contact=in_contact, policy=self._policy)
             u_force = opspace.ForceCommand(ref.force_desired, F_sensor, integral, xdot,

@@ -1,0 +1,36 @@
+# Paper Fig 9: move 0.2 m along x while holding 20 N against a wall in y (the wall's normal
+# is −y, face at y = 0.795 m). The PA10 starts with joint 1 at 90° (tool along +y, tip at
+# (0, 0.779, 0.498) m, 6 mm from the wall), approaches at 4 mm/s until 0.5 N, ramps the
+# force to 20 N in 1 s, waits 0.5 s, then moves +0.2 m in x in 4 s (min-jerk) and holds.
+# `compliance_device` is the paper's baseline: a 1-DOF pneumatic force module on a
+# position-controlled carrier (pa10_drake/compliance_device.py), same wall and load cell.
+_base: &base
+  description: "Fig 9: 20 N against the wall while moving 0.2 m along it"
+  duration: 8.5
+  robot:
+    plant:
+      initial_q: [1.5708, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]
+    wall:
+      enabled: true
+      position: [0.0, 0.795, 0.5]
+      rpy: [0.0, 0.0, 1.5708]
+  task_reference:
+    kind: line
+    line_displacement: [0.2, 0.0, 0.0]
+    line_duration: 4.0
+    trajectory_delay: 1.5
+    force_enabled: true
+    force_axis: 1
+    force_target: 20.0
+    force_ramp_time: 1.0
+    approach_enabled: true
+    approach_direction: [0.0, 1.0, 0.0]
+    approach_speed: 0.004
+    contact_threshold: 0.5
+    approach_timeout: 4.0
+multirate:
+  <<: *base
+  controller: {name: multirate_osc}
+conventional:
+  <<: *base
+  controller: {name: osc}
