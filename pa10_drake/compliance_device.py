@@ -552,7 +552,18 @@ class ComplianceDeviceHandles(NamedTuple):
     loggers: dict  # name → VectorLogSink
 
 
-def _AddDevicePlant(plant: MultibodyPlant, config: ComplianceDeviceConfig):
+def AddComplianceDevicePlant(plant: MultibodyPlant, config: ComplianceDeviceConfig):
+    """Adds the carrier, the stage, the load-cell weld and the probe to `plant` (before
+    Finalize; the wall is `robot.AddWall`).
+
+    Model instances: `carrier` (joint `carrier_x`, PD actuator `carrier_servo`) and
+    `compliance_device` (joint `stage_y`, actuators `stage_pneumatic` then `stage_friction`,
+    weld `load_cell_weld`, bodies `stage`, `tool`, frame `tool_tip`). Default positions:
+    x = 0, y = `stage_initial_extension`.
+
+    Returns:
+        (carrier_instance, device_instance).
+    """
     carrier_instance = plant.AddModelInstance("carrier")
     device_instance = plant.AddModelInstance("compliance_device")
     carrier = plant.AddRigidBody(
@@ -607,7 +618,9 @@ def _AddDevicePlant(plant: MultibodyPlant, config: ComplianceDeviceConfig):
                                  np.array([0.95, 0.5, 0.1, 1.0]))
     plant.RegisterVisualGeometry(tool, X_TP, Sphere(TIP_RADIUS), "tip_visual",
                                  np.array([0.8, 0.1, 0.1, 1.0]))
-    return carrier_instance, device_instance, carrier_x, stage_y
+    carrier_x.set_default_translation(0.0)
+    stage_y.set_default_translation(config.stage_initial_extension)
+    return carrier_instance, device_instance
 
 
 def MakeComplianceDeviceDiagram(config: ComplianceDeviceConfig, meshcat=None):
@@ -629,11 +642,9 @@ def MakeComplianceDeviceDiagram(config: ComplianceDeviceConfig, meshcat=None):
                              contact_model="point"),
         builder)
     plant.set_name("plant")
-    carrier_instance, device_instance, carrier_x, stage_y = _AddDevicePlant(plant, config)
+    carrier_instance, device_instance = AddComplianceDevicePlant(plant, config)
     AddWall(plant, config.wall)
     plant.Finalize()
-    carrier_x.set_default_translation(0.0)
-    stage_y.set_default_translation(config.stage_initial_extension)
 
     n_stage_actuators = plant.num_actuated_dofs(device_instance)
     T = config.controller_period
@@ -810,33 +821,47 @@ def RunComplianceDevice(config: ComplianceDeviceConfig, *, duration: float,
 def TuneComplianceDevice(
     config: ComplianceDeviceConfig,
     *,
-    kp_values: tuple[float, ...] = (0.0, 0.25, 0.5, 1.0, 2.0),
-    ki_values: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0, 80.0),
+    kp_values: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0, 4.0),
+    ki_values: tuple[float, ...] = (10.0, 20.0, 40.0, 80.0, 160.0),
+    wall_tilts: tuple[float, ...] = (0.0, 0.005),
     duration: float | None = None,
 ) -> dict:
     """Grid search of the force PI (k_p, k_i): min force RMS error with no contact loss.
 
-    Each candidate runs `config` with its gains for `duration` [s] (default: to 0.6 s into
-    the carrier move, which covers impact, ramp, settling and the start of the move).
+    Each candidate runs `config` with its gains on each wall in `wall_tilts` (yaw added to
+    `config.wall.rpy[2]` [rad]: 0.005 rad makes the face recede 1 mm over a 0.2 m move, the
+    order of a hand-aligned workpiece, so that the stage must slide through its seal
+    friction), for `duration` [s] (default: to the middle of the carrier move, past its
+    peak speed). The score of a candidate is its worst RMS error over the walls.
 
     Returns:
-        {"force_kp", "force_ki", "rms", "duration", "table": [{kp, ki, rms, mean, std,
-        peak_to_peak, contact_loss_fraction, status}, …]}; the best gains are None when no
-        candidate keeps contact.
+        {"force_kp", "force_ki", "score", "duration", "table": [{kp, ki, score, rms (one
+        per tilt), mean, peak_to_peak, contact_loss_fraction, status}, …]}; the best gains
+        are None when no candidate keeps contact on every wall.
     """
     if duration is None:
-        duration = NominalDuration(config, hold=0.0) - config.motion_duration + 0.6
+        duration = NominalDuration(config, hold=0.0) - 0.5 * config.motion_duration
+    walls = []
+    for tilt in wall_tilts:
+        rpy = [config.wall.rpy[0], config.wall.rpy[1], config.wall.rpy[2] + float(tilt)]
+        walls.append(dataclasses.replace(config.wall, rpy=rpy))
     table = []
     for kp in kp_values:
         for ki in ki_values:
-            candidate = dataclasses.replace(config, force_kp=float(kp), force_ki=float(ki))
-            result = RunComplianceDevice(candidate, duration=duration)
-            m = result["force_error_N"]
-            table.append({"kp": float(kp), "ki": float(ki), "rms": m["rms"], "mean": m["mean"],
-                          "std": m["std"], "peak_to_peak": m["peak_to_peak"],
-                          "contact_loss_fraction": m["contact_loss_fraction"],
-                          "status": result["status"]})
-    good = [r for r in table if r["status"] == "ok" and math.isfinite(r["rms"])]
-    best = min(good, key=lambda r: r["rms"]) if good else None
-    return {"force_kp": best["kp"] if best else None, "force_ki": best["ki"] if best else None,
-            "rms": best["rms"] if best else math.nan, "duration": duration, "table": table}
+            row = {"kp": float(kp), "ki": float(ki), "rms": [], "mean": [], "peak_to_peak": [],
+                   "contact_loss_fraction": [], "status": []}
+            for wall in walls:
+                candidate = dataclasses.replace(config, force_kp=float(kp), force_ki=float(ki),
+                                                wall=wall)
+                result = RunComplianceDevice(candidate, duration=duration)
+                m = result["force_error_N"]
+                for key in ("rms", "mean", "peak_to_peak", "contact_loss_fraction"):
+                    row[key].append(m[key])
+                row["status"].append(result["status"])
+            ok = all(st == "ok" for st in row["status"]) and all(map(math.isfinite, row["rms"]))
+            row["score"] = max(row["rms"]) if ok else math.inf
+            table.append(row)
+    best = min(table, key=lambda r: r["score"])
+    found = math.isfinite(best["score"])
+    return {"force_kp": best["kp"] if found else None, "force_ki": best["ki"] if found else None,
+            "score": best["score"], "duration": duration, "table": table}

@@ -28,10 +28,12 @@ Force path (`improved_force_path`, docs/multirate.md; `false` runs the plain pap
 - the outer loop low-passes F_s (`sensor_cutoff_hz`) and the inner loop uses *that* held
   value in Jᵀ F_s, so eq (18) cancels exactly the Jᵀ F_s that eq (20) removed, instead of
   feeding the raw sensor (and the tool's inertial force) back at the inner rate;
-- along force-controlled task directions the inner PI gains are scaled by
-  `force_axis_inner_scale`: e ← e − (1 − s) P_f e with P_f = J̄ Ω̄ J (the joint-velocity
-  component that moves the tip along the force axes), so the stiff velocity servo does not
-  fight the wall while the motion axes keep the full gains;
+- along force-controlled task directions the inner loop is split with P_f = J̄ Ω̄ J (the
+  joint-velocity component that moves the tip along the force axes): e_f = P_f e,
+  e_m = e − e_f, u = q̈_d + K_P (e_m + s e_f) + K_I ∫ e_m, s = `force_axis_inner_scale`.
+  Against a stiff wall an inner integral of e_f is a second integrator of the force error
+  (through the wall's stiffness) in series with the outer force PI, and gives a slow,
+  poorly damped force oscillation; the outer force PI alone owns the force axes;
 - at contact engagement (force selection switching on) the inner integral is reset.
 
 .. pydrake_system::
@@ -197,15 +199,18 @@ class InnerVelocityLoop(LeafSystem):
         active = r[OUTER["force_active"]][0] > 0.5
         if self._reset_each_outer and t_k != s[INNER["t_k_seen"]][0]:
             integral = np.zeros(N)
-        if self._improved:
-            if active and s[INNER["active_seen"]][0] < 0.5:
+        e_int = e
+        if self._improved and active:
+            if s[INNER["active_seen"]][0] < 0.5:
                 integral = np.zeros(N)  # contact engagement: start the integral afresh
-            if active:
-                # Scale the PI along the force directions: e ← e − (1 − s) P_f e
-                P_f = r[OUTER["P_f"]].reshape(N, N)
-                e = e - (1.0 - self._scale) * (P_f @ e)
+            # Split e along the force directions: e_f = P_f e (P_f = J̄ Ω̄ J), e_m = e − e_f;
+            # P on e_m + s·e_f, I on e_m only (the outer force PI owns the force axes).
+            e_f = r[OUTER["P_f"]].reshape(N, N) @ e
+            e_int = e - e_f
+            e = e_int + self._scale * e_f
         tau_prev = s[INNER["tau"]]
-        integral = SaturationAntiWindup(integral, e, self._dt, tau_prev, self._tau_max, self._ilim)
+        integral = SaturationAntiWindup(integral, e_int, self._dt, tau_prev, self._tau_max,
+                                        self._ilim)
         # u = q̈_d + K_P (q̇_d − q̇) + K_I ∫(q̇_d − q̇) dt   (19)
         u = qdd + self._KP * e + self._KI * integral
         A = r[OUTER["A"]].reshape(N, N)

@@ -1,0 +1,155 @@
+"""Scenario smoke tests and the bad-input behaviour of scripts/simulate.py.
+
+- Every scenario of every YAML file under diagrams/ (whatever is there when the tests are
+  collected) loads, builds and runs for a tiny duration with status "ok".
+- The default scenario of scripts/simulate.py exists, is valid, and the script runs it.
+- Bad input on the command line gives exit code ≠ 0 and a one-line error naming the field,
+  never a traceback.
+"""
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pa10_drake.scenario import LoadScenario, ScenarioNames
+from pa10_drake.simulation import Run
+
+REPO = Path(__file__).resolve().parents[1]
+DIAGRAMS = REPO / "diagrams"
+SIMULATE = REPO / "scripts" / "simulate.py"
+FIG3C = DIAGRAMS / "fig3c_joint_tracking.yaml"
+
+
+def _Cases():
+    cases = []
+    for path in sorted(DIAGRAMS.glob("*.yaml")):
+        try:
+            names = ScenarioNames(path)
+        except Exception as e:  # an unreadable file still shows up as a failing case
+            cases.append(pytest.param(path, None, str(e), id=f"{path.stem}-unreadable"))
+            continue
+        cases += [pytest.param(path, name, "", id=f"{path.stem}-{name}") for name in names]
+    return cases
+
+
+CASES = _Cases()
+# Keep the whole smoke set well under a minute however many scenarios appear.
+SMOKE_DURATION = 0.02 if len(CASES) <= 40 else 0.01  # [s]
+
+
+def test_diagrams_has_scenarios():
+    assert FIG3C.exists()
+    assert ScenarioNames(FIG3C) == ["ijc", "computed_torque"]
+
+
+@pytest.mark.parametrize("path, name, error", CASES)
+def test_every_scenario_loads_and_runs(path, name, error):
+    assert name is not None, f"{path.name}: cannot list its scenarios: {error}"
+    scenario = LoadScenario(filename=path, scenario_name=name)
+    result = Run(scenario=scenario, duration=SMOKE_DURATION, label=f"{path.stem}/{name}")
+    s = result.summary
+    assert s["status"] == "ok", f"{path.name} [{name}]: {s['status']}: {s['message']}"
+    assert s["simulated_s"] == pytest.approx(SMOKE_DURATION)
+    assert "metrics_error" not in s, s.get("metrics_error")
+    assert len(result.logs["t"]) >= 2
+    for name_, x in result.logs.items():
+        assert np.isfinite(x).all(), name_
+
+
+def _LoadSimulateModule():
+    spec = importlib.util.spec_from_file_location("simulate_script", SIMULATE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_default_scenario_is_valid():
+    path, name = _LoadSimulateModule().DefaultScenario()
+    if not Path(path).exists():
+        pytest.skip(f"the default scenario file {Path(path).relative_to(REPO)} is not there yet")
+    assert name in ScenarioNames(path), f"{path}: no scenario '{name}'"
+    scenario = LoadScenario(filename=path, scenario_name=name)
+    # The most complete scenario: the multi-rate controller along the wall (issue: Fig 9).
+    assert scenario.controller.name == "multirate_osc"
+    assert scenario.robot.wall.enabled
+
+
+def _Simulate(*args, tmp_path: Path):
+    return subprocess.run(
+        [sys.executable, str(SIMULATE), *args, "--out", str(tmp_path / "out")],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )
+
+
+def test_simulate_runs_the_default_scenario(tmp_path):
+    path, _ = _LoadSimulateModule().DefaultScenario()
+    if not Path(path).exists():
+        pytest.skip(f"the default scenario file {Path(path).relative_to(REPO)} is not there yet")
+    proc = _Simulate("--duration", "0.02", tmp_path=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    assert summary["simulated_s"] == pytest.approx(0.02)
+    for name in ("log.npz", "replay.html"):
+        assert (tmp_path / "out" / name).exists(), name
+
+
+def _AssertOneLineError(proc, *words):
+    assert proc.returncode != 0, proc.stdout
+    assert "Traceback" not in proc.stderr + proc.stdout, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("text, field", [
+    ("{controller: {nmae: x}}", "nmae"),  # unknown key
+    ("{duration: [1]}", "duration"),  # wrong type
+    ("{robot: {plant: {time_step: abc}}}", "time_step"),  # string for a float
+    ("{controller: {computed_torque: {period: -0.001}}}", "period"),  # negative period
+    ("{controller: {computed_torque: {period: 0.0007}}}", "period"),  # not a multiple of h
+], ids=["unknown_key", "wrong_type", "string_for_float", "negative_period", "not_a_multiple"])
+def test_bad_scenario_text_gives_one_line_error(text, field, tmp_path):
+    proc = _Simulate(str(FIG3C), "--scenario-name", "computed_torque", "--scenario-text", text,
+                     "--duration", "0.01", tmp_path=tmp_path)
+    _AssertOneLineError(proc, field)
+    assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_period_not_a_multiple_names_the_plant_step(tmp_path):
+    proc = _Simulate(str(FIG3C), "--scenario-name", "computed_torque", "--scenario-text",
+                     "{controller: {computed_torque: {period: 0.0007}}}", tmp_path=tmp_path)
+    _AssertOneLineError(proc, "controller.computed_torque.period", "time_step")
+
+
+def test_misspelt_scenario_name_lists_the_available_ones(tmp_path):
+    proc = _Simulate(str(FIG3C), "--scenario-name", "computed_torqe", tmp_path=tmp_path)
+    _AssertOneLineError(proc, "computed_torqe", *ScenarioNames(FIG3C))
+
+
+def test_nan_sensor_bias_stops_the_run_and_still_writes_results(tmp_path):
+    """A NaN F/T bias is either rejected at load (naming `bias`) or — what the code does
+    today — accepted, and the safety monitor stops the run on the non-finite
+    `measured_wrench`, with summary.json and log.npz still written."""
+    proc = _Simulate(str(FIG3C), "--scenario-name", "computed_torque", "--scenario-text",
+                     "{robot: {ft_sensor: {bias: [.nan, 0, 0, 0, 0, 0]}}}",
+                     "--duration", "0.1", tmp_path=tmp_path)
+    assert "Traceback" not in proc.stderr + proc.stdout, proc.stderr
+    assert proc.returncode != 0
+    out = tmp_path / "out"
+    if not out.exists():  # rejected at load
+        _AssertOneLineError(proc, "bias")
+        return
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] != "ok"
+    assert "measured_wrench" in summary["message"], summary["message"]
+    assert 0.0 < summary["simulated_s"] < 0.1
+    with np.load(out / "log.npz") as log:
+        assert len(log["t"]) >= 1
+        assert log["t"][-1] <= summary["simulated_s"] + 1e-9
