@@ -89,7 +89,11 @@ import time
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from pathlib import Path
+
 import numpy as np
+import yaml
+from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import (
     AddContactMaterial,
     Box,
@@ -125,6 +129,7 @@ from pa10_drake.config_check import (
     CheckMultiple,
     CheckNonNegative,
     CheckPositive,
+    CheckYamlTypes,
     ConfigError,
 )
 from pa10_drake.metrics import ForceErrorMetrics
@@ -263,6 +268,28 @@ class ComplianceDeviceConfig:
             raise ConfigError(f"{_OWNER}.wall.position: the initial tip-to-wall gap is "
                               f"{gap * 1e3:.2f} mm; it must be in (0, {reach * 1e3:.2f}) mm, the "
                               "remaining stroke along the wall normal")
+
+
+def LoadComplianceDeviceConfig(*, filename: str | None = None,
+                               data: str | None = None) -> ComplianceDeviceConfig:
+    """Loads a config from a YAML file or text (unset fields keep their defaults).
+
+    `yaml_load_typed` assigns the loaded fields after construction, so `__post_init__` has
+    only seen the defaults: every dataclass's `__post_init__` is run again on the result.
+    When `yaml_load_typed` itself refuses the text, `CheckYamlTypes` names the field.
+    """
+    if (filename is None) == (data is None):
+        raise ValueError("LoadComplianceDeviceConfig: give exactly one of filename, data")
+    text = Path(filename).read_text() if filename is not None else data
+    try:
+        config = yaml_load_typed(schema=ComplianceDeviceConfig, data=text)
+    except (RuntimeError, ValueError):
+        CheckYamlTypes(yaml.safe_load(text), ComplianceDeviceConfig)
+        raise
+    config.wall.__post_init__()
+    config.load_cell.__post_init__()
+    config.__post_init__()
+    return config
 
 
 def InitialGap(config: ComplianceDeviceConfig) -> float:

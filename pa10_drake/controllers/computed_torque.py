@@ -35,12 +35,13 @@ N = 7
 
 @dataclass
 class ComputedTorqueConfig:
-    """Computed-torque gains (closed loop ë + K_d ė + K_p e = 0 per joint)."""
+    """Computed-torque gains: per joint the ideal loop is s³ + K_d s² + K_p s + K_i = 0,
+    a triple pole at −40 rad/s (K_d = 3ω, K_p = 3ω², K_i = ω³)."""
 
-    period: float = 1e-3  # [s]
-    kp: list[float] = field(default_factory=lambda: [400.0] * N)  # [1/s²]  (ω_n = 20 rad/s)
-    kd: list[float] = field(default_factory=lambda: [40.0] * N)  # [1/s]   (ζ = 1)
-    ki: list[float] = field(default_factory=lambda: [1000.0] * N)  # [1/s³]
+    period: float = 5e-4  # [s]
+    kp: list[float] = field(default_factory=lambda: [4800.0] * N)  # [1/s²]
+    kd: list[float] = field(default_factory=lambda: [120.0] * N)  # [1/s]
+    ki: list[float] = field(default_factory=lambda: [64000.0] * N)  # [1/s³]
     integral_limit: list[float] = field(default_factory=lambda: [0.02] * N)  # [rad·s]
     friction_velocity: str = "desired"  # τ̂_f evaluated at "desired" or "measured" velocity
 
