@@ -848,8 +848,8 @@ def RunComplianceDevice(config: ComplianceDeviceConfig, *, duration: float,
 def TuneComplianceDevice(
     config: ComplianceDeviceConfig,
     *,
-    kp_values: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0, 4.0),
-    ki_values: tuple[float, ...] = (10.0, 20.0, 40.0, 80.0, 160.0),
+    kp_values: tuple[float, ...] = (0.0, 1.0, 2.0, 4.0, 8.0),
+    ki_values: tuple[float, ...] = (20.0, 40.0, 80.0, 160.0, 320.0),
     wall_tilts: tuple[float, ...] = (0.0, 0.005),
     duration: float | None = None,
 ) -> dict:

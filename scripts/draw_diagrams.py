@@ -61,12 +61,15 @@ def run(*, files: list[Path], out_dir: Path) -> tuple[list[Path], list[str]]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("files", nargs="*", type=Path,
-                        help="scenario files (default: every diagrams/*.yaml)")
-    parser.add_argument("--out", type=Path, default=DIAGRAMS,
-                        help="output folder (default: diagrams/)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "files", nargs="*", type=Path, help="scenario files (default: every diagrams/*.yaml)"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=DIAGRAMS, help="output folder (default: diagrams/)"
+    )
     args = parser.parse_args(argv)
     files = args.files or sorted(DIAGRAMS.glob("*.yaml"))
     written, errors = run(files=files, out_dir=args.out)

@@ -53,8 +53,9 @@ TAU_1 = np.array([11.101, -10.801, 8.901, 3.05, -1.8052, 2.0002, 17.0])
 
 
 def _PidConfig(period: float = T) -> JointPidConfig:
-    return JointPidConfig(period=period, kp=list(KP), ki=list(KI), kd=list(KD),
-                          integral_limit=[0.05] * N)
+    return JointPidConfig(
+        period=period, kp=list(KP), ki=list(KI), kd=list(KD), integral_limit=[0.05] * N
+    )
 
 
 def _FixInputs(dut, context, q, v, q_d, v_d, a_d=np.zeros(N)):
@@ -74,8 +75,9 @@ def test_pid_torque_closed_form():
     e, edot = Q_D - Q, V_D - V
     np.testing.assert_allclose(PidTorque(e, edot, I_1, KP, KI, KD, TAU_MAX), TAU_1, rtol=1e-12)
     # Zero error and zero velocity: zero torque.
-    np.testing.assert_array_equal(PidTorque(np.zeros(N), np.zeros(N), np.zeros(N), KP, KI, KD,
-                                            TAU_MAX), np.zeros(N))
+    np.testing.assert_array_equal(
+        PidTorque(np.zeros(N), np.zeros(N), np.zeros(N), KP, KI, KD, TAU_MAX), np.zeros(N)
+    )
 
 
 def test_joint_pid_one_update():
@@ -86,8 +88,12 @@ def test_joint_pid_one_update():
     np.testing.assert_array_equal(dut.GetOutputPort("actuation").Eval(context), np.zeros(N))
     simulator.AdvanceTo(T / 2)  # exactly one update, at t = 0
     np.testing.assert_allclose(dut.GetOutputPort("actuation").Eval(context), TAU_1, rtol=1e-12)
-    np.testing.assert_allclose(dut.GetOutputPort("controller_state").Eval(context),
-                               np.concatenate([I_1, TAU_1]), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(
+        dut.GetOutputPort("controller_state").Eval(context),
+        np.concatenate([I_1, TAU_1]),
+        rtol=1e-12,
+        atol=1e-15,
+    )
 
 
 def test_joint_pid_anti_windup():
@@ -111,14 +117,16 @@ def test_joint_pid_anti_windup():
     lim = np.ones(N)
     np.testing.assert_allclose(
         SaturationAntiWindup(np.zeros(N), e, 0.1, tau_sat, np.full(N, 17.0), lim),
-        [0.0, 0.0, -0.1, 0.1, 0, 0, 0])
+        [0.0, 0.0, -0.1, 0.1, 0, 0, 0],
+    )
 
 
 def test_computed_torque_one_update_matches_independent_dynamics():
     """τ = A(q)(q̈_d + K_d ė + K_p e + K_i ∫⁺) + C(q, v) + g(q), exact model, no friction
     estimate, against a plant of our own (ParsePa10) evaluated independently."""
-    config = ComputedTorqueConfig(period=T, kp=list(KP), kd=list(KD), ki=list(KI),
-                                  integral_limit=[0.05] * N)
+    config = ComputedTorqueConfig(
+        period=T, kp=list(KP), kd=list(KD), ki=list(KI), integral_limit=[0.05] * N
+    )
     model = IdentifiedModel(IdentifiedModelConfig(exact=True))
     dut = ComputedTorque(config, model, FrictionEstimateConfig(enabled=False))
     q = np.array([0.1, 0.5, -0.2, 1.4, 0.3, 0.9, -0.4])
@@ -137,11 +145,15 @@ def test_computed_torque_one_update_matches_independent_dynamics():
     plant.SetVelocities(pc, v)
     integral = np.clip(I_0 + (q_d - q) * T, -0.05, 0.05)
     u = a_d + KD * (v_d - v) + KP * (q_d - q) + KI * integral
-    tau = (plant.CalcMassMatrix(pc) @ u + plant.CalcBiasTerm(pc)
-           - plant.CalcGravityGeneralizedForces(pc))
+    tau = (
+        plant.CalcMassMatrix(pc) @ u
+        + plant.CalcBiasTerm(pc)
+        - plant.CalcGravityGeneralizedForces(pc)
+    )
     assert np.all(np.abs(tau) < TAU_MAX)  # the case is inside the limits
-    np.testing.assert_allclose(dut.GetOutputPort("actuation").Eval(context), tau, rtol=1e-10,
-                               atol=1e-10)
+    np.testing.assert_allclose(
+        dut.GetOutputPort("actuation").Eval(context), tau, rtol=1e-10, atol=1e-10
+    )
 
     # Zero error, zero velocity, zero q̈_d: pure gravity compensation τ = g(q).
     dut2 = ComputedTorque(config, model, FrictionEstimateConfig(enabled=False))
@@ -149,8 +161,12 @@ def test_computed_torque_one_update_matches_independent_dynamics():
     _FixInputs(dut2, context, q, np.zeros(N), q, np.zeros(N))
     simulator.AdvanceTo(T / 2)
     plant.SetVelocities(pc, np.zeros(N))
-    np.testing.assert_allclose(dut2.GetOutputPort("actuation").Eval(context),
-                               -plant.CalcGravityGeneralizedForces(pc), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        dut2.GetOutputPort("actuation").Eval(context),
+        -plant.CalcGravityGeneralizedForces(pc),
+        rtol=1e-12,
+        atol=1e-12,
+    )
 
 
 def _ChangeTimes(controller, period: float, h: float, duration: float):
@@ -160,13 +176,19 @@ def _ChangeTimes(controller, period: float, h: float, duration: float):
     # desired_state = 0.1 sin(2π·3 t + φ_i), 14 entries (q̇_d need not match q_d here: only
     # the timing of the output matters).
     phase = 0.3 * np.arange(2 * N)
-    sine = builder.AddNamedSystem("sine", Sine(amplitudes=np.full(2 * N, 0.1),
-                                               frequencies=np.full(2 * N, 2 * np.pi * 3.0),
-                                               phases=phase))
+    sine = builder.AddNamedSystem(
+        "sine",
+        Sine(
+            amplitudes=np.full(2 * N, 0.1),
+            frequencies=np.full(2 * N, 2 * np.pi * 3.0),
+            phases=phase,
+        ),
+    )
     builder.Connect(sine.get_output_port(0), dut.GetInputPort("desired_state"))
     q0 = np.array([0.0, 0.5236, 0.0, 1.5708, 0.0, 1.0472, 0.0])
     measured = builder.AddNamedSystem(
-        "measured", ConstantVectorSource(np.concatenate([q0, np.zeros(N)])))
+        "measured", ConstantVectorSource(np.concatenate([q0, np.zeros(N)]))
+    )
     builder.Connect(measured.get_output_port(), dut.GetInputPort("measured_state"))
     zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(N)))
     builder.Connect(zeros.get_output_port(), dut.GetInputPort("desired_acceleration"))
@@ -186,9 +208,11 @@ def test_sampled_output_changes_only_at_multiples_of_the_period(name):
     if name == "joint_pid":
         controller = JointPid(JointPidConfig(period=period), TAU_MAX)
     else:
-        controller = ComputedTorque(ComputedTorqueConfig(period=period),
-                                    IdentifiedModel(IdentifiedModelConfig()),
-                                    FrictionEstimateConfig())
+        controller = ComputedTorque(
+            ComputedTorqueConfig(period=period),
+            IdentifiedModel(IdentifiedModelConfig()),
+            FrictionEstimateConfig(),
+        )
     t, changed = _ChangeTimes(controller, period, h, duration)
     # The update at kT is handled at the start of the step from kT, after the logger's sample
     # at kT: a change shows between the samples at kT and kT + h, i.e. (t_j − h)/T ∈ ℤ.
@@ -202,7 +226,8 @@ def test_sampled_output_changes_only_at_multiples_of_the_period(name):
 
 def test_computed_torque_exact_model_tracks_fig3c_within_1_mrad():
     scenario = LoadScenario(
-        filename=FIG3C, scenario_name="computed_torque",
+        filename=FIG3C,
+        scenario_name="computed_torque",
         scenario_text="""{
             identified_model: {exact: true},
             friction_estimate: {enabled: false},

@@ -13,8 +13,13 @@ FIG3C = REPO / "diagrams" / "fig3c_joint_tracking.yaml"
 
 
 def test_draw_diagrams_writes_dot_per_scenario(tmp_path):
-    proc = subprocess.run([sys.executable, str(SCRIPT), str(FIG3C), "--out", str(tmp_path)],
-                          cwd=REPO, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), str(FIG3C), "--out", str(tmp_path)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     for name in ScenarioNames(FIG3C):

@@ -51,8 +51,11 @@ def test_drive_stage_without_saturation():
     diagram, context = _BuildDrive(config, TAU_MAX)
     diagram.get_input_port().FixValue(context, TAU_C)
     # k ⊙ τ_c = (400, −200, 5, −100, 5, −30, 51)
-    np.testing.assert_allclose(diagram.get_output_port().Eval(context),
-                               [400.0, -200.0, 5.0, -100.0, 5.0, -30.0, 51.0], rtol=1e-14)
+    np.testing.assert_allclose(
+        diagram.get_output_port().Eval(context),
+        [400.0, -200.0, 5.0, -100.0, 5.0, -30.0, 51.0],
+        rtol=1e-14,
+    )
 
 
 def test_robot_applies_drive_with_urdf_effort_limits():
@@ -60,8 +63,9 @@ def test_robot_applies_drive_with_urdf_effort_limits():
     robot, plant, instance = MakeRobot(config)
     context = robot.CreateDefaultContext()
     robot.GetInputPort("actuation").FixValue(context, TAU_C)
-    np.testing.assert_allclose(robot.GetOutputPort("applied_torque").Eval(context), EXPECTED,
-                               rtol=1e-14)
+    np.testing.assert_allclose(
+        robot.GetOutputPort("applied_torque").Eval(context), EXPECTED, rtol=1e-14
+    )
     # ... and the plant receives exactly that torque on its motors.
     plant_context = plant.GetMyContextFromRoot(context)
     u = plant.get_actuation_input_port(instance).Eval(plant_context)

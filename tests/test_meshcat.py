@@ -71,11 +71,22 @@ def _Screenshot(html: Path, png: Path) -> np.ndarray:
     """Renders `html` headless with the flags known to give WebGL here; returns RGB in [0, 1]."""
     with tempfile.TemporaryDirectory() as user_data_dir:
         cmd = [
-            CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
-            "--enable-unsafe-swiftshader", "--use-angle=swiftshader", "--disable-quic",
-            "--no-first-run", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", f"--user-data-dir={user_data_dir}", "--window-size=1024,768",
-            "--virtual-time-budget=8000", f"--screenshot={png}", f"file://{html}",
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-unsafe-swiftshader",
+            "--use-angle=swiftshader",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={user_data_dir}",
+            "--window-size=1024,768",
+            "--virtual-time-budget=8000",
+            f"--screenshot={png}",
+            f"file://{html}",
         ]
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
     assert png.exists(), f"chromium wrote no screenshot (rc {proc.returncode}): {proc.stderr}"
@@ -96,8 +107,11 @@ def _LinkPixels(image: np.ndarray) -> np.ndarray:
     return mask
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (apt-get install -y "
-                    "chromium) — needed to render the Meshcat replay headless")
+@pytest.mark.skipif(
+    CHROMIUM is None,
+    reason="chromium is not installed (apt-get install -y "
+    "chromium) — needed to render the Meshcat replay headless",
+)
 def test_replay_html_renders_the_arm(tmp_path):
     meshcat = Meshcat(MeshcatParams(port=0))
     out = tmp_path / "run"

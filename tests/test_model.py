@@ -37,8 +37,11 @@ def _TruthDynamics(truth, q, v):
     plant, instance, ctx = truth
     plant.SetPositions(ctx, instance, q)
     plant.SetVelocities(ctx, instance, v)
-    return (plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx),
-            -plant.CalcGravityGeneralizedForces(ctx))
+    return (
+        plant.CalcMassMatrix(ctx),
+        plant.CalcBiasTerm(ctx),
+        -plant.CalcGravityGeneralizedForces(ctx),
+    )
 
 
 def test_exact_model_equals_truth_plant(truth):
@@ -58,26 +61,33 @@ def test_exact_model_equals_truth_plant(truth):
         np.testing.assert_array_equal(g2, g)
 
 
-@pytest.mark.parametrize("friction", [
-    False,
-    pytest.param(True, marks=pytest.mark.xfail(strict=True, reason=(
-        "library bug: AddJointFrictionActuators adds a second actuator (rotor inertia 0) on "
-        "each joint, and Drake keeps one reflected inertia per joint velocity, the last "
-        "actuator's: the truth plant loses the motors' reflected rotor inertia "
-        "(0.75, 0.75, 0.2125, 0.2125, 0.00575 ×3 kg·m²) whenever friction is enabled"))),
-])
+REFLECTED_INERTIA_BUG = (
+    "library bug: AddJointFrictionActuators adds a second actuator (rotor inertia 0) on each "
+    "joint, and Drake keeps one reflected inertia per joint velocity, the last actuator's: "
+    "the truth plant loses the motors' reflected rotor inertia "
+    "(0.75, 0.75, 0.2125, 0.2125, 0.00575 ×3 kg·m²) whenever friction is enabled"
+)
+
+
+@pytest.mark.parametrize(
+    "friction",
+    [False, pytest.param(True, marks=pytest.mark.xfail(strict=True, reason=REFLECTED_INERTIA_BUG))],
+)
 def test_exact_model_equals_robot_truth_plant(friction):
     """The plant inside MakeRobot (discrete, wall, friction element) has the same M and g."""
-    _, plant, instance = MakeRobot(RobotConfig(wall=WallConfig(enabled=False),
-                                               friction=FrictionConfig(enabled=friction)))
+    _, plant, instance = MakeRobot(
+        RobotConfig(wall=WallConfig(enabled=False), friction=FrictionConfig(enabled=friction))
+    )
     ctx = plant.CreateDefaultContext()
     model = IdentifiedModel(IdentifiedModelConfig(exact=True))
     for q, _ in _RandomStates(seed=2, count=5):
         plant.SetPositions(ctx, instance, q)
-        np.testing.assert_allclose(plant.CalcMassMatrix(ctx), model.MassMatrix(q),
-                                   rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(-plant.CalcGravityGeneralizedForces(ctx), model.Gravity(q),
-                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            plant.CalcMassMatrix(ctx), model.MassMatrix(q), rtol=1e-12, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            -plant.CalcGravityGeneralizedForces(ctx), model.Gravity(q), rtol=1e-12, atol=1e-12
+        )
 
 
 def test_default_model_is_perturbed_as_configured(truth):
@@ -89,20 +99,26 @@ def test_default_model_is_perturbed_as_configured(truth):
         body = plant.GetBodyByName(name)
         # m̂ = s m,  ĉ = c + Δc
         assert body_hat.get_mass(model.context) == pytest.approx(
-            config.mass_scale[i] * body.default_mass(), rel=1e-12)
-        np.testing.assert_allclose(body_hat.CalcCenterOfMassInBodyFrame(model.context),
-                                   body.default_com() + np.asarray(config.com_offset[i]),
-                                   atol=1e-12)
+            config.mass_scale[i] * body.default_mass(), rel=1e-12
+        )
+        np.testing.assert_allclose(
+            body_hat.CalcCenterOfMassInBodyFrame(model.context),
+            body.default_com() + np.asarray(config.com_offset[i]),
+            atol=1e-12,
+        )
     # The known payload keeps its nominal values.
     for name in ("ft_sensor", "tool"):
-        assert model.plant.GetBodyByName(name).get_mass(model.context) == \
-            plant.GetBodyByName(name).default_mass()
+        assert (
+            model.plant.GetBodyByName(name).get_mass(model.context)
+            == plant.GetBodyByName(name).default_mass()
+        )
 
 
 def test_default_model_differs_and_stays_spd(truth):
     model = IdentifiedModel(IdentifiedModelConfig())
-    random = IdentifiedModel(IdentifiedModelConfig(random_mass_std=0.1, random_com_std=0.01,
-                                                   seed=5))
+    random = IdentifiedModel(
+        IdentifiedModelConfig(random_mass_std=0.1, random_com_std=0.01, seed=5)
+    )
     for q, v in _RandomStates(seed=3, count=20):
         M, _, g = _TruthDynamics(truth, q, v)
         for m in (model, random):

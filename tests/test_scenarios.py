@@ -82,7 +82,10 @@ def test_default_scenario_is_valid():
 def _Simulate(*args, tmp_path: Path):
     return subprocess.run(
         [sys.executable, str(SIMULATE), *args, "--out", str(tmp_path / "out")],
-        cwd=REPO, capture_output=True, text=True, timeout=120,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
 
 
@@ -108,23 +111,41 @@ def _AssertOneLineError(proc, *words):
         assert word in lines[0], lines[0]
 
 
-@pytest.mark.parametrize("text, field", [
-    ("{controller: {nmae: x}}", "nmae"),  # unknown key
-    ("{duration: [1]}", "duration"),  # wrong type
-    ("{robot: {plant: {time_step: abc}}}", "time_step"),  # string for a float
-    ("{controller: {computed_torque: {period: -0.001}}}", "period"),  # negative period
-    ("{controller: {computed_torque: {period: 0.0007}}}", "period"),  # not a multiple of h
-], ids=["unknown_key", "wrong_type", "string_for_float", "negative_period", "not_a_multiple"])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("{controller: {nmae: x}}", "nmae"),  # unknown key
+        ("{duration: [1]}", "duration"),  # wrong type
+        ("{robot: {plant: {time_step: abc}}}", "time_step"),  # string for a float
+        ("{controller: {computed_torque: {period: -0.001}}}", "period"),  # negative period
+        ("{controller: {computed_torque: {period: 0.0007}}}", "period"),  # not a multiple of h
+    ],
+    ids=["unknown_key", "wrong_type", "string_for_float", "negative_period", "not_a_multiple"],
+)
 def test_bad_scenario_text_gives_one_line_error(text, field, tmp_path):
-    proc = _Simulate(str(FIG3C), "--scenario-name", "computed_torque", "--scenario-text", text,
-                     "--duration", "0.01", tmp_path=tmp_path)
+    proc = _Simulate(
+        str(FIG3C),
+        "--scenario-name",
+        "computed_torque",
+        "--scenario-text",
+        text,
+        "--duration",
+        "0.01",
+        tmp_path=tmp_path,
+    )
     _AssertOneLineError(proc, field)
     assert not (tmp_path / "out").exists()  # nothing ran
 
 
 def test_period_not_a_multiple_names_the_plant_step(tmp_path):
-    proc = _Simulate(str(FIG3C), "--scenario-name", "computed_torque", "--scenario-text",
-                     "{controller: {computed_torque: {period: 0.0007}}}", tmp_path=tmp_path)
+    proc = _Simulate(
+        str(FIG3C),
+        "--scenario-name",
+        "computed_torque",
+        "--scenario-text",
+        "{controller: {computed_torque: {period: 0.0007}}}",
+        tmp_path=tmp_path,
+    )
     _AssertOneLineError(proc, "controller.computed_torque.period", "time_step")
 
 
@@ -137,9 +158,16 @@ def test_nan_sensor_bias_stops_the_run_and_still_writes_results(tmp_path):
     """A NaN F/T bias is either rejected at load (naming `bias`) or — what the code does
     today — accepted, and the safety monitor stops the run on the non-finite
     `measured_wrench`, with summary.json and log.npz still written."""
-    proc = _Simulate(str(FIG3C), "--scenario-name", "computed_torque", "--scenario-text",
-                     "{robot: {ft_sensor: {bias: [.nan, 0, 0, 0, 0, 0]}}}",
-                     "--duration", "0.1", tmp_path=tmp_path)
+    proc = _Simulate(
+        str(FIG3C),
+        "--scenario-name",
+        "computed_torque",
+        "--scenario-text",
+        "{robot: {ft_sensor: {bias: [.nan, 0, 0, 0, 0, 0]}}}",
+        "--duration",
+        "0.1",
+        tmp_path=tmp_path,
+    )
     assert "Traceback" not in proc.stderr + proc.stdout, proc.stderr
     assert proc.returncode != 0
     out = tmp_path / "out"

@@ -120,8 +120,9 @@ def test_encoder_ramp_error_bounds():
 def test_quantise():
     # res 0.01: 0.014 → 0.01, −0.026 → −0.03, 0.0349 → 0.03; res 0 leaves 0.5 unchanged.
     x = np.array([0.014, -0.026, 0.0349, 0.5])
-    np.testing.assert_allclose(Quantise(x, [0.01, 0.01, 0.01, 0.0]), [0.01, -0.03, 0.03, 0.5],
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        Quantise(x, [0.01, 0.01, 0.01, 0.0]), [0.01, -0.03, 0.03, 0.5], atol=1e-15
+    )
     # res 0.25 everywhere: 0.3 → 0.25, 0.4 → 0.5, −0.9 → −1.0
     np.testing.assert_allclose(Quantise(np.array([0.3, 0.4, -0.9]), 0.25), [0.25, 0.5, -1.0])
     # All-zero resolution: identity.
@@ -161,11 +162,13 @@ def test_compensated_tool_wrench_is_minus_environment_wrench_at_rest():
         q = rng.standard_normal(4)
         q /= np.linalg.norm(q)
         w, x, y, z = q
-        R_WC = np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ])
+        R_WC = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
         p_WCo, p_WP, p_WCm = rng.standard_normal((3, 3))
         m_t, g_W = 0.45, np.array([0.0, 0.0, -9.81])
         f_env, p_WQ = rng.standard_normal(3), rng.standard_normal(3)  # env force at point Q
@@ -201,8 +204,9 @@ class _Hold(LeafSystem):
         output.SetFromVector(m.g + m.J[:3].T @ self._F + self._kp * (Q0 - q) - self._kd * v)
 
 
-def _SimulateHeld(ft: ForceSensorConfig, wall: WallConfig, F_push, duration: float,
-                  log_period: float):
+def _SimulateHeld(
+    ft: ForceSensorConfig, wall: WallConfig, F_push, duration: float, log_period: float
+):
     """Robot (no friction, exact drive, ideal encoders) held at Q0 by `_Hold`."""
     config = RobotConfig(
         wall=wall,
@@ -215,11 +219,14 @@ def _SimulateHeld(ft: ForceSensorConfig, wall: WallConfig, F_push, duration: flo
     robot_diagram, plant, instance = MakeRobot(config)
     robot = builder.AddNamedSystem("robot", robot_diagram)
     hold = builder.AddNamedSystem(
-        "hold", _Hold(IdentifiedModel(IdentifiedModelConfig(exact=True)), F_push))
+        "hold", _Hold(IdentifiedModel(IdentifiedModelConfig(exact=True)), F_push)
+    )
     builder.Connect(robot.GetOutputPort("true_state"), hold.get_input_port())
     builder.Connect(hold.get_output_port(), robot.GetInputPort("actuation"))
-    logs = {name: LogVectorOutput(robot.GetOutputPort(name), builder, log_period)
-            for name in ("measured_wrench", "contact_wrench", "true_state", "measured_state")}
+    logs = {
+        name: LogVectorOutput(robot.GetOutputPort(name), builder, log_period)
+        for name in ("measured_wrench", "contact_wrench", "true_state", "measured_state")
+    }
     diagram = builder.Build()
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
@@ -229,8 +236,13 @@ def _SimulateHeld(ft: ForceSensorConfig, wall: WallConfig, F_push, duration: flo
 
 
 def test_ft_sensor_reads_zero_at_rest():
-    logs = _SimulateHeld(ForceSensorConfig(ideal=True), WallConfig(enabled=False),
-                         np.zeros(3), duration=0.2, log_period=0.01)
+    logs = _SimulateHeld(
+        ForceSensorConfig(ideal=True),
+        WallConfig(enabled=False),
+        np.zeros(3),
+        duration=0.2,
+        log_period=0.01,
+    )
     # Still: the arm does not move under exact gravity compensation.
     assert np.abs(logs["true_state"][:, N:]).max() < 1e-6
     np.testing.assert_allclose(logs["true_state"][-1, :N], Q0, atol=1e-6)
@@ -244,14 +256,21 @@ def test_ft_sensor_reads_zero_at_rest():
     np.testing.assert_array_equal(logs["contact_wrench"], 0.0)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "library bug: the discrete plant's reaction-force port is sampled (Drake's default "
-    "use_sampled_output_ports) and reads all zeros until the plant's first step, so "
-    "WristForceSensor reports the uncompensated tool weight −m_t g ≈ (0, 0, −4.44) N at "
-    "t = 0 (ideal output; initial state and t = 0 sample of the non-ideal sensor)"))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "library bug: the discrete plant's reaction-force port is sampled (Drake's default "
+        "use_sampled_output_ports) and reads all zeros until the plant's first step, so "
+        "WristForceSensor reports the uncompensated tool weight −m_t g ≈ (0, 0, −4.44) N at "
+        "t = 0 (ideal output; initial state and t = 0 sample of the non-ideal sensor)"
+    ),
+)
 def test_ft_sensor_reads_zero_before_the_first_plant_step():
-    config = RobotConfig(wall=WallConfig(enabled=False), friction=FrictionConfig(enabled=False),
-                         ft_sensor=ForceSensorConfig(ideal=True))
+    config = RobotConfig(
+        wall=WallConfig(enabled=False),
+        friction=FrictionConfig(enabled=False),
+        ft_sensor=ForceSensorConfig(ideal=True),
+    )
     robot, plant, instance = MakeRobot(config)
     simulator = Simulator(robot)
     context = simulator.get_mutable_context()
@@ -269,10 +288,19 @@ def test_ft_sensor_equals_contact_force_when_pushing():
     X_WP = model.ToolTipPose(Q0)
     np.testing.assert_allclose(X_WP.rotation().col(2), [0, 0, -1], atol=1e-4)
     p_WP = X_WP.translation()
-    wall = WallConfig(enabled=True, position=list(p_WP - [0.0, 0.0, TIP_RADIUS]),
-                      rpy=[0.0, np.pi / 2, 0.0], size=[0.05, 0.3, 0.3])
-    logs = _SimulateHeld(ForceSensorConfig(ideal=True), wall, np.array([0.0, 0.0, -10.0]),
-                         duration=1.0, log_period=0.01)
+    wall = WallConfig(
+        enabled=True,
+        position=list(p_WP - [0.0, 0.0, TIP_RADIUS]),
+        rpy=[0.0, np.pi / 2, 0.0],
+        size=[0.05, 0.3, 0.3],
+    )
+    logs = _SimulateHeld(
+        ForceSensorConfig(ideal=True),
+        wall,
+        np.array([0.0, 0.0, -10.0]),
+        duration=1.0,
+        log_period=0.01,
+    )
     f_contact = logs["contact_wrench"][-1]
     f_sensor = logs["measured_wrench"][-1]
     # In contact, pushing down with ≈ 10 N (the joint PD takes a little of the push).
@@ -289,10 +317,16 @@ def test_ft_sensor_bias_noise_resolution():
     bias = [0.5, -0.3, 0.2, 0.01, -0.02, 0.03]  # [N, N·m]
     sigma = np.array([0.1, 0.1, 0.1, 0.005, 0.005, 0.005])
     res = np.array([0.02, 0.02, 0.02, 0.001, 0.001, 0.001])
-    ft = ForceSensorConfig(ideal=False, period=5e-4, bias=bias, noise_std=list(sigma),
-                           resolution=list(res), cutoff_hz=1e6, seed=7)
-    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0,
-                         log_period=5e-4)
+    ft = ForceSensorConfig(
+        ideal=False,
+        period=5e-4,
+        bias=bias,
+        noise_std=list(sigma),
+        resolution=list(res),
+        cutoff_hz=1e6,
+        seed=7,
+    )
+    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0, log_period=5e-4)
     y = logs["measured_wrench"][10:]  # skip the initialisation sample (unquantised F + b)
     n = len(y)
     assert n > 1900
@@ -308,13 +342,20 @@ def test_ft_sensor_low_pass_and_seed():
     Resolution 0 (no quantisation); the same seed gives the same readings.
     """
     sigma = np.array([0.2, 0.2, 0.2, 0.01, 0.01, 0.01])
-    ft = ForceSensorConfig(ideal=False, period=5e-4, bias=[0.0] * 6, noise_std=list(sigma),
-                           resolution=[0.0] * 6, cutoff_hz=100.0, seed=11)
-    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0,
-                         log_period=5e-4)
+    ft = ForceSensorConfig(
+        ideal=False,
+        period=5e-4,
+        bias=[0.0] * 6,
+        noise_std=list(sigma),
+        resolution=[0.0] * 6,
+        cutoff_hz=100.0,
+        seed=11,
+    )
+    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0, log_period=5e-4)
     y = logs["measured_wrench"][20:]
     np.testing.assert_allclose(y.mean(axis=0), 0.0, atol=4 * sigma.max() / np.sqrt(len(y)) * 2)
     np.testing.assert_allclose(y.std(axis=0), 0.39472 * sigma, rtol=0.12)
-    again = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=0.05,
-                          log_period=5e-4)["measured_wrench"]
+    again = _SimulateHeld(
+        ft, WallConfig(enabled=False), np.zeros(3), duration=0.05, log_period=5e-4
+    )["measured_wrench"]
     np.testing.assert_array_equal(again, logs["measured_wrench"][: len(again)])
