@@ -54,23 +54,27 @@ point stiffness 1e6 N/m, Hunt–Crossley dissipation 0, μ = 0.1).
 
 Default parameters (sources and estimates):
 
-| quantity | value | source |
-|---|---|---|
-| carrier (flange + AFD housing) mass | 30 kg | estimated; IRB4400 wrist + module housing, the servo sees m_x = 31.7 kg |
-| carrier servo K_p, K_d | 1e6 N/m, 1e4 N·s/m | estimated: ω_n = 178 rad/s (28 Hz), ζ = 0.89 on m_x |
-| carrier interpolation period | 1 ms | estimated (IRC-class position loop) |
-| stage (carriage) mass | 1.5 kg | estimated, AFD-class carriage + rod |
-| probe (load cell flange + probe) mass | 0.2 kg | estimated |
-| stroke | 25 mm | AFD-class (~1 in), *estimated* for the AFD1100 |
-| seal Coulomb friction F_c | 3 N | *estimated* (low-friction cylinder seals, 2–5 N) |
-| Coulomb regularisation d_f | 1e7 N·s/m | numerical: creep ≤ F_c/d_f = 0.3 µm/s below F_c (measured F/d_f up to 1e7 at this mass and step) |
-| viscous friction b | 50 N·s/m | *estimated* (seal + guide viscous drag) |
-| pressure time constant τ_p | 30 ms | *estimated*: proportional regulator + line + chamber volume, 20–50 ms typical |
-| force range F_min…F_max | −110…110 N | *estimated*: "0–110 N" push range; double-acting (PushCorp's AFD92 manual documents opposed pairs of single-acting cylinders that push and pull, used to cancel the carriage weight in any orientation) |
-| supply | 80–90 psi dry air | PushCorp AFD manuals (AFD92, AFD310) |
-| controller period | 1 ms | estimated (device controller) |
-| load cell | `ForceSensorConfig` defaults (JR3-like) | same model as the PA10's wrist sensor |
-| force PI k_p, k_i, c_ff | see `ComplianceDeviceConfig` | `TuneComplianceDevice` grid search |
+* carrier (IRB4400 flange + module housing) 30 kg (*estimated*); the servo moves
+  m_x = 30 + 1.5 + 0.2 = 31.7 kg.
+* carrier servo K_p = 1e6 N/m, K_d = 1e4 N·s/m (*estimated*: ω_n = 178 rad/s = 28 Hz,
+  ζ = 0.89 on m_x), set-point period 1 ms (*estimated*, IRC-class interpolator).
+* stage (carriage + rod) 1.5 kg, probe beyond the load cell 0.2 kg (*estimated*).
+* stroke 25 mm (AFD-class ~1 in; *estimated* for the AFD1100).
+* seal friction F_c = 3 N (*estimated*, low-friction cylinder seals: 2–5 N), viscous
+  b = 50 N·s/m (*estimated*); Coulomb regularisation d_f = 1e7 N·s/m (numerical: the stage
+  creeps at F/d_f ≤ 0.3 µm/s below F_c — measured exactly F/d_f up to 1e7 at this mass and
+  step; a soft d_f = 1e5 lets the stage creep 20 µm/s, a 1 N/s force drift on this wall).
+* pressure time constant τ_p = 30 ms (*estimated*: proportional regulator + line + chamber
+  volume, 20–50 ms for AFD-class devices).
+* force range −110 … 110 N (*estimated*: a "0–110 N" push range; double-acting, as the
+  PushCorp AFD92 manual describes opposed pairs of single-acting cylinders that push and
+  pull to cancel the carriage weight in any orientation; set force_min = 0 for a
+  single-acting module). Supply 80–90 psi dry air (PushCorp AFD92/AFD310 manuals).
+* device controller period 1 ms (*estimated*); load cell: the `ForceSensorConfig` defaults
+  (JR3-like, 2 kHz, bias −0.02 N in y), the same model as the PA10's wrist sensor.
+* approach 5 mm/s over a 3 mm gap, contact at 1 N, ramp to 20 N in 0.5 s, settle 0.5 s,
+  carrier move 0.2 m in 4 s starting 1.5 s after contact (the paper: 20 N, move along x).
+* force PI k_p = 4, k_i = 160 1/s, c_ff = 1: `TuneComplianceDevice` (see the config).
 
 Limits of the model: the pressure dynamics are a linear lag of the force, without the
 air-spring stiffness of the chambers or flow saturation; the stroke sensor is ideal; the
@@ -87,9 +91,8 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import NamedTuple
-
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import yaml
@@ -121,7 +124,6 @@ from pydrake.systems.primitives import (
     ConstantVectorSource,
     LogVectorOutput,
     MatrixGain,
-    VectorLogSink,
 )
 
 from pa10_drake.config_check import (
@@ -161,8 +163,14 @@ _MOTION_DISTANCE = 0.2  # [m]
 def _DefaultWall() -> WallConfig:
     # Face at the tip surface + gap; the frame's x (into the wall) along +y_W; 0.3 m margin
     # beyond the move either side; otherwise the PA10's compliant wall (WallConfig defaults).
-    y_face = (CARRIER_POSITION[1] + _STAGE_INITIAL_EXTENSION + LOAD_CELL_OFFSET + TIP_OFFSET
-              + TIP_RADIUS + _INITIAL_GAP)
+    y_face = (
+        CARRIER_POSITION[1]
+        + _STAGE_INITIAL_EXTENSION
+        + LOAD_CELL_OFFSET
+        + TIP_OFFSET
+        + TIP_RADIUS
+        + _INITIAL_GAP
+    )
     return WallConfig(
         position=[_MOTION_DISTANCE / 2.0, float(y_face), float(CARRIER_POSITION[2])],
         rpy=[0.0, 0.0, math.pi / 2.0],
@@ -197,11 +205,13 @@ class ComplianceDeviceConfig:
     force_max: float = 110.0  # [N] F_max
     # --- device controller ---
     controller_period: float = 1e-3  # [s] T of the force PI and the valve
-    # Force PI, chosen by TuneComplianceDevice on the default config (grid
-    # kp ∈ {0, 0.25, 0.5, 1, 2}, ki ∈ {5, 10, 20, 40, 80} 1/s, c_ff = 1, a 2.1 s run
-    # through contact, ramp and 0.6 s of the move, min force RMS error, no contact loss).
-    force_kp: float = 0.5  # [-] k_p
-    force_ki: float = 20.0  # [1/s] k_i
+    # Force PI: the best of TuneComplianceDevice(ComplianceDeviceConfig()) with its defaults
+    # (grid kp ∈ {0, 1, 2, 4, 8} × ki ∈ {20, 40, 80, 160, 320} 1/s, c_ff = 1; each on a flat
+    # wall and one tilted by 5 mrad, 4.6 s runs to mid-move; score = worst force RMS error
+    # in the regulation window, contact loss disqualifies): 0.053 N. Margin: ki = 320
+    # limit-cycles at every kp, and kp ≤ 1 with ki = 160 does too.
+    force_kp: float = 4.0  # [-] k_p
+    force_ki: float = 160.0  # [1/s] k_i
     force_feedforward: float = 1.0  # [-] c_ff, feed-forward of the set-point (0 … 1)
     # --- set-point ---
     force_target: float = 20.0  # [N] F*, pushed into the wall along +y_W
@@ -223,55 +233,96 @@ class ComplianceDeviceConfig:
 
     def __post_init__(self):
         CheckPositive(_OWNER, "time_step", self.time_step)
-        CheckChoice(_OWNER, "discrete_contact_approximation",
-                    self.discrete_contact_approximation, ["sap", "similar", "lagged"])
-        for name in ("carrier_mass", "carrier_kp", "carrier_kd", "carrier_effort_limit",
-                     "stage_mass", "probe_mass", "stroke", "coulomb_damping",
-                     "pressure_time_constant", "force_max", "force_target", "force_ramp_time",
-                     "approach_speed", "contact_threshold", "motion_duration"):
+        CheckChoice(
+            _OWNER,
+            "discrete_contact_approximation",
+            self.discrete_contact_approximation,
+            ["sap", "similar", "lagged"],
+        )
+        for name in (
+            "carrier_mass",
+            "carrier_kp",
+            "carrier_kd",
+            "carrier_effort_limit",
+            "stage_mass",
+            "probe_mass",
+            "stroke",
+            "coulomb_damping",
+            "pressure_time_constant",
+            "force_max",
+            "force_target",
+            "force_ramp_time",
+            "approach_speed",
+            "contact_threshold",
+            "motion_duration",
+        ):
             CheckPositive(_OWNER, name, getattr(self, name))
-        for name in ("coulomb_friction", "viscous_friction", "force_kp", "force_ki",
-                     "force_feedforward", "regulation_settle_time", "approach_kv",
-                     "approach_ki", "motion_distance", "motion_start_delay"):
+        for name in (
+            "coulomb_friction",
+            "viscous_friction",
+            "force_kp",
+            "force_ki",
+            "force_feedforward",
+            "regulation_settle_time",
+            "approach_kv",
+            "approach_ki",
+            "motion_distance",
+            "motion_start_delay",
+        ):
             CheckNonNegative(_OWNER, name, getattr(self, name))
         for name in ("carrier_period", "controller_period", "log_period"):
             CheckPositive(_OWNER, name, getattr(self, name))
             CheckMultiple(_OWNER, name, getattr(self, name), self.time_step, "time_step")
         if not self.load_cell.ideal:
-            CheckMultiple(_OWNER, "load_cell.period", self.load_cell.period, self.time_step,
-                          "time_step")
+            CheckMultiple(
+                _OWNER, "load_cell.period", self.load_cell.period, self.time_step, "time_step"
+            )
         if not (math.isfinite(self.force_min) and self.force_min < self.force_max):
-            raise ConfigError(f"{_OWNER}.force_min: {self.force_min} must be finite and < "
-                              f"force_max ({self.force_max})")
+            raise ConfigError(
+                f"{_OWNER}.force_min: {self.force_min} must be finite and < "
+                f"force_max ({self.force_max})"
+            )
         if self.force_target > self.force_max:
-            raise ConfigError(f"{_OWNER}.force_target: {self.force_target} N exceeds "
-                              f"force_max ({self.force_max} N)")
+            raise ConfigError(
+                f"{_OWNER}.force_target: {self.force_target} N exceeds "
+                f"force_max ({self.force_max} N)"
+            )
         if self.force_feedforward > 1.0:
-            raise ConfigError(f"{_OWNER}.force_feedforward: {self.force_feedforward} must be "
-                              "in [0, 1]")
+            raise ConfigError(
+                f"{_OWNER}.force_feedforward: {self.force_feedforward} must be in [0, 1]"
+            )
         if self.contact_threshold >= self.force_target:
-            raise ConfigError(f"{_OWNER}.contact_threshold: {self.contact_threshold} N must be "
-                              f"< force_target ({self.force_target} N)")
+            raise ConfigError(
+                f"{_OWNER}.contact_threshold: {self.contact_threshold} N must be "
+                f"< force_target ({self.force_target} N)"
+            )
         if not 0.0 <= self.stage_initial_extension <= self.stroke:
-            raise ConfigError(f"{_OWNER}.stage_initial_extension: "
-                              f"{self.stage_initial_extension} m must be in [0, stroke]")
+            raise ConfigError(
+                f"{_OWNER}.stage_initial_extension: "
+                f"{self.stage_initial_extension} m must be in [0, stroke]"
+            )
         if not self.wall.enabled:
             raise ConfigError(f"{_OWNER}.wall.enabled: the benchmark needs the wall; set true")
         a_W = X_WWall(self.wall).rotation().matrix()[:, 0]
         if a_W @ DEVICE_AXIS_W < 0.9:
-            raise ConfigError(f"{_OWNER}.wall.rpy: the wall's x axis (into the wall) is "
-                              f"{np.round(a_W, 3).tolist()}; it must point along +y (e.g. "
-                              "rpy = [0, 0, π/2], tilts up to ~25°)")
+            raise ConfigError(
+                f"{_OWNER}.wall.rpy: the wall's x axis (into the wall) is "
+                f"{np.round(a_W, 3).tolist()}; it must point along +y (e.g. "
+                "rpy = [0, 0, π/2], tilts up to ~25°)"
+            )
         gap = InitialGap(self)
         reach = (self.stroke - self.stage_initial_extension) * (a_W @ DEVICE_AXIS_W)
         if not 0.0 < gap < reach:
-            raise ConfigError(f"{_OWNER}.wall.position: the initial tip-to-wall gap is "
-                              f"{gap * 1e3:.2f} mm; it must be in (0, {reach * 1e3:.2f}) mm, the "
-                              "remaining stroke along the wall normal")
+            raise ConfigError(
+                f"{_OWNER}.wall.position: the initial tip-to-wall gap is "
+                f"{gap * 1e3:.2f} mm; it must be in (0, {reach * 1e3:.2f}) mm, the "
+                "remaining stroke along the wall normal"
+            )
 
 
-def LoadComplianceDeviceConfig(*, filename: str | None = None,
-                               data: str | None = None) -> ComplianceDeviceConfig:
+def LoadComplianceDeviceConfig(
+    *, filename: str | None = None, data: str | None = None
+) -> ComplianceDeviceConfig:
     """Loads a config from a YAML file or text (unset fields keep their defaults).
 
     `yaml_load_typed` assigns the loaded fields after construction, so `__post_init__` has
@@ -332,27 +383,39 @@ def QuinticMove(t: float, t_start: float, duration: float, distance: float):
     return distance * s, distance * ds / duration, distance * dds / duration**2
 
 
-def ForceSetpoint(t: float, t_contact: float, f_start: float, f_target: float,
-                  ramp_time: float) -> float:
+def ForceSetpoint(
+    t: float, t_contact: float, f_start: float, f_target: float, ramp_time: float
+) -> float:
     """F_sp(t) = F₀ + (F* − F₀) s((t − t_c)/T_ramp)."""
     s, _, _ = QuinticBlend((t - t_contact) / ramp_time)
     return f_start + (f_target - f_start) * s
 
 
-def PressureLagStep(F_act: float, F_cmd: float, decay: float, F_min: float,
-                    F_max: float) -> float:
+def PressureLagStep(F_act: float, F_cmd: float, decay: float, F_min: float, F_max: float) -> float:
     """F_act,k+1 = sat(F_cmd) + (F_act,k − sat(F_cmd)) e^(−T/τ_p); decay = e^(−T/τ_p)."""
     F_sat = min(max(F_cmd, F_min), F_max)
     return F_sat + (F_act - F_sat) * decay
 
 
-def PiStep(e: float, u_ff: float, I: float, kp: float, ki: float, T: float, u_min: float,
-           u_max: float) -> tuple[float, float]:
-    """u = clamp(u_ff + k_p e + I); I⁺ = I + k_i T e unless that winds further into a limit."""
-    u_raw = u_ff + kp * e + I
+def PiStep(
+    e: float,
+    u_ff: float,
+    integral: float,
+    kp: float,
+    ki: float,
+    T: float,
+    u_min: float,
+    u_max: float,
+) -> tuple[float, float]:
+    """u = clamp(u_ff + k_p e + I); I⁺ = I + k_i T e unless that winds further into a limit.
+
+    Returns:
+        (u, I⁺) with I = `integral`.
+    """
+    u_raw = u_ff + kp * e + integral
     u = min(max(u_raw, u_min), u_max)
     winding = (u_raw > u_max and e > 0.0) or (u_raw < u_min and e < 0.0)
-    return u, (I if winding else I + ki * T * e)
+    return u, (integral if winding else integral + ki * T * e)
 
 
 # ---------------------------------------------------------------------------------------
@@ -371,15 +434,15 @@ class PneumaticActuator(LeafSystem):
         output_ports: - force (F_act [N], 1, held between samples)
     """
 
-    def __init__(self, *, time_constant: float, period: float, force_min: float,
-                 force_max: float):
+    def __init__(self, *, time_constant: float, period: float, force_min: float, force_max: float):
         super().__init__()
         self._decay = math.exp(-period / time_constant)
         self._limits = (float(force_min), float(force_max))
         self._command_port = self.DeclareVectorInputPort(name="force_command", size=1)
         self._F = self.DeclareDiscreteState(1)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0,
-                                                update=self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=period, offset_sec=0.0, update=self._Update
+        )
         self.DeclareStateOutputPort(name="force", state_index=self._F)
 
     # F_act,k+1 = sat(F_cmd,k) + (F_act,k − sat(F_cmd,k)) e^(−T/τ_p)
@@ -387,7 +450,8 @@ class PneumaticActuator(LeafSystem):
         F = context.get_discrete_state(self._F).GetAtIndex(0)
         F_cmd = self._command_port.Eval(context)[0]
         discrete_state.get_mutable_vector(self._F).SetAtIndex(
-            0, PressureLagStep(F, F_cmd, self._decay, *self._limits))
+            0, PressureLagStep(F, F_cmd, self._decay, *self._limits)
+        )
 
 
 class LoadCell(LeafSystem):
@@ -414,12 +478,17 @@ class LoadCell(LeafSystem):
         self._tool = int(tool.index())
         self._weight_W = tool.default_mass() * plant.gravity_field().gravity_vector()
         self._reaction_port = self.DeclareAbstractInputPort(
-            name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate())
+            name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate()
+        )
         self._poses_port = self.DeclareAbstractInputPort(
-            name="body_poses", model_value=plant.get_body_poses_output_port().Allocate())
+            name="body_poses", model_value=plant.get_body_poses_output_port().Allocate()
+        )
         if config.ideal:
-            self.DeclareVectorOutputPort(name="measured_force", size=3,
-                                         calc=lambda c, out: out.SetFromVector(self.TrueForce(c)))
+            self.DeclareVectorOutputPort(
+                name="measured_force",
+                size=3,
+                calc=lambda c, out: out.SetFromVector(self.TrueForce(c)),
+            )
             return
         self._bias = np.asarray(config.bias[:3], dtype=float)
         self._noise = np.asarray(config.noise_std[:3], dtype=float)
@@ -428,8 +497,9 @@ class LoadCell(LeafSystem):
         self._rng = np.random.default_rng(config.seed)
         self._y = self.DeclareDiscreteState(3)
         self.DeclareInitializationDiscreteUpdateEvent(update=self._Initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=config.period, offset_sec=0.0,
-                                                update=self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=config.period, offset_sec=0.0, update=self._Update
+        )
         self.DeclareStateOutputPort(name="measured_force", state_index=self._y)
 
     def TrueForce(self, context) -> np.ndarray:
@@ -446,8 +516,9 @@ class LoadCell(LeafSystem):
     def _Update(self, context, discrete_state):
         raw = self.TrueForce(context) + self._bias + self._noise * self._rng.standard_normal(3)
         y = context.get_discrete_state(self._y).get_value()
-        discrete_state.set_value(self._y,
-                                 self._alpha * y + (1.0 - self._alpha) * Quantise(raw, self._res))
+        discrete_state.set_value(
+            self._y, self._alpha * y + (1.0 - self._alpha) * Quantise(raw, self._res)
+        )
 
 
 class DeviceForceController(LeafSystem):
@@ -476,15 +547,19 @@ class DeviceForceController(LeafSystem):
         self._force_port = self.DeclareVectorInputPort(name="measured_force", size=3)
         self._stage_port = self.DeclareVectorInputPort(name="stage_state", size=2)
         self._x = self.DeclareDiscreteState(np.array([0.0, 0.0, 0.0, -1.0, 0.0, 0.0]))
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._T, offset_sec=0.0,
-                                                update=self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._T, offset_sec=0.0, update=self._Update
+        )
         ticket = {self.xd_ticket()}
-        self.DeclareVectorOutputPort(name="force_command", size=1, calc=self._CalcCommand,
-                                     prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort(name="force_desired", size=3, calc=self._CalcDesired,
-                                     prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort(name="contact_time", size=1, calc=self._CalcContactTime,
-                                     prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            name="force_command", size=1, calc=self._CalcCommand, prerequisites_of_calc=ticket
+        )
+        self.DeclareVectorOutputPort(
+            name="force_desired", size=3, calc=self._CalcDesired, prerequisites_of_calc=ticket
+        )
+        self.DeclareVectorOutputPort(
+            name="contact_time", size=1, calc=self._CalcContactTime, prerequisites_of_calc=ticket
+        )
 
     def _Update(self, context, discrete_state):
         c = self._c
@@ -499,15 +574,30 @@ class DeviceForceController(LeafSystem):
             x[self._I] = x[self._U] - c.force_feedforward * f
         if x[self._MODE] == 0.0:
             # Approach: F_cmd = k_v (v_app − ẏ) + I
-            x[self._U], x[self._I] = PiStep(c.approach_speed - v, 0.0, x[self._I], c.approach_kv,
-                                            c.approach_ki, self._T, c.force_min, c.force_max)
+            x[self._U], x[self._I] = PiStep(
+                c.approach_speed - v,
+                0.0,
+                x[self._I],
+                c.approach_kv,
+                c.approach_ki,
+                self._T,
+                c.force_min,
+                c.force_max,
+            )
         else:
             # Force: F_sp(t), e = F_sp − f, F_cmd = c_ff F_sp + k_p e + I
             F_sp = ForceSetpoint(t, x[self._TC], x[self._F0], c.force_target, c.force_ramp_time)
             x[self._FSP] = F_sp
-            x[self._U], x[self._I] = PiStep(F_sp - f, c.force_feedforward * F_sp, x[self._I],
-                                            c.force_kp, c.force_ki, self._T, c.force_min,
-                                            c.force_max)
+            x[self._U], x[self._I] = PiStep(
+                F_sp - f,
+                c.force_feedforward * F_sp,
+                x[self._I],
+                c.force_kp,
+                c.force_ki,
+                self._T,
+                c.force_min,
+                c.force_max,
+            )
         discrete_state.set_value(self._x, x)
 
     def _CalcCommand(self, context, output: BasicVector):
@@ -515,7 +605,8 @@ class DeviceForceController(LeafSystem):
 
     def _CalcDesired(self, context, output: BasicVector):
         output.SetFromVector(
-            DEVICE_AXIS_W * context.get_discrete_state(self._x).GetAtIndex(self._FSP))
+            DEVICE_AXIS_W * context.get_discrete_state(self._x).GetAtIndex(self._FSP)
+        )
 
     def _CalcContactTime(self, context, output: BasicVector):
         output.SetAtIndex(0, context.get_discrete_state(self._x).GetAtIndex(self._TC))
@@ -535,22 +626,37 @@ class CarrierServo(LeafSystem):
         - feedforward_force (m_x ẍ_d [N], 1)
     """
 
-    def __init__(self, *, x0: float, distance: float, duration: float, start_delay: float,
-                 moving_mass: float, period: float):
+    def __init__(
+        self,
+        *,
+        x0: float,
+        distance: float,
+        duration: float,
+        start_delay: float,
+        moving_mass: float,
+        period: float,
+    ):
         super().__init__()
         self._x0, self._D, self._T_move = x0, distance, duration
         self._delay, self._m = start_delay, moving_mass
         self._contact_port = self.DeclareVectorInputPort(name="contact_time", size=1)
         self._x = self.DeclareDiscreteState(np.array([x0, 0.0, 0.0]))  # [x_d, ẋ_d, m ẍ_d]
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0,
-                                                update=self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=period, offset_sec=0.0, update=self._Update
+        )
         ticket = {self.xd_ticket()}
         self.DeclareVectorOutputPort(
-            name="desired_state", size=2, prerequisites_of_calc=ticket,
-            calc=lambda c, out: out.SetFromVector(c.get_discrete_state(self._x).value()[:2]))
+            name="desired_state",
+            size=2,
+            prerequisites_of_calc=ticket,
+            calc=lambda c, out: out.SetFromVector(c.get_discrete_state(self._x).value()[:2]),
+        )
         self.DeclareVectorOutputPort(
-            name="feedforward_force", size=1, prerequisites_of_calc=ticket,
-            calc=lambda c, out: out.SetAtIndex(0, c.get_discrete_state(self._x).GetAtIndex(2)))
+            name="feedforward_force",
+            size=1,
+            prerequisites_of_calc=ticket,
+            calc=lambda c, out: out.SetAtIndex(0, c.get_discrete_state(self._x).GetAtIndex(2)),
+        )
 
     def DesiredAt(self, t: float, t_contact: float) -> tuple[float, float, float]:
         """x_d, ẋ_d, ẍ_d at t for contact time t_contact (< 0: no contact yet)."""
@@ -594,57 +700,98 @@ def AddComplianceDevicePlant(plant: MultibodyPlant, config: ComplianceDeviceConf
     carrier_instance = plant.AddModelInstance("carrier")
     device_instance = plant.AddModelInstance("compliance_device")
     carrier = plant.AddRigidBody(
-        "carrier", carrier_instance,
-        SpatialInertia.SolidBoxWithMass(config.carrier_mass, 0.2, 0.15, 0.15))
+        "carrier",
+        carrier_instance,
+        SpatialInertia.SolidBoxWithMass(config.carrier_mass, 0.2, 0.15, 0.15),
+    )
     stage = plant.AddRigidBody(
-        "stage", device_instance,
-        SpatialInertia.SolidBoxWithMass(config.stage_mass, 0.08, 0.06, 0.08))
+        "stage",
+        device_instance,
+        SpatialInertia.SolidBoxWithMass(config.stage_mass, 0.08, 0.06, 0.08),
+    )
     # Probe: a solid rod along +y from the load cell to the tip, about its origin To
-    M_TTcm = SpatialInertia.SolidCylinderWithMass(config.probe_mass, 0.02, TIP_OFFSET,
-                                                  [0.0, 1.0, 0.0])
-    tool = plant.AddRigidBody("tool", device_instance,
-                              M_TTcm.Shift([0.0, -TIP_OFFSET / 2.0, 0.0]))
-    tip = plant.AddFrame(FixedOffsetFrame("tool_tip", tool.body_frame(),
-                                          RigidTransform([0.0, TIP_OFFSET, 0.0])))
+    M_TTcm = SpatialInertia.SolidCylinderWithMass(
+        config.probe_mass, 0.02, TIP_OFFSET, [0.0, 1.0, 0.0]
+    )
+    tool = plant.AddRigidBody("tool", device_instance, M_TTcm.Shift([0.0, -TIP_OFFSET / 2.0, 0.0]))
+    tip = plant.AddFrame(
+        FixedOffsetFrame("tool_tip", tool.body_frame(), RigidTransform([0.0, TIP_OFFSET, 0.0]))
+    )
     X_WCarrier0 = RigidTransform(CARRIER_POSITION)
-    carrier_x = plant.AddJoint(PrismaticJoint(
-        "carrier_x", plant.AddFrame(FixedOffsetFrame("carrier_rail", plant.world_frame(),
-                                                     X_WCarrier0)),
-        carrier.body_frame(), [1.0, 0.0, 0.0]))
-    stage_y = plant.AddJoint(PrismaticJoint(
-        "stage_y", carrier.body_frame(), stage.body_frame(), [0.0, 1.0, 0.0],
-        pos_lower_limit=0.0, pos_upper_limit=config.stroke, damping=config.viscous_friction))
-    plant.AddJoint(WeldJoint(
-        "load_cell_weld",
-        plant.AddFrame(FixedOffsetFrame("load_cell", stage.body_frame(),
-                                        RigidTransform([0.0, LOAD_CELL_OFFSET, 0.0]))),
-        tool.body_frame(), RigidTransform()))
+    carrier_x = plant.AddJoint(
+        PrismaticJoint(
+            "carrier_x",
+            plant.AddFrame(FixedOffsetFrame("carrier_rail", plant.world_frame(), X_WCarrier0)),
+            carrier.body_frame(),
+            [1.0, 0.0, 0.0],
+        )
+    )
+    stage_y = plant.AddJoint(
+        PrismaticJoint(
+            "stage_y",
+            carrier.body_frame(),
+            stage.body_frame(),
+            [0.0, 1.0, 0.0],
+            pos_lower_limit=0.0,
+            pos_upper_limit=config.stroke,
+            damping=config.viscous_friction,
+        )
+    )
+    plant.AddJoint(
+        WeldJoint(
+            "load_cell_weld",
+            plant.AddFrame(
+                FixedOffsetFrame(
+                    "load_cell", stage.body_frame(), RigidTransform([0.0, LOAD_CELL_OFFSET, 0.0])
+                )
+            ),
+            tool.body_frame(),
+            RigidTransform(),
+        )
+    )
     # Carrier servo: implicit PD + feed-forward (u = −K_p(x − x_d) − K_d(ẋ − ẋ_d) + u_ff)
     servo = plant.AddJointActuator("carrier_servo", carrier_x, config.carrier_effort_limit)
     servo.set_controller_gains(PdControllerGains(p=config.carrier_kp, d=config.carrier_kd))
     # Pneumatic force (feed-forward only), then the implicit Coulomb seal friction
-    plant.AddJointActuator("stage_pneumatic", stage_y,
-                           max(abs(config.force_min), abs(config.force_max)))
+    plant.AddJointActuator(
+        "stage_pneumatic", stage_y, max(abs(config.force_min), abs(config.force_max))
+    )
     if config.coulomb_friction > 0.0:
         friction = plant.AddJointActuator("stage_friction", stage_y, config.coulomb_friction)
         friction.set_controller_gains(PdControllerGains(p=0.0, d=config.coulomb_damping))
     # Probe tip: the PA10 probe's contact properties
     props = ProximityProperties()
-    AddContactMaterial(dissipation=0.0, point_stiffness=TIP_STIFFNESS,
-                       friction=CoulombFriction(TIP_FRICTION, TIP_FRICTION), properties=props)
+    AddContactMaterial(
+        dissipation=0.0,
+        point_stiffness=TIP_STIFFNESS,
+        friction=CoulombFriction(TIP_FRICTION, TIP_FRICTION),
+        properties=props,
+    )
     props.AddProperty("material", "relaxation_time", 0.0)
     X_TP = tip.GetFixedPoseInBodyFrame()
     plant.RegisterCollisionGeometry(tool, X_TP, Sphere(TIP_RADIUS), "tool_tip_collision", props)
     # Visuals
-    plant.RegisterVisualGeometry(carrier, RigidTransform(), Box(0.2, 0.15, 0.15),
-                                 "carrier_visual", np.array([0.9, 0.55, 0.1, 1.0]))
-    plant.RegisterVisualGeometry(stage, RigidTransform([0.0, 0.0, 0.0]), Box(0.08, 0.06, 0.08),
-                                 "stage_visual", np.array([0.3, 0.3, 0.3, 1.0]))
+    plant.RegisterVisualGeometry(
+        carrier,
+        RigidTransform(),
+        Box(0.2, 0.15, 0.15),
+        "carrier_visual",
+        np.array([0.9, 0.55, 0.1, 1.0]),
+    )
+    plant.RegisterVisualGeometry(
+        stage,
+        RigidTransform([0.0, 0.0, 0.0]),
+        Box(0.08, 0.06, 0.08),
+        "stage_visual",
+        np.array([0.3, 0.3, 0.3, 1.0]),
+    )
     rod = RigidTransform(RollPitchYaw(-math.pi / 2.0, 0.0, 0.0), [0.0, TIP_OFFSET / 2.0, 0.0])
-    plant.RegisterVisualGeometry(tool, rod, Cylinder(0.008, TIP_OFFSET), "probe_visual",
-                                 np.array([0.95, 0.5, 0.1, 1.0]))
-    plant.RegisterVisualGeometry(tool, X_TP, Sphere(TIP_RADIUS), "tip_visual",
-                                 np.array([0.8, 0.1, 0.1, 1.0]))
+    plant.RegisterVisualGeometry(
+        tool, rod, Cylinder(0.008, TIP_OFFSET), "probe_visual", np.array([0.95, 0.5, 0.1, 1.0])
+    )
+    plant.RegisterVisualGeometry(
+        tool, X_TP, Sphere(TIP_RADIUS), "tip_visual", np.array([0.8, 0.1, 0.1, 1.0])
+    )
     carrier_x.set_default_translation(0.0)
     stage_y.set_default_translation(config.stage_initial_extension)
     return carrier_instance, device_instance
@@ -664,10 +811,13 @@ def MakeComplianceDeviceDiagram(config: ComplianceDeviceConfig, meshcat=None):
     """
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=config.time_step,
-                             discrete_contact_approximation=config.discrete_contact_approximation,
-                             contact_model="point"),
-        builder)
+        MultibodyPlantConfig(
+            time_step=config.time_step,
+            discrete_contact_approximation=config.discrete_contact_approximation,
+            contact_model="point",
+        ),
+        builder,
+    )
     plant.set_name("plant")
     carrier_instance, device_instance = AddComplianceDevicePlant(plant, config)
     AddWall(plant, config.wall)
@@ -678,46 +828,64 @@ def MakeComplianceDeviceDiagram(config: ComplianceDeviceConfig, meshcat=None):
 
     # Carrier: interpolator → implicit PD desired state + feed-forward
     moving_mass = config.carrier_mass + config.stage_mass + config.probe_mass
-    servo = builder.AddNamedSystem("carrier_servo", CarrierServo(
-        x0=0.0, distance=config.motion_distance, duration=config.motion_duration,
-        start_delay=config.motion_start_delay, moving_mass=moving_mass,
-        period=config.carrier_period))
-    builder.Connect(servo.GetOutputPort("desired_state"),
-                    plant.get_desired_state_input_port(carrier_instance))
-    builder.Connect(servo.GetOutputPort("feedforward_force"),
-                    plant.get_actuation_input_port(carrier_instance))
+    servo = builder.AddNamedSystem(
+        "carrier_servo",
+        CarrierServo(
+            x0=0.0,
+            distance=config.motion_distance,
+            duration=config.motion_duration,
+            start_delay=config.motion_start_delay,
+            moving_mass=moving_mass,
+            period=config.carrier_period,
+        ),
+    )
+    builder.Connect(
+        servo.GetOutputPort("desired_state"), plant.get_desired_state_input_port(carrier_instance)
+    )
+    builder.Connect(
+        servo.GetOutputPort("feedforward_force"), plant.get_actuation_input_port(carrier_instance)
+    )
 
     # Module: load cell → controller → pneumatic → [F_act; 0 (friction actuator)]
     load_cell = builder.AddNamedSystem("load_cell", LoadCell(plant, config.load_cell))
-    builder.Connect(plant.get_reaction_forces_output_port(),
-                    load_cell.GetInputPort("reaction_forces"))
+    builder.Connect(
+        plant.get_reaction_forces_output_port(), load_cell.GetInputPort("reaction_forces")
+    )
     builder.Connect(plant.get_body_poses_output_port(), load_cell.GetInputPort("body_poses"))
     controller = builder.AddNamedSystem("device_controller", DeviceForceController(config))
-    builder.Connect(load_cell.GetOutputPort("measured_force"),
-                    controller.GetInputPort("measured_force"))
-    builder.Connect(plant.get_state_output_port(device_instance),
-                    controller.GetInputPort("stage_state"))
-    builder.Connect(controller.GetOutputPort("contact_time"),
-                    servo.GetInputPort("contact_time"))
-    pneumatic = builder.AddNamedSystem("pneumatic", PneumaticActuator(
-        time_constant=config.pressure_time_constant, period=T, force_min=config.force_min,
-        force_max=config.force_max))
-    builder.Connect(controller.GetOutputPort("force_command"),
-                    pneumatic.GetInputPort("force_command"))
+    builder.Connect(
+        load_cell.GetOutputPort("measured_force"), controller.GetInputPort("measured_force")
+    )
+    builder.Connect(
+        plant.get_state_output_port(device_instance), controller.GetInputPort("stage_state")
+    )
+    builder.Connect(controller.GetOutputPort("contact_time"), servo.GetInputPort("contact_time"))
+    pneumatic = builder.AddNamedSystem(
+        "pneumatic",
+        PneumaticActuator(
+            time_constant=config.pressure_time_constant,
+            period=T,
+            force_min=config.force_min,
+            force_max=config.force_max,
+        ),
+    )
+    builder.Connect(
+        controller.GetOutputPort("force_command"), pneumatic.GetInputPort("force_command")
+    )
     to_actuation = builder.AddNamedSystem(
-        "stage_actuation", MatrixGain(np.eye(n_stage_actuators, 1)))
+        "stage_actuation", MatrixGain(np.eye(n_stage_actuators, 1))
+    )
     builder.Connect(pneumatic.GetOutputPort("force"), to_actuation.get_input_port())
-    builder.Connect(to_actuation.get_output_port(),
-                    plant.get_actuation_input_port(device_instance))
+    builder.Connect(to_actuation.get_output_port(), plant.get_actuation_input_port(device_instance))
     # The friction actuator's PD needs a desired state: ẏ_d = 0 (p = 0, so y_d is unused)
     zeros = builder.AddNamedSystem(
-        "stage_desired_state", ConstantVectorSource(np.zeros(2 * n_stage_actuators)))
+        "stage_desired_state", ConstantVectorSource(np.zeros(2 * n_stage_actuators))
+    )
     builder.Connect(zeros.get_output_port(), plant.get_desired_state_input_port(device_instance))
 
     # Truth: the force the probe exerts on the wall ("JR3 under the workpiece")
     truth = builder.AddNamedSystem("contact_wrench", ContactWrench(plant))
-    builder.Connect(plant.get_contact_results_output_port(),
-                    truth.GetInputPort("contact_results"))
+    builder.Connect(plant.get_contact_results_output_port(), truth.GetInputPort("contact_results"))
     builder.Connect(plant.get_body_poses_output_port(), truth.GetInputPort("body_poses"))
 
     outputs = {
@@ -743,8 +911,9 @@ def MakeComplianceDeviceDiagram(config: ComplianceDeviceConfig, meshcat=None):
         AddDefaultVisualization(builder=builder, meshcat=meshcat)
     diagram = builder.Build()
     diagram.set_name("compliance_device_benchmark")
-    handles = ComplianceDeviceHandles(plant, scene_graph, carrier_instance, device_instance,
-                                      controller, servo, loggers)
+    handles = ComplianceDeviceHandles(
+        plant, scene_graph, carrier_instance, device_instance, controller, servo, loggers
+    )
     return diagram, handles
 
 
@@ -764,20 +933,21 @@ def _Logs(diagram: Diagram, handles: ComplianceDeviceHandles, root) -> dict:
     for name in ("measured_force", "force_desired"):
         logs[name] = Data(name)[1][:n, :3]
     carrier, stage = Data("carrier_state")[1][:n], Data("stage_state")[1][:n]
-    logs.update({
-        "carrier_x": carrier[:, 0],
-        "carrier_v": carrier[:, 1],
-        "carrier_x_desired": Data("carrier_desired_state")[1][:n, 0],
-        "stage_y": stage[:, 0],
-        "stage_v": stage[:, 1],
-        "force_command": Data("force_command")[1][:n, 0],
-        "actuator_force": Data("actuator_force")[1][:n, 0],
-    })
+    logs.update(
+        {
+            "carrier_x": carrier[:, 0],
+            "carrier_v": carrier[:, 1],
+            "carrier_x_desired": Data("carrier_desired_state")[1][:n, 0],
+            "stage_y": stage[:, 0],
+            "stage_v": stage[:, 1],
+            "force_command": Data("force_command")[1][:n, 0],
+            "actuator_force": Data("actuator_force")[1][:n, 0],
+        }
+    )
     return logs
 
 
-def RunComplianceDevice(config: ComplianceDeviceConfig, *, duration: float,
-                        meshcat=None) -> dict:
+def RunComplianceDevice(config: ComplianceDeviceConfig, *, duration: float, meshcat=None) -> dict:
     """Simulates the benchmark for `duration` [s] and returns logs and the force metric.
 
     Returns:
@@ -812,21 +982,29 @@ def RunComplianceDevice(config: ComplianceDeviceConfig, *, duration: float,
     simulated = float(root.get_time())
 
     logs = _Logs(diagram, handles, root)
-    t_c = float(handles.controller.GetOutputPort("contact_time").Eval(
-        handles.controller.GetMyContextFromRoot(root))[0])
+    t_c = float(
+        handles.controller.GetOutputPort("contact_time").Eval(
+            handles.controller.GetMyContextFromRoot(root)
+        )[0]
+    )
     window = [t_c + config.force_ramp_time + config.regulation_settle_time, simulated]
     if t_c < 0.0:
-        metrics = ForceErrorMetrics(logs["t"], logs["force_desired"], logs["contact_force"],
-                                    [math.inf, math.inf])
-        status, message = ("no_contact", "the probe never touched the wall") \
-            if status == "ok" else (status, message)
+        metrics = ForceErrorMetrics(
+            logs["t"], logs["force_desired"], logs["contact_force"], [math.inf, math.inf]
+        )
+        status, message = (
+            ("no_contact", "the probe never touched the wall")
+            if status == "ok"
+            else (status, message)
+        )
     else:
-        metrics = ForceErrorMetrics(logs["t"], logs["force_desired"], logs["contact_force"],
-                                    window)
+        metrics = ForceErrorMetrics(logs["t"], logs["force_desired"], logs["contact_force"], window)
         if status == "ok" and metrics["contact_loss_fraction"] > 0.0:
             status = "contact_lost"
-            message = (f"contact lost for {metrics['contact_loss_fraction'] * 100:.1f} % of "
-                       "the regulation window")
+            message = (
+                f"contact lost for {metrics['contact_loss_fraction'] * 100:.1f} % of "
+                "the regulation window"
+            )
         sel = logs["t"] >= t_c
         if status == "ok" and np.any(logs["stage_y"][sel] >= config.stroke - 1e-4):
             status, message = "stroke_limit", "the stage reached the end of its stroke"
@@ -875,11 +1053,19 @@ def TuneComplianceDevice(
     table = []
     for kp in kp_values:
         for ki in ki_values:
-            row = {"kp": float(kp), "ki": float(ki), "rms": [], "mean": [], "peak_to_peak": [],
-                   "contact_loss_fraction": [], "status": []}
+            row = {
+                "kp": float(kp),
+                "ki": float(ki),
+                "rms": [],
+                "mean": [],
+                "peak_to_peak": [],
+                "contact_loss_fraction": [],
+                "status": [],
+            }
             for wall in walls:
-                candidate = dataclasses.replace(config, force_kp=float(kp), force_ki=float(ki),
-                                                wall=wall)
+                candidate = dataclasses.replace(
+                    config, force_kp=float(kp), force_ki=float(ki), wall=wall
+                )
                 result = RunComplianceDevice(candidate, duration=duration)
                 m = result["force_error_N"]
                 for key in ("rms", "mean", "peak_to_peak", "contact_loss_fraction"):
@@ -890,5 +1076,10 @@ def TuneComplianceDevice(
             table.append(row)
     best = min(table, key=lambda r: r["score"])
     found = math.isfinite(best["score"])
-    return {"force_kp": best["kp"] if found else None, "force_ki": best["ki"] if found else None,
-            "score": best["score"], "duration": duration, "table": table}
+    return {
+        "force_kp": best["kp"] if found else None,
+        "force_ki": best["ki"] if found else None,
+        "score": best["score"],
+        "duration": duration,
+        "table": table,
+    }

@@ -542,6 +542,15 @@ def AddJointFrictionActuators(
         actuator.set_controller_gains(
             PdControllerGains(p=params.bristle_stiffness[i], d=params.bristle_damping[i])
         )
+        # Drake keeps one reflected inertia per joint velocity, the last actuator's: the
+        # friction actuator must carry the motor's rotor inertia and gear ratio.
+        motors = [
+            plant.get_joint_actuator(a) for a in plant.GetJointActuatorIndices()
+            if a != actuator.index() and plant.get_joint_actuator(a).joint().index() == joint.index()
+        ]
+        if motors:
+            actuator.set_default_rotor_inertia(motors[0].default_rotor_inertia())
+            actuator.set_default_gear_ratio(motors[0].default_gear_ratio())
         indices.append(actuator.index())
     return indices
 

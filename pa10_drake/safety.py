@@ -64,7 +64,8 @@ class SafetyMonitor(LeafSystem):
         )
 
     def _Terminate(self, status: str, message: str, t: float):
-        self.stop = Stop(status, f"{message} at t = {t:.4f} s", t)
+        if self.stop is None:  # keep the first reason
+            self.stop = Stop(status, f"{message} at t = {t:.4f} s", t)
         return EventStatus.ReachedTermination(self, self.stop.message)
 
     def _Check(self, context):

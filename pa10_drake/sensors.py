@@ -31,7 +31,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pa10_drake.config_check import CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.config_check import CheckFinite, CheckLength, CheckNonNegative, CheckPositive
 
 N_JOINTS = 7
 
@@ -73,6 +73,7 @@ class ForceSensorConfig:
         CheckPositive("ForceSensorConfig", "period", self.period)
         for name in ("bias", "noise_std", "resolution"):
             CheckLength("ForceSensorConfig", name, getattr(self, name), 6)
+        CheckFinite("ForceSensorConfig", "bias", self.bias)
         CheckNonNegative("ForceSensorConfig", "noise_std", self.noise_std)
         CheckNonNegative("ForceSensorConfig", "resolution", self.resolution)
         CheckPositive("ForceSensorConfig", "cutoff_hz", self.cutoff_hz)
@@ -229,6 +230,8 @@ class WristForceSensor(LeafSystem):
     def TrueWrench(self, context) -> np.ndarray:
         """The exact compensated wrench (no sensor effects)."""
         F = self._reaction_port.Eval(context)[self._weld_index]
+        if not np.any(F.get_coeffs()):  # sampled port before the plant's first step: zeros
+            return np.zeros(6)  # (a weld carrying the tool is never exactly zero afterwards)
         poses = self._poses_port.Eval(context)
         X_WS = poses[self._sensor_body]
         R_WS = X_WS.rotation().matrix()
@@ -243,6 +246,7 @@ class WristForceSensor(LeafSystem):
         output.SetFromVector(self.TrueWrench(context))
 
     def _Initialize(self, context, discrete_state):
+        self._rng = np.random.default_rng(self._config.seed)  # same noise on every run
         discrete_state.set_value(self._xd, self.TrueWrench(context) + self._bias)
 
     # y⁺ = α y + (1 − α) · Q(F_true + b + w),  w ~ N(0, σ²)

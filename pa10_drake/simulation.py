@@ -143,7 +143,7 @@ def Run(
         simulator.Initialize()
         chunk = max(0.25, duration / 20.0)
         t = 0.0
-        while t < duration - 1e-12:
+        while station.safety.stop is None and t < duration - 1e-12:
             t = min(duration, t + chunk)
             sim_status = simulator.AdvanceTo(t)
             if station.safety.stop is not None or sim_status.reason() != sim_status.reason().kReachedBoundaryTime:

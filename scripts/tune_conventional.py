@@ -9,7 +9,10 @@ the stiffness. Here, on `diagrams/fig4_line.yaml` scenario `conventional` (0.2 m
 
     K_mp ∈ {500, 1000, 2000, 4000, 8000, 16000} 1/s²,  K_md = 2 ζ √K_mp,  ζ ∈ {0.7, 1.0}
     equal on all 6 task axes; controller period ∈ {1 ms (default), 0.5 ms}
-    + the paper's multi-rate pair K_mp = 4000, K_md = 120 at 1 ms as a reference cell.
+    + the paper's multi-rate pair K_mp = 4000, K_md = 120 at 1 ms as a reference cell;
+    then, as in [2] §6 ("increase the gains until the limit"), every (ζ, period) series whose
+    best cell is its largest K_mp is extended by doubling K_mp until a cell is rejected or
+    stops improving the RMS error (at most EXTEND_MAX_STEPS doublings).
 
 A cell is rejected when the run does not end `ok` (safety stop, divergence) or its max
 position error exceeds 5 mm; the winner is the accepted cell with the lowest RMS position
@@ -18,7 +21,7 @@ to the end of the run). Writes `DIR/tuning.json` (every cell and the winner) and
 `DIR/conventional_gains.yaml` (a YAML mapping usable as `scenario_text`, or to be copied
 into the scenario files), and prints the scenario_text that applies the winner.
 
-    python scripts/tune_conventional.py                # full grid, 3 s runs (~25 cells)
+    python scripts/tune_conventional.py                # 25 cells + extensions, 3 s runs
     python scripts/tune_conventional.py --quick        # 3 cells, 0.5 s runs (smoke test)
 """
 
@@ -44,6 +47,7 @@ PERIODS = (1e-3, 5e-4)  # [s]
 PAPER_CELL = {"kp": 4000.0, "kd": 120.0, "zeta": 120.0 / (2.0 * math.sqrt(4000.0)),
               "period": 1e-3}
 MAX_ERROR_MM = 5.0  # [mm] rejection bound on the max position error
+EXTEND_MAX_STEPS = 4  # doublings of K_mp past the grid's top value
 QUICK_KP = (2000.0, 4000.0, 8000.0)  # [1/s²]
 QUICK_DURATION = 0.5  # [s]
 
@@ -103,13 +107,14 @@ def run(*, quick: bool = False, out_dir: Path, meshcat=None) -> dict:
     motion_start = start if duration > start + 0.1 else 0.0
     rows = []
     wall0 = time.perf_counter()
-    for i, cell in enumerate(Grid(quick)):
+
+    def RunCell(cell: dict) -> dict:
         fragment = GainsFragment(cell["kp"], cell["kd"], cell["period"])
         fragment["metrics"] = {"motion_start": motion_start}
         scenario = LoadScenario(filename=SCENARIO_FILE, scenario_name=SCENARIO_NAME,
                                 scenario_text=ScenarioText(fragment))
         result = Run(scenario=scenario, meshcat=meshcat, out_dir=None,
-                     label=f"tune_{i:02d}", duration=duration)
+                     label=f"tune_{len(rows):02d}", duration=duration)
         s = result.summary
         pos = s.get("position_error_mm", {})
         row = {
@@ -121,6 +126,7 @@ def run(*, quick: bool = False, out_dir: Path, meshcat=None) -> dict:
             "per_axis_rms_mm": pos.get("per_axis_rms", []),
             "orientation_rms_mrad": _Num(s.get("orientation_error_mrad", {}).get("rms")),
             "real_time_factor": s["real_time_factor"],
+            "extension": bool(cell.get("extension", False)),
         }
         row["accepted"], row["rejected_because"] = Accept(row)
         rows.append(row)
@@ -128,6 +134,27 @@ def run(*, quick: bool = False, out_dir: Path, meshcat=None) -> dict:
               f"T {row['period'] * 1e3:.1f} ms: {row['status']:8s} rms {row['rms_mm']:.4f} mm "
               f"max {row['max_mm']:.4f} mm {'' if row['accepted'] else '(rejected)'}",
               flush=True)
+        return row
+
+    for cell in Grid(quick):
+        RunCell(cell)
+    if not quick:
+        # Extend each (ζ, period) series upwards while it still improves (the limit of [2] §6).
+        for period in PERIODS:
+            for zeta in ZETA_VALUES:
+                series = [r for r in rows if r["period"] == period and r["zeta"] == zeta]
+                good = [r for r in series if r["accepted"]]
+                best = min(good, key=lambda r: r["rms_mm"]) if good else None
+                if best is None or best["kp"] != max(KP_VALUES):
+                    continue
+                kp = best["kp"]
+                for _ in range(EXTEND_MAX_STEPS):
+                    kp *= 2.0
+                    row = RunCell({"kp": kp, "kd": 2.0 * zeta * math.sqrt(kp), "zeta": zeta,
+                                   "period": period, "extension": True})
+                    if not row["accepted"] or row["rms_mm"] >= best["rms_mm"]:
+                        break
+                    best = row
     winner = PickWinner(rows)
     record = {
         "scenario": f"{SCENARIO_FILE.relative_to(REPO)} [{SCENARIO_NAME}]",
@@ -138,7 +165,9 @@ def run(*, quick: bool = False, out_dir: Path, meshcat=None) -> dict:
         "grid": {"kp": list(QUICK_KP if quick else KP_VALUES),
                  "zeta": [1.0] if quick else list(ZETA_VALUES),
                  "period": [1e-3] if quick else list(PERIODS),
-                 "kd": "2·zeta·sqrt(kp)", "extra": [] if quick else [PAPER_CELL]},
+                 "kd": "2·zeta·sqrt(kp)", "extra": [] if quick else [PAPER_CELL],
+                 "extension": "none" if quick else
+                 f"double kp up to {EXTEND_MAX_STEPS} times while the series' best is its top"},
         "quick": quick,
         "wall_s": time.perf_counter() - wall0,
         "cells": rows,

@@ -24,7 +24,6 @@ from pa10_drake.compliance_device import (
     TuneComplianceDevice,
 )
 
-
 # ---------------------------------------------------------------------------------------
 # Pure math
 # ---------------------------------------------------------------------------------------
@@ -48,14 +47,14 @@ def test_force_setpoint_ramps_from_contact_force_to_target():
 
 def test_pi_step_law_and_anti_windup():
     # Unsaturated: u = 20 + 0.5·2 + 3 = 24;  I⁺ = 3 + 40·1e-3·2 = 3.08
-    u, I = PiStep(2.0, 20.0, 3.0, 0.5, 40.0, 1e-3, -110.0, 110.0)
-    assert (u, I) == (pytest.approx(24.0), pytest.approx(3.08))
+    u, integral = PiStep(2.0, 20.0, 3.0, 0.5, 40.0, 1e-3, -110.0, 110.0)
+    assert (u, integral) == (pytest.approx(24.0), pytest.approx(3.08))
     # Saturated high with e > 0: output clamped, integrator frozen
-    u, I = PiStep(2.0, 108.0, 3.0, 0.5, 40.0, 1e-3, -110.0, 110.0)
-    assert (u, I) == (110.0, 3.0)
+    u, integral = PiStep(2.0, 108.0, 3.0, 0.5, 40.0, 1e-3, -110.0, 110.0)
+    assert (u, integral) == (110.0, 3.0)
     # Saturated high but e < 0 (leaving the limit): integrates
-    u, I = PiStep(-2.0, 120.0, 3.0, 0.5, 40.0, 1e-3, -110.0, 110.0)
-    assert u == 110.0 and I == pytest.approx(3.0 - 0.08)
+    u, integral = PiStep(-2.0, 120.0, 3.0, 0.5, 40.0, 1e-3, -110.0, 110.0)
+    assert u == 110.0 and integral == pytest.approx(3.0 - 0.08)
 
 
 # ---------------------------------------------------------------------------------------
@@ -75,7 +74,8 @@ def test_pressure_lag_follows_first_order_closed_form():
         # F(nT) = F_cmd (1 − e^(−nT/τ)); at t = τ: 10 (1 − e^(−1)) = 6.3212 N (63.2 %)
         assert F == pytest.approx(F_cmd * (1.0 - math.exp(-n * T / tau)), rel=1e-12)
     assert dut.GetOutputPort("force").Eval(simulator.get_context())[0] == pytest.approx(
-        10.0 * (1.0 - math.exp(-3.0)))
+        10.0 * (1.0 - math.exp(-3.0))
+    )
 
 
 def test_pressure_lag_saturates_at_supply_limit():
@@ -86,19 +86,22 @@ def test_pressure_lag_saturates_at_supply_limit():
     simulator.AdvanceTo(0.03)
     # The lag tracks sat(500) = 100 N: 100 (1 − e^(−1)) = 63.21 N at one time constant
     assert dut.GetOutputPort("force").Eval(simulator.get_context())[0] == pytest.approx(
-        100.0 * (1.0 - math.exp(-1.0)))
+        100.0 * (1.0 - math.exp(-1.0))
+    )
     dut.GetInputPort("force_command").FixValue(simulator.get_mutable_context(), [-50.0])
     simulator.AdvanceTo(1.0)  # single-acting: cannot pull, decays to 0
     assert dut.GetOutputPort("force").Eval(simulator.get_context())[0] == pytest.approx(
-        0.0, abs=1e-9)
+        0.0, abs=1e-9
+    )
 
 
 def _FreeStage(config: ComplianceDeviceConfig, actuator_force: float, duration: float):
     """Stage in free air (no wall) under a constant actuator force; returns (y, ẏ) at end."""
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=config.time_step,
-                             discrete_contact_approximation="lagged"), builder)
+        MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="lagged"),
+        builder,
+    )
     carrier, device = AddComplianceDevicePlant(plant, config)
     plant.Finalize()
     n = plant.num_actuated_dofs(device)  # stage_pneumatic, stage_friction
@@ -112,8 +115,7 @@ def _FreeStage(config: ComplianceDeviceConfig, actuator_force: float, duration: 
     diagram = builder.Build()
     simulator = Simulator(diagram)
     simulator.AdvanceTo(duration)
-    x = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(simulator.get_context()),
-                                        device)
+    x = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(simulator.get_context()), device)
     return x[0], x[1]
 
 
@@ -134,8 +136,9 @@ def test_stage_slides_at_coulomb_plus_viscous_above_breakaway():
     b = config.viscous_friction  # 50 N·s/m
     # m v̇ = F − F_c − b v  ⇒  v(t) = (F − F_c)/b (1 − e^(−b t/m));  v(0.2) = 0.02·(1 − e^(−5.88))
     _, v = _FreeStage(config, F, 0.2)
-    assert v == pytest.approx((F - config.coulomb_friction) / b * (1 - math.exp(-b * 0.2 / m)),
-                              rel=0.02)
+    assert v == pytest.approx(
+        (F - config.coulomb_friction) / b * (1 - math.exp(-b * 0.2 / m)), rel=0.02
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -159,13 +162,15 @@ def test_stage_in_contact_settles_to_commanded_force_with_carrier_still():
     assert np.max(np.abs(logs["contact_force"][sel, 1] - 20.0)) < 1.0
     assert np.max(np.abs(logs["carrier_x"])) < 1e-5
     # the load cell agrees with the workpiece sensor to its bias + noise (≈ 0.02 + 3σ_lp)
-    assert np.mean(logs["measured_force"][sel, 1] - logs["contact_force"][sel, 1]) == \
-        pytest.approx(config.load_cell.bias[1], abs=0.02)
+    assert np.mean(logs["measured_force"][sel, 1] - logs["contact_force"][sel, 1]) == pytest.approx(
+        config.load_cell.bias[1], abs=0.02
+    )
 
 
 def test_carrier_tracks_its_trajectory():
-    config = ComplianceDeviceConfig(motion_distance=0.05, motion_duration=1.0,
-                                    motion_start_delay=1.0)
+    config = ComplianceDeviceConfig(
+        motion_distance=0.05, motion_duration=1.0, motion_start_delay=1.0
+    )
     result = RunComplianceDevice(config, duration=3.5)
     assert result["status"] == "ok", result["message"]
     logs = result["logs"]
@@ -186,8 +191,9 @@ def test_carrier_tracks_its_trajectory():
 
 def test_tune_returns_the_best_row_of_its_table():
     config = ComplianceDeviceConfig(motion_start_delay=100.0)
-    result = TuneComplianceDevice(config, kp_values=(0.5,), ki_values=(5.0, 40.0),
-                                  wall_tilts=(0.0,), duration=2.6)
+    result = TuneComplianceDevice(
+        config, kp_values=(0.5,), ki_values=(5.0, 40.0), wall_tilts=(0.0,), duration=2.6
+    )
     assert len(result["table"]) == 2
     best = min(result["table"], key=lambda r: r["score"])
     assert (result["force_kp"], result["force_ki"]) == (best["kp"], best["ki"])
@@ -199,16 +205,19 @@ def test_tune_returns_the_best_row_of_its_table():
 # ---------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    ({"time_step": -1.0}, "time_step"),
-    ({"controller_period": 7e-4}, "controller_period"),
-    ({"stage_mass": 0.0}, "stage_mass"),
-    ({"coulomb_friction": -1.0}, "coulomb_friction"),
-    ({"force_min": 200.0}, "force_min"),
-    ({"force_target": 150.0}, "force_target"),
-    ({"discrete_contact_approximation": "tamsi"}, "discrete_contact_approximation"),
-    ({"stage_initial_extension": 0.03}, "stage_initial_extension"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"time_step": -1.0}, "time_step"),
+        ({"controller_period": 7e-4}, "controller_period"),
+        ({"stage_mass": 0.0}, "stage_mass"),
+        ({"coulomb_friction": -1.0}, "coulomb_friction"),
+        ({"force_min": 200.0}, "force_min"),
+        ({"force_target": 150.0}, "force_target"),
+        ({"discrete_contact_approximation": "tamsi"}, "discrete_contact_approximation"),
+        ({"stage_initial_extension": 0.03}, "stage_initial_extension"),
+    ],
+)
 def test_config_validation_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=rf"ComplianceDeviceConfig\.{field}"):
         ComplianceDeviceConfig(**kwargs)

@@ -71,7 +71,7 @@ REFLECTED_INERTIA_BUG = (
 
 @pytest.mark.parametrize(
     "friction",
-    [False, pytest.param(True, marks=pytest.mark.xfail(strict=True, reason=REFLECTED_INERTIA_BUG))],
+    [False, True],
 )
 def test_exact_model_equals_robot_truth_plant(friction):
     """The plant inside MakeRobot (discrete, wall, friction element) has the same M and g."""

@@ -154,6 +154,9 @@ def test_misspelt_scenario_name_lists_the_available_ones(tmp_path):
     _AssertOneLineError(proc, "computed_torqe", *ScenarioNames(FIG3C))
 
 
+NAN_BIAS = "{robot: {ft_sensor: {bias: [.nan, 0, 0, 0, 0, 0]}}}"
+
+
 def test_nan_sensor_bias_stops_the_run_and_still_writes_results(tmp_path):
     """A NaN F/T bias is either rejected at load (naming `bias`) or — what the code does
     today — accepted, and the safety monitor stops the run on the non-finite
@@ -163,7 +166,7 @@ def test_nan_sensor_bias_stops_the_run_and_still_writes_results(tmp_path):
         "--scenario-name",
         "computed_torque",
         "--scenario-text",
-        "{robot: {ft_sensor: {bias: [.nan, 0, 0, 0, 0, 0]}}}",
+        NAN_BIAS,
         "--duration",
         "0.1",
         tmp_path=tmp_path,
@@ -177,7 +180,28 @@ def test_nan_sensor_bias_stops_the_run_and_still_writes_results(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] != "ok"
     assert "measured_wrench" in summary["message"], summary["message"]
-    assert 0.0 < summary["simulated_s"] < 0.1
+    assert 0.0 <= summary["simulated_s"] < 0.1
     with np.load(out / "log.npz") as log:
         assert len(log["t"]) >= 1
         assert log["t"][-1] <= summary["simulated_s"] + 1e-9
+
+
+STOP_AT_START_BUG = (
+    "library bug: simulation.Run ignores the SimulatorStatus of simulator.Initialize(); the "
+    "safety monitor's check at t = 0 does return ReachedTermination, but the run goes on to "
+    "the next check (t = check_period), which overwrites SafetyMonitor.stop with the later time"
+)
+
+
+def test_fault_present_at_start_stops_the_run_at_t0():
+    """With a NaN bias the sensor's reading is NaN from its initialisation on (t = 0)."""
+    try:
+        scenario = LoadScenario(
+            filename=FIG3C, scenario_name="computed_torque", scenario_text=NAN_BIAS
+        )
+    except ValueError:
+        pytest.skip("a NaN bias is now rejected at load")
+    s = Run(scenario=scenario, duration=0.1).summary
+    assert s["status"] == "nan"
+    assert s["simulated_s"] == 0.0
+    assert "t = 0.0000 s" in s["message"], s["message"]

@@ -236,9 +236,10 @@ def _SimulateHeld(
 
 
 def test_ft_sensor_reads_zero_at_rest():
+    far_wall = WallConfig(enabled=True, position=[2.5, 0.0, 0.75])  # 1.9 m beyond the tip
     logs = _SimulateHeld(
         ForceSensorConfig(ideal=True),
-        WallConfig(enabled=False),
+        far_wall,
         np.zeros(3),
         duration=0.2,
         log_period=0.01,
@@ -256,15 +257,6 @@ def test_ft_sensor_reads_zero_at_rest():
     np.testing.assert_array_equal(logs["contact_wrench"], 0.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "library bug: the discrete plant's reaction-force port is sampled (Drake's default "
-        "use_sampled_output_ports) and reads all zeros until the plant's first step, so "
-        "WristForceSensor reports the uncompensated tool weight −m_t g ≈ (0, 0, −4.44) N at "
-        "t = 0 (ideal output; initial state and t = 0 sample of the non-ideal sensor)"
-    ),
-)
 def test_ft_sensor_reads_zero_before_the_first_plant_step():
     config = RobotConfig(
         wall=WallConfig(enabled=False),
@@ -327,12 +319,15 @@ def test_ft_sensor_bias_noise_resolution():
         seed=7,
     )
     logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0, log_period=5e-4)
-    y = logs["measured_wrench"][10:]  # skip the initialisation sample (unquantised F + b)
+    # Skip the start: the initial state (F + b, unquantised) and the t = 0 sample, taken
+    # before the plant's first step (`test_ft_sensor_reads_zero_before_the_first_plant_step`).
+    y = logs["measured_wrench"][10:]
     n = len(y)
     assert n > 1900
     np.testing.assert_allclose(y / res, np.round(y / res), atol=1e-6)
-    np.testing.assert_allclose(y.mean(axis=0), bias, atol=4 * sigma.max() / np.sqrt(n))
-    np.testing.assert_allclose(y.std(axis=0), np.sqrt(sigma**2 + res**2 / 12), rtol=0.1)
+    std = np.sqrt(sigma**2 + res**2 / 12)  # white noise + uniform quantisation error
+    assert np.all(np.abs(y.mean(axis=0) - bias) <= 4 * std / np.sqrt(n)), y.mean(axis=0)
+    np.testing.assert_allclose(y.std(axis=0), std, rtol=0.1)
 
 
 def test_ft_sensor_low_pass_and_seed():
@@ -353,7 +348,9 @@ def test_ft_sensor_low_pass_and_seed():
     )
     logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0, log_period=5e-4)
     y = logs["measured_wrench"][20:]
-    np.testing.assert_allclose(y.mean(axis=0), 0.0, atol=4 * sigma.max() / np.sqrt(len(y)) * 2)
+    # Unit DC gain: the mean of n filtered samples still has variance ≈ σ²/n.
+    assert np.all(np.abs(y.mean(axis=0)) <= 4 * sigma / np.sqrt(len(y))), y.mean(axis=0)
+    # The std estimate of an AR(1) series has fewer effective samples (≈ n(1−α²)/(1+α²)).
     np.testing.assert_allclose(y.std(axis=0), 0.39472 * sigma, rtol=0.12)
     again = _SimulateHeld(
         ft, WallConfig(enabled=False), np.zeros(3), duration=0.05, log_period=5e-4

@@ -1,0 +1,710 @@
+#!/usr/bin/env python3
+"""Reproduces every experiment of the paper's Section III and writes a claims report.
+
+    python scripts/reproduce_paper.py                    # the reference study (~20 min)
+    python scripts/reproduce_paper.py --quick --out tmp  # shortened runs (a few minutes)
+    python scripts/reproduce_paper.py --docs             # + docs/reproduction.md, docs/images/
+    python scripts/reproduce_paper.py --report-only --out DIR [--docs]   # no simulation
+
+Runs, under one default truth (stated at the top of the report):
+Fig 3c (IJC vs computed torque), Fig 4 (line: conventional vs multi-rate), Fig 5 (star, low
+and high speed, both controllers), Fig 6 (two null-space sinusoids, both controllers),
+Fig 7 (1 N and 10 N, both controllers), Fig 9 (20 N while moving: multi-rate, conventional,
+and the 1-DOF compliance device), and two sanity rows (Fig 4 with an exact model, no
+friction and ideal sensors, both OSCs).
+
+The conventional OSC uses the gains of `diagrams/conventional_gains.yaml` (written by
+`scripts/tune_conventional.py`, copied there by the lead) when that file exists, or the file
+given by `--gains`, else the scenario defaults; the report says which. The multi-rate OSC
+keeps the paper's K_mp = 4000, K_md = 120.
+
+Motion metrics are taken over the motion (from `task_reference.start_delay` to the end, via
+`metrics.motion_start`); the whole-run max, with the start-up transient, is kept as evidence.
+
+Writes into --out (default results/reproduction): `runs/<file>_<scenario>/` (each run's
+summary.json, log.npz, plots, replay.html), `fig3c.png`, `fig4.png`, `fig5.png`,
+`fig6.png`, `fig7.png`, `fig9.png`, `claims.json`, `report.md` and `study.json` (everything
+the report is built from).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import dataclasses
+import datetime
+import json
+import math
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from pa10_drake import report  # noqa: E402
+
+DIAGRAMS = REPO / "diagrams"
+GAINS_FILE = DIAGRAMS / "conventional_gains.yaml"
+DEFAULT_OUT = REPO / "results" / "reproduction"
+DOCS = REPO / "docs"
+DOC_IMAGE_MAX_BYTES = 150_000
+DEVICE_KEY = "fig9_contour/compliance_device"
+TRUTH_REFERENCE = ("fig4_line", "conventional")  # the scenario whose truth is described
+
+
+@dataclass(frozen=True)
+class Experiment:
+    figure: str  # paper figure ("3c", "4", …, "sanity")
+    file: str  # diagrams/<file>.yaml
+    name: str  # scenario name in the file
+    quick_duration: float  # [s] simulated time with --quick
+
+    @property
+    def key(self) -> str:
+        return f"{self.file}/{self.name}"
+
+
+# --quick: motion runs stop after part of the move; force runs last long enough for the
+# approach (≈ 1.5 s), the 1 s ramp and the 0.5 s settling, plus a short regulation window.
+QUICK_MOTION = 1.0  # [s]
+QUICK_JOINT = 0.5  # [s]
+QUICK_FORCE = 3.8  # [s]
+QUICK_DEVICE = 2.5  # [s] (3 mm gap at 5 mm/s, 0.5 s ramp, 0.5 s settling)
+
+EXPERIMENTS = (
+    Experiment("3c", "fig3c_joint_tracking", "ijc", QUICK_JOINT),
+    Experiment("3c", "fig3c_joint_tracking", "computed_torque", QUICK_JOINT),
+    Experiment("4", "fig4_line", "conventional", QUICK_MOTION),
+    Experiment("4", "fig4_line", "multirate", QUICK_MOTION),
+    Experiment("5", "fig5_star", "conventional_low_speed", QUICK_MOTION),
+    Experiment("5", "fig5_star", "multirate_low_speed", QUICK_MOTION),
+    Experiment("5", "fig5_star", "conventional_high_speed", QUICK_MOTION),
+    Experiment("5", "fig5_star", "multirate_high_speed", QUICK_MOTION),
+    Experiment("6", "fig6_null_space", "conventional_null_a", QUICK_MOTION),
+    Experiment("6", "fig6_null_space", "conventional_null_b", QUICK_MOTION),
+    Experiment("6", "fig6_null_space", "multirate_null_a", QUICK_MOTION),
+    Experiment("6", "fig6_null_space", "multirate_null_b", QUICK_MOTION),
+    Experiment("7", "fig7_force", "conventional_1N", QUICK_FORCE),
+    Experiment("7", "fig7_force", "multirate_1N", QUICK_FORCE),
+    Experiment("7", "fig7_force", "conventional_10N", QUICK_FORCE),
+    Experiment("7", "fig7_force", "multirate_10N", QUICK_FORCE),
+    Experiment("9", "fig9_contour", "multirate", QUICK_FORCE),
+    Experiment("9", "fig9_contour", "conventional", QUICK_FORCE),
+    Experiment("9", "fig9_contour", "compliance_device", QUICK_DEVICE),
+    Experiment("sanity", "fig4_line", "conventional_ideal", QUICK_MOTION),
+    Experiment("sanity", "fig4_line", "multirate_ideal", QUICK_MOTION),
+)
+
+FIGURE_CAPTIONS = {
+    "fig3c": "Fig 3c — joint tracking errors, independent joint PID (IJC) vs computed torque "
+             "(CT) with the identified model",
+    "fig4": "Fig 4 — tool-tip x/y/z errors on the 0.2 m line in +y: (I) conventional OSC, "
+            "(II) multi-rate OSC",
+    "fig5": "Fig 5 — star trajectory (multi-rate OSC): (a) low speed and (b) high speed "
+            "paths, (c) low and (d) high speed errors",
+    "fig6": "Fig 6 — two null-space sinusoids on joint 1 (multi-rate OSC): q1, x/y/z errors",
+    "fig7": "Fig 7 — contact force along x, 1 N and 10 N, conventional vs multi-rate OSC",
+    "fig9": "Fig 9 — 20 N against the wall while moving 0.2 m along it: multi-rate OSC vs "
+            "the 1-DOF compliance device",
+}
+
+
+# ---------------------------------------------------------------------------------------
+# Scenario text: tuned conventional gains, motion metrics window
+# ---------------------------------------------------------------------------------------
+
+
+def LoadGains(path: Path | None) -> tuple[dict | None, str]:
+    """The conventional-gains mapping and a sentence saying where it came from."""
+    if path is None or not path.exists():
+        where = path.relative_to(REPO) if path and path.is_relative_to(REPO) else path
+        return None, (f"Conventional OSC gains: the scenario defaults (`{where}` does not "
+                      "exist; run `scripts/tune_conventional.py` and copy its "
+                      "`conventional_gains.yaml` there).")
+    data = yaml.safe_load(path.read_text())
+    if not isinstance(data, dict):
+        raise SystemExit(f"error: {path} must hold a YAML mapping usable as scenario_text")
+    osc = data.get("controller", {}).get("osc", {})
+    gains = osc.get("gains", {})
+    where = path.relative_to(REPO) if path.is_relative_to(REPO) else path
+    text = (f"Conventional OSC gains: from `{where}` — K_mp = {gains.get('kp_motion', 'default')}"
+            f", K_md = {gains.get('kd_motion', 'default')}, period "
+            f"{osc.get('period', 'default')} s (applied to every `controller.name: osc` run).")
+    return data, text
+
+
+def _DeepMerge(a: dict, b: dict) -> dict:
+    out = copy.deepcopy(a)
+    for k, v in b.items():
+        out[k] = _DeepMerge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) \
+            else copy.deepcopy(v)
+    return out
+
+
+def OverridesFor(scenario, gains: dict | None) -> dict:
+    """scenario_text for one run: tuned gains (conventional only), the motion window."""
+    overrides: dict = {}
+    if gains is not None and scenario.controller.name == "osc":
+        overrides = _DeepMerge(overrides, gains)
+    tr = scenario.task_reference
+    if scenario.controller.name in ("osc", "multirate_osc") and not tr.force_enabled:
+        overrides = _DeepMerge(overrides, {"metrics": {"motion_start": float(tr.start_delay)}})
+    return overrides
+
+
+# ---------------------------------------------------------------------------------------
+# Running
+# ---------------------------------------------------------------------------------------
+
+
+def _NotRun(key: str, message: str) -> dict:
+    return {"run": key, "scenario": key, "status": "not_run", "message": message}
+
+
+def _WholeRunMax(logs: dict) -> float | None:
+    """Max position error [mm] over the whole run (start-up transient included)."""
+    if "tip_position" not in logs or "pose_desired" not in logs or not len(logs["t"]):
+        return None
+    mask = np.where(logs["force_selection"][:, :3] > 0.5, 0.0, 1.0) \
+        if "force_selection" in logs else 1.0
+    e = (logs["pose_desired"][:, :3] - logs["tip_position"]) * mask
+    return float(np.max(np.linalg.norm(e, axis=1)) * 1e3)
+
+
+def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
+                  gains: dict | None) -> tuple[dict, dict]:
+    """One scenario through `simulation.Run`; returns (summary, logs)."""
+    from pa10_drake.scenario import LoadScenario, ScenarioNames
+    from pa10_drake.simulation import Run
+
+    path = DIAGRAMS / f"{exp.file}.yaml"
+    if not path.exists():
+        return _NotRun(exp.key, f"{path.relative_to(REPO)} does not exist"), {}
+    names = ScenarioNames(path)
+    if exp.name not in names:
+        return _NotRun(exp.key, f"{path.relative_to(REPO)} has no scenario `{exp.name}` "
+                                f"(it has: {', '.join(names)})"), {}
+    base = LoadScenario(filename=path, scenario_name=exp.name)
+    overrides = OverridesFor(base, gains)
+    text = yaml.safe_dump(overrides, default_flow_style=True, width=10_000).strip() \
+        if overrides else "{}"
+    scenario = LoadScenario(filename=path, scenario_name=exp.name, scenario_text=text)
+    duration = min(exp.quick_duration, scenario.duration) if quick else scenario.duration
+    result = Run(scenario=scenario, meshcat=meshcat, out_dir=out_dir, label=exp.key,
+                 duration=duration)
+    summary = dict(result.summary)
+    summary.update(run=exp.key, figure=exp.figure, scenario_text=text, duration_s=duration)
+    whole = _WholeRunMax(result.logs)
+    if whole is not None and isinstance(summary.get("position_error_mm"), dict):
+        summary["position_error_mm"] = dict(summary["position_error_mm"], whole_run_max=whole)
+        summary["metrics_window_start_s"] = scenario.metrics.motion_start
+    return summary, result.logs
+
+
+def RunDevice(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
+              module_defaults: bool) -> tuple[dict, dict]:
+    """The compliance-device benchmark of Fig 9 (scenario `compliance_device`)."""
+    from pa10_drake.scenario import LoadScenario, ScenarioNames
+    from pa10_drake.simulation import Run
+
+    path = DIAGRAMS / f"{exp.file}.yaml"
+    names = ScenarioNames(path) if path.exists() else []
+    source = ""
+    if exp.name in names:
+        scenario = LoadScenario(filename=path, scenario_name=exp.name)
+        config = getattr(scenario, "compliance_device", None)
+        duration = min(exp.quick_duration, scenario.duration) if quick else scenario.duration
+        if config is None:  # the library runs it through the ordinary Run
+            result = Run(scenario=scenario, meshcat=meshcat, out_dir=out_dir, label=exp.key,
+                         duration=duration)
+            summary = dict(result.summary, run=exp.key, figure=exp.figure, duration_s=duration,
+                           device_source=f"{path.relative_to(REPO)} [{exp.name}] via Run")
+            return summary, result.logs
+        source = f"{path.relative_to(REPO)} [{exp.name}] (scenario.compliance_device)"
+    elif module_defaults:
+        try:
+            from pa10_drake.compliance_device import ComplianceDeviceConfig, NominalDuration
+        except ImportError as e:
+            return _NotRun(exp.key, f"pa10_drake.compliance_device is not importable: {e}"), {}
+        config = ComplianceDeviceConfig()
+        duration = exp.quick_duration if quick else NominalDuration(config)
+        source = ("pa10_drake.compliance_device.ComplianceDeviceConfig() defaults (scenario "
+                  f"`{exp.name}` absent from {path.relative_to(REPO)}; --device-defaults)")
+    else:
+        return _NotRun(exp.key, f"{path.relative_to(REPO)} has no scenario `{exp.name}` yet "
+                                f"(it has: {', '.join(names)}); the device benchmark "
+                                "(pa10_drake/compliance_device.py) is not wired to a "
+                                "scenario, so its claims are not measured"), {}
+    from pa10_drake.compliance_device import RunComplianceDevice
+    from pa10_drake.plots import PlotForce
+
+    if meshcat is not None:
+        meshcat.Delete()
+        meshcat.DeleteRecording()
+    r = RunComplianceDevice(config, duration=duration, meshcat=meshcat)
+    logs = dict(r["logs"])
+    summary = {
+        "run": exp.key, "scenario": exp.key, "figure": exp.figure,
+        "controller": "compliance_device", "status": r["status"], "message": r["message"],
+        "simulated_s": r["simulated_s"], "wall_s": r["wall_s"],
+        "real_time_factor": r["real_time_factor"], "force_error_N": r["force_error_N"],
+        "contact_time_s": r["contact_time"], "carrier_error_mm": r["carrier_error_mm"],
+        "duration_s": duration, "device_source": source,
+        "device_config": _Jsonable(dataclasses.asdict(config)),
+    }
+    out_dir.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(out_dir / "log.npz", **{k: np.asarray(v) for k, v in logs.items()})
+    if len(logs["t"]) > 1:
+        PlotForce(out_dir / "force.png", logs["t"], logs["force_desired"],
+                  logs["contact_force"], logs["measured_force"], f"{exp.key}: contact force")
+        summary["plots"] = ["force.png"]
+    if meshcat is not None:
+        (out_dir / "replay.html").write_text(meshcat.StaticHtml())
+        summary["replay"] = "replay.html"
+    (out_dir / "summary.json").write_text(json.dumps(_Jsonable(summary), indent=2))
+    return summary, logs
+
+
+# ---------------------------------------------------------------------------------------
+# Figures, laid out like the paper's
+# ---------------------------------------------------------------------------------------
+
+
+def _Plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _Missing(ax, key: str) -> None:
+    ax.text(0.5, 0.5, f"{key}: not run", ha="center", va="center", transform=ax.transAxes,
+            color="0.4")
+
+
+def _Has(logs: dict, key: str, *fields) -> bool:
+    d = logs.get(key) or {}
+    return len(d.get("t", [])) > 1 and all(f in d for f in fields)
+
+
+def _Save(fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _Plt().close(fig)
+
+
+def PlotFig3c(path: Path, logs: dict) -> None:
+    plt = _Plt()
+    keys = {"IJC": "fig3c_joint_tracking/ijc", "CT": "fig3c_joint_tracking/computed_torque"}
+    fig, axes = plt.subplots(4, 2, figsize=(9, 8), sharex=True)
+    axes = axes.ravel()
+    rms = {}
+    for label, key in keys.items():
+        if not _Has(logs, key, "desired_state", "true_state"):
+            continue
+        d = logs[key]
+        e = (d["desired_state"][:, :7] - d["true_state"][:, :7]) * 1e3
+        rms[label] = np.sqrt(np.mean(e**2, axis=0))
+        for j in range(7):
+            axes[j].plot(d["t"], e[:, j], lw=0.8, label=label)
+    for j in range(7):
+        axes[j].set_ylabel(f"joint {j + 1} [mrad]")
+        axes[j].grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[6].set_xlabel("time [s]")
+    width = 0.4
+    for i, (label, r) in enumerate(rms.items()):
+        axes[7].bar(np.arange(1, 8) + (i - 0.5) * width, r, width, label=label)
+    axes[7].set_xlabel("joint")
+    axes[7].set_ylabel("RMS error [mrad]")
+    axes[7].grid(alpha=0.3)
+    if not rms:
+        _Missing(axes[7], "fig3c")
+    fig.suptitle(FIGURE_CAPTIONS["fig3c"], fontsize=9)
+    _Save(fig, path)
+
+
+def _TaskError(d: dict) -> np.ndarray:
+    return (d["pose_desired"][:, :3] - d["tip_position"]) * 1e3
+
+
+def PlotFig4(path: Path, logs: dict) -> None:
+    plt = _Plt()
+    cols = {"(I) conventional": "fig4_line/conventional", "(II) multi-rate": "fig4_line/multirate"}
+    fig, axes = plt.subplots(3, 2, figsize=(9, 6.5), sharex=True)
+    for c, (label, key) in enumerate(cols.items()):
+        axes[0, c].set_title(label, fontsize=10)
+        if not _Has(logs, key, "pose_desired", "tip_position"):
+            for r in range(3):
+                _Missing(axes[r, c], key)
+            continue
+        d = logs[key]
+        e = _TaskError(d)
+        for r in range(3):
+            axes[r, c].plot(d["t"], e[:, r], lw=0.9, color=f"C{c}")
+    for r, name in enumerate("xyz"):
+        axes[r, 0].set_ylabel(f"({'bcd'[r]}) {name} error [mm]")
+        for c in range(2):
+            axes[r, c].grid(alpha=0.3)
+    for c in range(2):
+        axes[2, c].set_xlabel("time [s]")
+    fig.suptitle(FIGURE_CAPTIONS["fig4"], fontsize=9)
+    _Save(fig, path)
+
+
+def PlotFig5(path: Path, logs: dict) -> None:
+    plt = _Plt()
+    keys = {"low": "fig5_star/multirate_low_speed", "high": "fig5_star/multirate_high_speed"}
+    fig, axes = plt.subplots(2, 2, figsize=(9, 7))
+    for c, (speed, key) in enumerate(keys.items()):
+        ax_p, ax_e = axes[0, c], axes[1, c]
+        ax_p.set_title(f"({'ab'[c]}) {speed}-speed path (y–z plane)", fontsize=10)
+        ax_e.set_title(f"({'cd'[c]}) {speed}-speed position errors", fontsize=10)
+        if not _Has(logs, key, "pose_desired", "tip_position"):
+            _Missing(ax_p, key)
+            _Missing(ax_e, key)
+            continue
+        d = logs[key]
+        ax_p.plot(d["pose_desired"][:, 1], d["pose_desired"][:, 2], "k--", lw=0.8,
+                  label="desired")
+        ax_p.plot(d["tip_position"][:, 1], d["tip_position"][:, 2], lw=0.9, label="measured")
+        ax_p.set_xlabel("y [m]")
+        ax_p.set_ylabel("z [m]")
+        ax_p.set_aspect("equal", adjustable="datalim")
+        ax_p.legend(fontsize=8)
+        e = _TaskError(d)
+        for i, name in enumerate("xyz"):
+            ax_e.plot(d["t"], e[:, i], lw=0.8, label=name)
+        ax_e.set_xlabel("time [s]")
+        ax_e.set_ylabel("error [mm]")
+        ax_e.legend(fontsize=8, ncol=3)
+        for ax in (ax_p, ax_e):
+            ax.grid(alpha=0.3)
+    fig.suptitle(FIGURE_CAPTIONS["fig5"], fontsize=9)
+    _Save(fig, path)
+
+
+def PlotFig6(path: Path, logs: dict) -> None:
+    plt = _Plt()
+    keys = {"null (a)": "fig6_null_space/multirate_null_a",
+            "null (b)": "fig6_null_space/multirate_null_b"}
+    fig, axes = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
+    for label, key in keys.items():
+        if not _Has(logs, key, "pose_desired", "tip_position", "true_state"):
+            continue
+        d = logs[key]
+        axes[0].plot(d["t"], d["true_state"][:, 0], lw=0.9, label=label)
+        e = _TaskError(d)
+        for i in range(3):
+            axes[i + 1].plot(d["t"], e[:, i], lw=0.8, label=label)
+    axes[0].set_ylabel("q1 [rad]")
+    for i, name in enumerate("xyz"):
+        axes[i + 1].set_ylabel(f"{name} error [mm]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(FIGURE_CAPTIONS["fig6"], fontsize=9)
+    _Save(fig, path)
+
+
+def _ForceAlong(d: dict, contact_key="contact_wrench", measured_key="measured_wrench"):
+    """(f_contact, f_desired, f_measured) along the commanded force direction [N]."""
+    fd = d["force_desired"][:, :3]
+    mag = np.linalg.norm(fd, axis=1)
+    u = fd[np.argmax(mag)] / mag.max() if mag.max() > 0 else np.array([1.0, 0.0, 0.0])
+    meas = d[measured_key][:, :3] @ u if measured_key in d else None
+    return d[contact_key][:, :3] @ u, fd @ u, meas
+
+
+def PlotFig7(path: Path, logs: dict) -> None:
+    plt = _Plt()
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6), sharex=True)
+    for r, target in enumerate(("1N", "10N")):
+        for c, ctrl in enumerate(("conventional", "multirate")):
+            key = f"fig7_force/{ctrl}_{target}"
+            ax = axes[r, c]
+            ax.set_title(f"{target[:-1]} N — {'conventional' if c == 0 else 'multi-rate'}",
+                         fontsize=10)
+            ax.grid(alpha=0.3)
+            if not _Has(logs, key, "force_desired", "contact_wrench"):
+                _Missing(ax, key)
+                continue
+            d = logs[key]
+            f, fd, fm = _ForceAlong(d)
+            if fm is not None:
+                ax.plot(d["t"], fm, lw=0.5, alpha=0.5, label="wrist sensor")
+            ax.plot(d["t"], f, lw=0.9, label="contact (truth)")
+            ax.plot(d["t"], fd, "k--", lw=0.9, label="desired")
+            ax.set_ylabel("force along x [N]")
+            top = float(np.max(np.abs(fd))) if len(fd) else 1.0
+            ax.set_ylim(-0.5 * top, 2.5 * top)
+    axes[0, 0].legend(fontsize=7)
+    for c in range(2):
+        axes[1, c].set_xlabel("time [s]")
+    fig.suptitle(FIGURE_CAPTIONS["fig7"], fontsize=9)
+    _Save(fig, path)
+
+
+def PlotFig9(path: Path, logs: dict, summaries: dict) -> None:
+    plt = _Plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    series = (("multi-rate OSC (PA10)", "fig9_contour/multirate", "contact_wrench", "C0", 1.0),
+              ("conventional OSC (PA10)", "fig9_contour/conventional", "contact_wrench", "0.6",
+               0.6),
+              ("compliance device", DEVICE_KEY, "contact_force", "C3", 1.0))
+    drawn_desired = False
+    for label, key, field, color, lw in series:
+        if not _Has(logs, key, "force_desired", field):
+            continue
+        d = logs[key]
+        s = summaries.get(key, {})
+        t_c = float(s.get("contact_time_s", 0.0) or 0.0)
+        t = d["t"] - max(t_c, 0.0)
+        f, fd, _ = _ForceAlong(d, contact_key=field, measured_key="")
+        axes[0].plot(t, f, lw=lw, color=color, label=label)
+        axes[1].plot(t, fd - f, lw=lw, color=color, label=label)
+        if not drawn_desired:
+            axes[0].plot(t, fd, "k--", lw=0.8, label="desired")
+            drawn_desired = True
+    axes[0].set_ylabel("contact force along y [N]")
+    axes[1].set_ylabel("force error [N]")
+    axes[1].set_xlabel("time since contact [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[0].set_ylim(-5, 35)
+    axes[1].set_ylim(-6, 6)
+    fig.suptitle(FIGURE_CAPTIONS["fig9"], fontsize=9)
+    _Save(fig, path)
+
+
+def MakeFigures(out: Path, logs: dict, summaries: dict) -> dict:
+    """All paper figures; returns caption → file name."""
+    figures = {}
+    for name, plot in (("fig3c", PlotFig3c), ("fig4", PlotFig4), ("fig5", PlotFig5),
+                       ("fig6", PlotFig6), ("fig7", PlotFig7)):
+        plot(out / f"{name}.png", logs)
+        figures[FIGURE_CAPTIONS[name]] = f"{name}.png"
+    PlotFig9(out / "fig9.png", logs, summaries)
+    figures[FIGURE_CAPTIONS["fig9"]] = "fig9.png"
+    return figures
+
+
+# ---------------------------------------------------------------------------------------
+# Report and docs
+# ---------------------------------------------------------------------------------------
+
+
+def TruthText(gains_text: str) -> tuple[str, list[str]]:
+    """The default truth in words, and any per-experiment deviation from it."""
+    from pa10_drake.scenario import LoadScenario, ScenarioNames
+
+    file, name = TRUTH_REFERENCE
+    ref = LoadScenario(filename=DIAGRAMS / f"{file}.yaml", scenario_name=name)
+    truth = report.DescribeTruth(ref)
+    ideal = []
+    deviations = []
+    for exp in EXPERIMENTS:
+        path = DIAGRAMS / f"{exp.file}.yaml"
+        if not path.exists() or exp.name not in ScenarioNames(path):
+            continue
+        s = LoadScenario(filename=path, scenario_name=exp.name)
+        diff = report.TruthDifferences(dataclasses.asdict(ref), dataclasses.asdict(s))
+        if not diff:
+            continue
+        if exp.figure == "sanity":
+            ideal.append(f"`{exp.key}`: " + ", ".join(diff))
+        else:
+            deviations.append(f"`{exp.key}`: " + ", ".join(diff))
+    notes = [
+        f"Every experiment runs this truth (described from `{file}.yaml [{name}]`; the "
+        "experiments differ only in start pose, wall placement, reference and controller). "
+        + ("**Deviations found:** " + "; ".join(deviations) + "." if deviations else
+           "Checked: no non-sanity scenario changes the truth, sensors, drive or identified "
+           "model."),
+    ]
+    if ideal:
+        notes.append("The two sanity rows (only) use the paper's *ideal* case: " +
+                     "; ".join(ideal) + ".")
+    notes.append(gains_text)
+    return truth, notes
+
+
+def Build(study: dict) -> tuple[list[dict], str]:
+    """Claims and report.md text from a study record."""
+    results = {s["run"]: s for s in study["runs"]}
+    claims = report.MakeClaims(results)
+    notes = list(study["notes"]) + [
+        f"Command: `{study['command']}` ({'quick' if study['quick'] else 'full'} study), "
+        f"started {study['started']}, {study['wall_s'] / 60:.1f} min wall time on "
+        f"{study['cpu_count']} cores.",
+        "Motion metrics are taken from the motion start (`task_reference.start_delay`) to the "
+        "end of the run; the whole-run max with the start-up transient is kept as evidence. "
+        "Force metrics are over the regulation window: contact + ramp + "
+        "`metrics.force_settle_time` to the end.",
+    ]
+    text = report.MakeReport(claims, study["figures"], study["truth"], notes=notes,
+                             runs=study["runs"])
+    return claims, text
+
+
+def WriteOutputs(out: Path, study: dict) -> list[dict]:
+    claims, text = Build(study)
+    (out / "claims.json").write_text(json.dumps(_Jsonable(claims), indent=2))
+    (out / "report.md").write_text(text)
+    return claims
+
+
+def _SmallPng(src: Path, dst: Path) -> None:
+    """A palette PNG under DOC_IMAGE_MAX_BYTES."""
+    from PIL import Image
+
+    im = Image.open(src).convert("RGB")
+    width = min(im.width, 900)
+    while True:
+        small = im.resize((width, round(im.height * width / im.width)), Image.LANCZOS)
+        small.quantize(colors=64).save(dst, optimize=True)
+        if dst.stat().st_size < DOC_IMAGE_MAX_BYTES or width < 300:
+            return
+        width = int(width * 0.8)
+
+
+def WriteDocs(out: Path, study: dict) -> Path:
+    """docs/reproduction.md and docs/images/repro_*.png from a study."""
+    images = DOCS / "images"
+    images.mkdir(parents=True, exist_ok=True)
+    figures = {}
+    for caption, name in study["figures"].items():
+        dst = images / f"repro_{name}"
+        if (out / name).exists():
+            _SmallPng(out / name, dst)
+        figures[caption] = f"images/{dst.name}"
+    doc_study = dict(study, figures=figures)
+    claims, text = Build(doc_study)
+    head, _, rest = text.partition("\n")
+    regen = (
+        "\n\nThis is the committed report of the full reproduction study. Regenerate it (about "
+        f"{study['wall_s'] / 60:.0f} min on {study['cpu_count']} cores) with\n\n"
+        "```\npython scripts/reproduce_paper.py --docs\n```\n\n"
+        "(`--quick --out DIR` runs the shortened study the test uses; `--report-only --out DIR "
+        "--docs` rebuilds this page from an existing study without simulating.) The run's "
+        f"folders, logs and Meshcat replays are in `{study['out']}` of the machine that ran it.")
+    path = DOCS / "reproduction.md"
+    path.write_text(head + regen + rest)
+    return path
+
+
+# ---------------------------------------------------------------------------------------
+# main
+# ---------------------------------------------------------------------------------------
+
+
+def _Jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _Jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_Jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _Jsonable(x.tolist())
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return _Jsonable(x.item())
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def run(*, quick: bool, out: Path, meshcat=None, gains_file: Path | None = GAINS_FILE,
+        only: tuple[str, ...] = (), device_defaults: bool = False) -> dict:
+    """Runs the study, writes every output; returns the study record."""
+    import os
+
+    out.mkdir(parents=True, exist_ok=True)
+    started = datetime.datetime.now().isoformat(timespec="seconds")
+    gains, gains_text = LoadGains(gains_file)
+    truth, notes = TruthText(gains_text)
+    summaries, logs = {}, {}
+    wall0 = time.perf_counter()
+    selected = [e for e in EXPERIMENTS if not only or any(o in e.key for o in only)]
+    for i, exp in enumerate(selected):
+        run_dir = out / "runs" / f"{exp.file}_{exp.name}"
+        t0 = time.perf_counter()
+        try:
+            if exp.key == DEVICE_KEY:
+                s, lg = RunDevice(exp, quick=quick, meshcat=meshcat, out_dir=run_dir,
+                                  module_defaults=device_defaults)
+            else:
+                s, lg = RunExperiment(exp, quick=quick, meshcat=meshcat, out_dir=run_dir,
+                                      gains=gains)
+        except Exception as e:  # one broken scenario must not hide the others' results
+            s, lg = _NotRun(exp.key, f"{type(e).__name__}: {e}"), {}
+            s["traceback"] = traceback.format_exc()
+        s.setdefault("run", exp.key)
+        s.setdefault("figure", exp.figure)
+        summaries[exp.key], logs[exp.key] = s, lg
+        print(f"[{i + 1:2d}/{len(selected)}] {exp.key:42s} {s['status']:12s} "
+              f"{time.perf_counter() - t0:6.1f} s  {report.Headline(s)}", flush=True)
+    figures = MakeFigures(out, logs, summaries)
+    study = {
+        "command": "python scripts/reproduce_paper.py" + (" --quick" if quick else "")
+                   + (f" --out {out}" if out != DEFAULT_OUT else ""),
+        "quick": quick, "started": started, "wall_s": time.perf_counter() - wall0,
+        "cpu_count": os.cpu_count(), "out": str(out), "truth": truth, "notes": notes,
+        "gains": gains, "figures": figures, "runs": list(summaries.values()),
+    }
+    (out / "study.json").write_text(json.dumps(_Jsonable(study), indent=2))
+    WriteOutputs(out, study)
+    return study
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="shortened runs (for the test)")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="results folder")
+    parser.add_argument("--gains", default=str(GAINS_FILE),
+                        help="conventional gains YAML (scenario_text mapping); default "
+                             "diagrams/conventional_gains.yaml if it exists")
+    parser.add_argument("--only", nargs="*", default=(),
+                        help="run only experiments whose key contains one of these strings")
+    parser.add_argument("--device-defaults", action="store_true",
+                        help="if fig9_contour.yaml has no compliance_device scenario, run the "
+                             "device benchmark with ComplianceDeviceConfig defaults")
+    parser.add_argument("--docs", action="store_true",
+                        help="also write docs/reproduction.md and docs/images/repro_*.png")
+    parser.add_argument("--report-only", action="store_true",
+                        help="rebuild claims.json / report.md from OUT/study.json, no runs")
+    parser.add_argument("--no-meshcat", action="store_true", help="skip the replays")
+    args = parser.parse_args(argv)
+    out = Path(args.out).resolve()
+    if args.report_only:
+        study = json.loads((out / "study.json").read_text())
+    else:
+        meshcat = None
+        if not args.no_meshcat:
+            from pydrake.geometry import Meshcat, MeshcatParams
+
+            meshcat = Meshcat(MeshcatParams(port=0))  # one, reused by every run (replays)
+        study = run(quick=args.quick, out=out, meshcat=meshcat, gains_file=Path(args.gains),
+                    only=tuple(args.only), device_defaults=args.device_defaults)
+    claims = WriteOutputs(out, study)
+    if args.docs:
+        print(f"wrote {WriteDocs(out, study)}")
+    print(f"\n{'id':44s} {'measured':>12s}  holds")
+    for c in claims:
+        m = "—" if c["measured"] is None else f"{c['measured']:.4g} {c['unit']}"
+        print(f"{c['id']:44s} {m:>12s}  {report.HoldsText(c['holds']).strip('*')}")
+    print(f"\nwrote {out / 'claims.json'}, {out / 'report.md'} ({study['wall_s'] / 60:.1f} min)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
