@@ -34,3 +34,10 @@ multirate:
 conventional:
   <<: *base
   controller: {name: osc}
+compliance_device:
+  <<: *base
+  controller: {name: compliance_device}
+  compliance_device:
+    force_target: 20.0
+    motion_duration: 4.0
+    motion_start_delay: 1.5

@@ -14,6 +14,7 @@ from pathlib import Path
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
+from pa10_drake.compliance_device import ComplianceDeviceConfig
 from pa10_drake.config_check import (
     CheckChoice,
     CheckMultiple,
@@ -34,14 +35,17 @@ from pa10_drake.task_references import TaskReferenceConfig
 REPO_DIR = Path(__file__).resolve().parent.parent
 JOINT_CONTROLLERS = ("joint_pid", "computed_torque")
 TASK_CONTROLLERS = ("osc", "multirate_osc")
-CONTROLLERS = JOINT_CONTROLLERS + TASK_CONTROLLERS
+# Not a PA10 controller: the Fig 9 baseline runs its own plant (compliance_device.py).
+BASELINES = ("compliance_device",)
+CONTROLLERS = JOINT_CONTROLLERS + TASK_CONTROLLERS + BASELINES
 
 
 @dataclass
 class ControllerConfig:
     """Which controller runs (`name`) and the settings of each."""
 
-    name: str = "computed_torque"  # one of joint_pid, computed_torque, osc, multirate_osc
+    # one of joint_pid, computed_torque, osc, multirate_osc, compliance_device
+    name: str = "computed_torque"
     joint_pid: JointPidConfig = field(default_factory=JointPidConfig)
     computed_torque: ComputedTorqueConfig = field(default_factory=ComputedTorqueConfig)
     osc: OscConfig = field(default_factory=OscConfig)
@@ -107,6 +111,8 @@ class Scenario:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     logging: LoggingConfig = field(default_factory=LoggingConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    # The Fig 9 baseline device (used when controller.name is compliance_device).
+    compliance_device: ComplianceDeviceConfig = field(default_factory=ComplianceDeviceConfig)
 
     def __post_init__(self):
         CheckPositive("Scenario", "duration", self.duration)
@@ -123,7 +129,11 @@ def ValidateScenario(scenario: Scenario) -> None:
         CheckMultiple("robot.ft_sensor", "period", r.ft_sensor.period, h, base)
     c = scenario.controller
     name = c.name
-    if name == "multirate_osc":
+    if name in BASELINES:
+        CheckMultiple("compliance_device", "controller_period",
+                      scenario.compliance_device.controller_period,
+                      scenario.compliance_device.time_step, "compliance_device.time_step")
+    elif name == "multirate_osc":
         m = c.multirate_osc
         CheckMultiple("controller.multirate_osc", "inner_period", m.inner_period, h, base)
         CheckMultiple("controller.multirate_osc", "outer_period", m.outer_period, h, base)

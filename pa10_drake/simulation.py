@@ -127,6 +127,8 @@ def Run(
 ) -> Result:
     """Builds, simulates and (if out_dir) writes a scenario's results."""
     duration = scenario.duration if duration is None else duration
+    if scenario.controller.name == "compliance_device":
+        return _RunComplianceDevice(scenario, meshcat, out_dir, label, duration)
     station = MakeDiagram(scenario, meshcat=meshcat)
     diagram = station.diagram
     simulator = Simulator(diagram)
@@ -208,3 +210,51 @@ def _Jsonable(x):
     if isinstance(x, (np.floating, np.integer)):
         return _Jsonable(x.item())
     return x
+
+
+def _RunComplianceDevice(scenario: Scenario, meshcat, out_dir, label: str, duration: float):
+    """The Fig 9 baseline: same wall compliance and the same force-sensor model as the PA10."""
+    from dataclasses import replace
+
+    from pa10_drake.compliance_device import RunComplianceDevice
+
+    cfg = scenario.compliance_device
+    w = scenario.robot.wall
+    cfg = replace(cfg, wall=replace(cfg.wall, stiffness=w.stiffness, dissipation=w.dissipation,
+                                    friction=w.friction),
+                  load_cell=scenario.robot.ft_sensor)
+    if meshcat is not None:
+        meshcat.Delete()
+        meshcat.DeleteRecording()
+    out = RunComplianceDevice(cfg, duration=duration, meshcat=meshcat)
+    logs = {k: np.asarray(v) for k, v in out["logs"].items()}
+    summary = {
+        "scenario": label,
+        "controller": "compliance_device",
+        "status": out["status"],
+        "message": out.get("message", ""),
+        "simulated_s": out["simulated_s"],
+        "wall_s": out["wall_s"],
+        "real_time_factor": out["real_time_factor"],
+        "force_error_N": out["force_error_N"],
+        "carrier_error_mm": out.get("carrier_error_mm"),
+        "contact_time_s": out.get("contact_time"),
+    }
+    result = Result(summary=summary, logs=logs)
+    if out_dir is not None:
+        path = Path(out_dir)
+        path.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path / "log.npz", **logs)
+        t = logs["t"]
+        pad = np.zeros((len(t), 3))
+        plots.PlotForce(path / "force.png", t, np.hstack([logs["force_desired"], pad]),
+                        np.hstack([logs["contact_force"], pad]),
+                        np.hstack([logs["measured_force"], pad]),
+                        f"{label}: contact force")
+        summary["plots"] = ["force.png"]
+        if meshcat is not None:
+            (path / "replay.html").write_text(meshcat.StaticHtml())
+            summary["replay"] = "replay.html"
+        (path / "summary.json").write_text(json.dumps(_Jsonable(summary), indent=2))
+        result.out_dir = path
+    return result
