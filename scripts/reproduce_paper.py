@@ -179,7 +179,8 @@ def _WholeRunMax(logs: dict) -> float | None:
 
 def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
                   gains: dict | None) -> tuple[dict, dict]:
-    """One scenario through `simulation.Run`; returns (summary, logs)."""
+    """One scenario through `simulation.Run` (the compliance device too); returns
+    (summary, logs)."""
     from pa10_drake.scenario import LoadScenario, ScenarioNames
     from pa10_drake.simulation import Run
 
@@ -188,7 +189,9 @@ def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
         return _NotRun(exp.key, f"{path.relative_to(REPO)} does not exist"), {}
     names = ScenarioNames(path)
     if exp.name not in names:
-        return _NotRun(exp.key, f"{path.relative_to(REPO)} has no scenario `{exp.name}` "
+        what = (" (the Fig 9 baseline, pa10_drake/compliance_device.py, is not wired to a "
+                "scenario yet)" if exp.key == DEVICE_KEY else "")
+        return _NotRun(exp.key, f"{path.relative_to(REPO)} has no scenario `{exp.name}`{what} "
                                 f"(it has: {', '.join(names)})"), {}
     base = LoadScenario(filename=path, scenario_name=exp.name)
     overrides = OverridesFor(base, gains)
@@ -205,70 +208,6 @@ def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
         summary["position_error_mm"] = dict(summary["position_error_mm"], whole_run_max=whole)
         summary["metrics_window_start_s"] = scenario.metrics.motion_start
     return summary, result.logs
-
-
-def RunDevice(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
-              module_defaults: bool) -> tuple[dict, dict]:
-    """The compliance-device benchmark of Fig 9 (scenario `compliance_device`)."""
-    from pa10_drake.scenario import LoadScenario, ScenarioNames
-    from pa10_drake.simulation import Run
-
-    path = DIAGRAMS / f"{exp.file}.yaml"
-    names = ScenarioNames(path) if path.exists() else []
-    source = ""
-    if exp.name in names:
-        scenario = LoadScenario(filename=path, scenario_name=exp.name)
-        config = getattr(scenario, "compliance_device", None)
-        duration = min(exp.quick_duration, scenario.duration) if quick else scenario.duration
-        if config is None:  # the library runs it through the ordinary Run
-            result = Run(scenario=scenario, meshcat=meshcat, out_dir=out_dir, label=exp.key,
-                         duration=duration)
-            summary = dict(result.summary, run=exp.key, figure=exp.figure, duration_s=duration,
-                           device_source=f"{path.relative_to(REPO)} [{exp.name}] via Run")
-            return summary, result.logs
-        source = f"{path.relative_to(REPO)} [{exp.name}] (scenario.compliance_device)"
-    elif module_defaults:
-        try:
-            from pa10_drake.compliance_device import ComplianceDeviceConfig, NominalDuration
-        except ImportError as e:
-            return _NotRun(exp.key, f"pa10_drake.compliance_device is not importable: {e}"), {}
-        config = ComplianceDeviceConfig()
-        duration = exp.quick_duration if quick else NominalDuration(config)
-        source = ("pa10_drake.compliance_device.ComplianceDeviceConfig() defaults (scenario "
-                  f"`{exp.name}` absent from {path.relative_to(REPO)}; --device-defaults)")
-    else:
-        return _NotRun(exp.key, f"{path.relative_to(REPO)} has no scenario `{exp.name}` yet "
-                                f"(it has: {', '.join(names)}); the device benchmark "
-                                "(pa10_drake/compliance_device.py) is not wired to a "
-                                "scenario, so its claims are not measured"), {}
-    from pa10_drake.compliance_device import RunComplianceDevice
-    from pa10_drake.plots import PlotForce
-
-    if meshcat is not None:
-        meshcat.Delete()
-        meshcat.DeleteRecording()
-    r = RunComplianceDevice(config, duration=duration, meshcat=meshcat)
-    logs = dict(r["logs"])
-    summary = {
-        "run": exp.key, "scenario": exp.key, "figure": exp.figure,
-        "controller": "compliance_device", "status": r["status"], "message": r["message"],
-        "simulated_s": r["simulated_s"], "wall_s": r["wall_s"],
-        "real_time_factor": r["real_time_factor"], "force_error_N": r["force_error_N"],
-        "contact_time_s": r["contact_time"], "carrier_error_mm": r["carrier_error_mm"],
-        "duration_s": duration, "device_source": source,
-        "device_config": _Jsonable(dataclasses.asdict(config)),
-    }
-    out_dir.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(out_dir / "log.npz", **{k: np.asarray(v) for k, v in logs.items()})
-    if len(logs["t"]) > 1:
-        PlotForce(out_dir / "force.png", logs["t"], logs["force_desired"],
-                  logs["contact_force"], logs["measured_force"], f"{exp.key}: contact force")
-        summary["plots"] = ["force.png"]
-    if meshcat is not None:
-        (out_dir / "replay.html").write_text(meshcat.StaticHtml())
-        summary["replay"] = "replay.html"
-    (out_dir / "summary.json").write_text(json.dumps(_Jsonable(summary), indent=2))
-    return summary, logs
 
 
 # ---------------------------------------------------------------------------------------
@@ -623,7 +562,7 @@ def _Jsonable(x):
 
 
 def run(*, quick: bool, out: Path, meshcat=None, gains_file: Path | None = GAINS_FILE,
-        only: tuple[str, ...] = (), device_defaults: bool = False) -> dict:
+        only: tuple[str, ...] = ()) -> dict:
     """Runs the study, writes every output; returns the study record."""
     import os
 
@@ -638,12 +577,8 @@ def run(*, quick: bool, out: Path, meshcat=None, gains_file: Path | None = GAINS
         run_dir = out / "runs" / f"{exp.file}_{exp.name}"
         t0 = time.perf_counter()
         try:
-            if exp.key == DEVICE_KEY:
-                s, lg = RunDevice(exp, quick=quick, meshcat=meshcat, out_dir=run_dir,
-                                  module_defaults=device_defaults)
-            else:
-                s, lg = RunExperiment(exp, quick=quick, meshcat=meshcat, out_dir=run_dir,
-                                      gains=gains)
+            s, lg = RunExperiment(exp, quick=quick, meshcat=meshcat, out_dir=run_dir,
+                                  gains=gains)
         except Exception as e:  # one broken scenario must not hide the others' results
             s, lg = _NotRun(exp.key, f"{type(e).__name__}: {e}"), {}
             s["traceback"] = traceback.format_exc()
@@ -675,9 +610,6 @@ def main(argv=None) -> int:
                              "diagrams/conventional_gains.yaml if it exists")
     parser.add_argument("--only", nargs="*", default=(),
                         help="run only experiments whose key contains one of these strings")
-    parser.add_argument("--device-defaults", action="store_true",
-                        help="if fig9_contour.yaml has no compliance_device scenario, run the "
-                             "device benchmark with ComplianceDeviceConfig defaults")
     parser.add_argument("--docs", action="store_true",
                         help="also write docs/reproduction.md and docs/images/repro_*.png")
     parser.add_argument("--report-only", action="store_true",
@@ -694,7 +626,7 @@ def main(argv=None) -> int:
 
             meshcat = Meshcat(MeshcatParams(port=0))  # one, reused by every run (replays)
         study = run(quick=args.quick, out=out, meshcat=meshcat, gains_file=Path(args.gains),
-                    only=tuple(args.only), device_defaults=args.device_defaults)
+                    only=tuple(args.only))
     claims = WriteOutputs(out, study)
     if args.docs:
         print(f"wrote {WriteDocs(out, study)}")
