@@ -10,13 +10,15 @@ recording into the recorder — harmless once it is dropped).
     with InstrumentMethods({"outer_osc": [(OuterOsc, "_Update")]}) as recorder:
         station = MakeDiagram(scenario)          # binds the wrappers
         simulator.AdvanceTo(1.0)
-        ticks = recorder.Take("outer_osc")        # durations [ns], in call order
+        ticks = recorder.Take("outer_osc")        # wall durations [ns], call order
 
-Each call is timed with `time.perf_counter_ns` around the original method. Calls of
-instrumented methods nested inside another (e.g. a reference output computed lazily while
-the controller's update evaluates its input ports) are counted in both: `Take` gives the
-*inclusive* durations, `TakeSelf` the durations minus the nested instrumented calls.
-The wrapper itself costs ~0.3 µs a call (`WrapperOverheadNs` measures it).
+Each call is timed with `time.perf_counter_ns` (and, with ``cpu_clock=True``, the thread's
+CPU time `time.thread_time_ns`, blind to the time the process is descheduled on a busy
+machine) around the original method. Calls of instrumented methods nested inside another
+(e.g. a reference output computed lazily while the controller's update evaluates its input
+ports) are counted in both: kind "wall" is *inclusive*, "wall_self" excludes the nested
+instrumented calls. The wrapper costs ~0.4 µs a call, ~1.7 µs with the CPU clock
+(`WrapperOverheadNs` measures it).
 """
 
 from __future__ import annotations
@@ -30,73 +32,82 @@ from collections.abc import Iterable, Iterator, Mapping
 import numpy as np
 
 
-class TickRecorder:
-    """Durations [ns] of the instrumented calls, per target name."""
+KINDS = ("wall", "wall_self", "cpu", "cpu_self")
 
-    def __init__(self, names: Iterable[str]):
-        self._inclusive: dict[str, list[int]] = {name: [] for name in names}
-        self._self: dict[str, list[int]] = {name: [] for name in self._inclusive}
-        # Nested-time accumulators of the calls in progress (innermost last).
+
+class TickRecorder:
+    """Durations [ns] of the instrumented calls, per target name and kind.
+
+    Kinds: "wall" (perf_counter, inclusive), "wall_self" (minus nested instrumented calls),
+    "cpu" and "cpu_self" (the same with the thread's CPU time, which excludes the time the
+    process was descheduled; zeros unless the recorder was made with ``cpu_clock=True``).
+    """
+
+    def __init__(self, names: Iterable[str], cpu_clock: bool = False):
+        self.cpu_clock = cpu_clock
+        self._samples: dict[str, dict[str, list[int]]] = {
+            name: {kind: [] for kind in KINDS} for name in names
+        }
+        # [nested wall, nested cpu] accumulators of the calls in progress (innermost last).
         self._stack: list[list[int]] = []
 
     def names(self) -> list[str]:
-        return list(self._inclusive)
+        return list(self._samples)
 
-    def Record(self, name: str, inclusive_ns: int, nested_ns: int) -> None:
-        self._inclusive[name].append(inclusive_ns)
-        self._self[name].append(inclusive_ns - nested_ns)
+    def Record(self, name: str, wall: int, nested_wall: int, cpu: int, nested_cpu: int):
+        s = self._samples[name]
+        s["wall"].append(wall)
+        s["wall_self"].append(wall - nested_wall)
+        s["cpu"].append(cpu)
+        s["cpu_self"].append(cpu - nested_cpu)
 
-    def Take(self, name: str) -> list[int]:
-        """The inclusive durations of `name` since the last Take, and clears both lists."""
-        out = self._inclusive[name]
-        self._inclusive[name] = []
-        self._self[name] = []
-        return out
+    def Get(self, name: str, kind: str = "wall") -> list[int]:
+        """A copy of the durations of `name` of one kind."""
+        return list(self._samples[name][kind])
 
-    def Peek(self, name: str) -> list[int]:
-        return list(self._inclusive[name])
-
-    def PeekSelf(self, name: str) -> list[int]:
-        return list(self._self[name])
-
-    def TakeSelf(self, name: str) -> tuple[list[int], list[int]]:
-        """(inclusive, self) durations of `name`, and clears both lists."""
-        out = (self._inclusive[name], self._self[name])
-        self._inclusive[name] = []
-        self._self[name] = []
+    def Take(self, name: str, kind: str = "wall") -> list[int]:
+        """The durations of `name` of one kind; clears every kind of `name`."""
+        out = self._samples[name][kind]
+        self._samples[name] = {k: [] for k in KINDS}
         return out
 
     def Clear(self) -> None:
-        for name in self._inclusive:
-            self._inclusive[name] = []
-            self._self[name] = []
+        for name in self._samples:
+            self._samples[name] = {k: [] for k in KINDS}
+
+
+def _Zero() -> int:
+    return 0
 
 
 def _Timed(fn, name: str, recorder: TickRecorder):
     perf = time.perf_counter_ns
+    cpu = time.thread_time_ns if recorder.cpu_clock else _Zero
     stack = recorder._stack
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        nested = [0]
+        nested = [0, 0]
         stack.append(nested)
+        c0 = cpu()
         t0 = perf()
         try:
             return fn(*args, **kwargs)
         finally:
             dt = perf() - t0
+            dc = cpu() - c0
             stack.pop()
             if stack:
                 stack[-1][0] += dt
-            recorder.Record(name, dt, nested[0])
+                stack[-1][1] += dc
+            recorder.Record(name, dt, nested[0], dc, nested[1])
 
-    wrapper.__wrapped_for_timing__ = True
     return wrapper
 
 
 @contextlib.contextmanager
 def InstrumentMethods(
-    targets: Mapping[str, Iterable[tuple[type, str]]],
+    targets: Mapping[str, Iterable[tuple[type, str]]], *, cpu_clock: bool = False
 ) -> Iterator[TickRecorder]:
     """Times every call of the given class methods while the context is open.
 
@@ -104,11 +115,12 @@ def InstrumentMethods(
         targets: name → [(class, method name), …]; all methods of one name record into
             the same list (e.g. every output calc of a reference source). A method missing
             from its class raises AttributeError before anything is patched.
+        cpu_clock: also record the thread's CPU time (costs ~1.3 µs more per call).
 
     Yields:
         The TickRecorder collecting the durations [ns].
     """
-    recorder = TickRecorder(targets)
+    recorder = TickRecorder(targets, cpu_clock)
     plan = []
     for name, methods in targets.items():
         for cls, attr in methods:
@@ -153,14 +165,14 @@ def TimeCalls(fn, n: int, setup=None) -> list[int]:
     return out
 
 
-def WrapperOverheadNs(n: int = 20000) -> float:
+def WrapperOverheadNs(n: int = 20000, cpu_clock: bool = False) -> float:
     """Median extra cost [ns] of the timing wrapper around an empty method."""
 
     class _Empty:
         def Method(self):
             return None
 
-    recorder = TickRecorder(["empty"])
+    recorder = TickRecorder(["empty"], cpu_clock)
     timed = _Timed(_Empty.Method, "empty", recorder)
     obj = _Empty()
     bare = TimeCalls(lambda: _Empty.Method(obj), n)

@@ -227,6 +227,11 @@ def _RunComplianceDevice(scenario: Scenario, meshcat, out_dir, label: str, durat
         meshcat.Delete()
         meshcat.DeleteRecording()
     out = RunComplianceDevice(cfg, duration=duration, meshcat=meshcat)
+    from pa10_drake.compliance_device import InitialGap
+
+    if out["status"] == "no_contact" and duration < 2.0 * InitialGap(cfg) / cfg.approach_speed:
+        # A run shorter than the approach has simply not reached the wall yet.
+        out["status"], out["message"] = "ok", "run ended during the approach (no contact yet)"
     logs = {k: np.asarray(v) for k, v in out["logs"].items()}
     summary = {
         "scenario": label,

@@ -50,7 +50,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+try:  # the installed (or PYTHONPATH-shadowed, for A/B runs of a patch) package first
+    import pa10_drake  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(REPO))
 
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
@@ -80,6 +83,7 @@ class Options:
     tick_duration: float  # [s] in-diagram run for the tick costs
     contact_tick_duration: float  # [s] Fig 7 in-contact tick run (0: skipped)
     isolated_calls: int
+    cold_calls: int  # isolated calls after a cache flush each
     floor_calls: int
     sweep_fig4_duration: float  # [s]
     sweep_fig7_duration: float  # [s]
@@ -89,10 +93,12 @@ class Options:
 def MakeOptions(quick: bool) -> Options:
     if quick:
         return Options(quick=True, rtf_runs=1, rtf_cap=0.3, tick_duration=0.3,
-                       contact_tick_duration=0.0, isolated_calls=300, floor_calls=300,
+                       contact_tick_duration=0.0, isolated_calls=300, cold_calls=20,
+                       floor_calls=300,
                        sweep_fig4_duration=0.3, sweep_fig7_duration=0.3, profile_duration=0.3)
     return Options(quick=False, rtf_runs=3, rtf_cap=3.0, tick_duration=1.5,
-                   contact_tick_duration=3.5, isolated_calls=3000, floor_calls=5000,
+                   contact_tick_duration=3.5, isolated_calls=3000, cold_calls=200,
+                   floor_calls=5000,
                    sweep_fig4_duration=3.0, sweep_fig7_duration=6.0, profile_duration=3.0)
 
 
@@ -175,13 +181,30 @@ def PaperExperiments() -> list[tuple[str, str]]:
 # Real-time factors
 
 
-def RealTimeFactors(opts: Options, log) -> dict:
-    from pa10_drake.simulation import Run
+def TimedRun(scenario, duration: float) -> dict:
+    """Builds (untimed) and simulates a scenario; wall and process CPU time of the
+    simulation (Initialize + AdvanceTo), status as `simulation.Run` reports it."""
+    station, simulator, root = _Build(scenario)
+    status = "ok"
+    c0, t0 = time.process_time(), time.perf_counter()
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(duration)
+    except Exception as e:  # a diverged run still has a speed
+        status = f"error: {_Err(e)}"
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    if station.safety.stop is not None:
+        status = station.safety.stop.status
+    simulated = float(root.get_time())
+    return {"simulated_s": simulated, "wall_s": wall, "cpu_s": cpu, "status": status,
+            "real_time_factor": simulated / wall, "cpu_real_time_factor": simulated / cpu}
 
+
+def RealTimeFactors(opts: Options, log) -> dict:
     out = {}
     for stem, name in PaperExperiments():
         label = f"{stem}/{name}"
-        entry = {"runs": 0, "values": [], "status": []}
+        entry = {"runs": 0, "values": [], "cpu_values": [], "status": []}
         try:
             scenario = Load(stem, name)
             duration = min(scenario.duration, opts.rtf_cap)
@@ -189,12 +212,13 @@ def RealTimeFactors(opts: Options, log) -> dict:
                          plant_step_s=scenario.robot.plant.time_step,
                          controller=scenario.controller.name)
             for _ in range(opts.rtf_runs):
-                s = Run(scenario=scenario, duration=duration, label=label).summary
-                entry["values"].append(float(s["real_time_factor"]))
+                s = TimedRun(scenario, duration)
+                entry["values"].append(s["real_time_factor"])
+                entry["cpu_values"].append(s["cpu_real_time_factor"])
                 entry["status"].append(s["status"])
             v = entry["values"]
             entry.update(runs=len(v), median=float(np.median(v)), min=float(min(v)),
-                         max=float(max(v)))
+                         max=float(max(v)), cpu_median=float(np.median(entry["cpu_values"])))
         except Exception as e:  # one broken scenario must not hide the others
             entry.update(median=_Nan(), min=_Nan(), max=_Nan(), error=_Err(e))
         log(f"rtf {label}: {entry.get('median', float('nan')):.2f} {entry.get('error', '')}")
@@ -296,8 +320,8 @@ def _StandaloneContext(system, root_context):
     return ctx
 
 
-def _Simulate(scenario, duration: float):
-    """Builds and runs a scenario; returns (station, root context, wall s)."""
+def _Build(scenario):
+    """(station, simulator, root context) of a scenario, initial state set."""
     from pydrake.systems.analysis import Simulator
 
     from pa10_drake.diagram import MakeDiagram
@@ -308,11 +332,16 @@ def _Simulate(scenario, duration: float):
     simulator.set_target_realtime_rate(0.0)
     root = simulator.get_mutable_context()
     SetRobotInitialState(station.plant, station.instance, root, scenario.robot)
-    t0 = time.perf_counter()
+    return station, simulator, root
+
+
+def _Simulate(scenario, duration: float):
+    """Builds and runs a scenario; returns (station, root context, wall s, CPU s)."""
+    station, simulator, root = _Build(scenario)
+    c0, t0 = time.process_time(), time.perf_counter()
     simulator.Initialize()
     simulator.AdvanceTo(duration)
-    wall = time.perf_counter() - t0
-    return station, simulator, root, wall
+    return station, root, time.perf_counter() - t0, time.process_time() - c0
 
 
 def _Keys(systems: dict, name: str) -> list[str]:
@@ -320,19 +349,30 @@ def _Keys(systems: dict, name: str) -> list[str]:
     return [f"{cls.__name__}.{m}" for m in methods]
 
 
-def _InDiagram(recorder, keys: list[str]) -> dict:
-    from pa10_drake.instrument import Summarize
-
-    inclusive, exclusive = [], []
+def _Samples(recorder, keys: list[str], kind: str) -> list[int]:
+    out = []
     for key in keys:
-        inclusive += recorder.Peek(key)
-        exclusive += recorder.PeekSelf(key)
-    out = Summarize(inclusive)
-    out["self_median"] = Summarize(exclusive)["median"]
+        out += recorder.Get(key, kind)
     return out
 
 
-def _Isolated(system, root, recorder, keys: list[str], n: int, output_ports=None) -> dict:
+def _InDiagram(recorder, keys: list[str]) -> dict:
+    from pa10_drake.instrument import Summarize
+
+    out = Summarize(_Samples(recorder, keys, "wall"))
+    out["self_median"] = Summarize(_Samples(recorder, keys, "wall_self"))["median"]
+    out["cpu_median"] = Summarize(_Samples(recorder, keys, "cpu"))["median"]
+    return out
+
+
+# A buffer larger than the L2 cache, rewritten before each "cold" isolated call: the
+# in-diagram ticks run with caches full of the plant's and the other systems' data (and of
+# other processes'), which this reproduces (measured: 147 µs hot → 287 µs, = in diagram).
+_POLLUTE_BYTES = 32 * 2**20
+
+
+def _Isolated(system, root, recorder, keys: list[str], n: int, n_cold: int,
+              output_ports=None) -> dict:
     """Times the system's unique periodic update (or the given output ports) alone."""
     from pa10_drake.instrument import Summarize, TimeCalls
 
@@ -343,16 +383,28 @@ def _Isolated(system, root, recorder, keys: list[str], n: int, output_ports=None
     else:
         ports = [system.GetOutputPort(p) for p in output_ports if system.HasOutputPort(p)]
         call = lambda: [p.Eval(ctx) for p in ports]  # noqa: E731
-    for key in keys:
-        recorder.Take(key)
-    dispatch = TimeCalls(call, n, setup=lambda k: ctx.SetTime(t + 1e-9 * (1 + k % 2)))
-    body = []
-    for key in keys:
-        body += recorder.Take(key)
-    out = Summarize(body)
+
+    def Fresh(k):
+        ctx.SetTime(t + 1e-9 * (1 + k % 2))
+
+    recorder.Clear()
+    dispatch = TimeCalls(call, n, setup=Fresh)
+    out = Summarize(_Samples(recorder, keys, "wall"))
+    out["cpu_median"] = Summarize(_Samples(recorder, keys, "cpu"))["median"]
     out["with_dispatch_median"] = Summarize(dispatch)["median"]
     if output_ports is not None:
-        out["calcs_per_call"] = len(body) / max(n, 1)
+        out["calcs_per_call"] = len(_Samples(recorder, keys, "wall")) / max(n, 1)
+    buffer = np.zeros(_POLLUTE_BYTES // 8)
+
+    def Cold(k):
+        buffer[:] += 1.0
+        Fresh(k)
+
+    recorder.Clear()
+    TimeCalls(call, n_cold, setup=Cold)
+    out["cold_median"] = Summarize(_Samples(recorder, keys, "wall"))["median"]
+    out["n_cold"] = n_cold
+    recorder.Clear()
     return out
 
 
@@ -372,26 +424,31 @@ CONTACT_TICK_RUNS = (
 )
 
 
-def _Accounting(recorder, simulated: float, wall: float) -> dict:
-    """Exclusive time of every instrumented method per simulated ms."""
+def _Accounting(recorder, simulated: float, wall: float, cpu: float) -> dict:
+    """Exclusive CPU time of every instrumented method per simulated ms (CPU time, so the
+    time the process spends descheduled on a busy machine is left out)."""
     rows = []
     total = 0.0
     for key in recorder.names():
-        ex = recorder.PeekSelf(key)
+        ex = recorder.Get(key, "cpu_self")
         if not ex:
             continue
         s = sum(ex) * 1e-9
         total += s
         rows.append({"method": key, "calls_per_s": len(ex) / simulated,
                      "median_us": float(np.median(ex)) * 1e-3,
-                     "us_per_sim_ms": s / simulated * 1e3, "share_of_wall": s / wall})
+                     "us_per_sim_ms": s / simulated * 1e3, "share_of_cpu": s / cpu})
     rows.sort(key=lambda r: -r["us_per_sim_ms"])
-    return {"simulated_s": simulated, "wall_s": wall,
+    n_calls = sum(len(recorder.Get(k, "cpu_self")) for k in recorder.names())
+    return {"simulated_s": simulated, "wall_s": wall, "cpu_s": cpu,
             "wall_us_per_sim_ms": wall / simulated * 1e3,
+            "cpu_us_per_sim_ms": cpu / simulated * 1e3,
             "python_us_per_sim_ms": total / simulated * 1e3,
-            "rest_us_per_sim_ms": (wall - total) / simulated * 1e3,
-            "rest_note": "Drake's stepping (plant, SAP, C++ systems), loggers, port traffic, "
-                         "event dispatch and the timing wrappers",
+            "rest_us_per_sim_ms": (cpu - total) / simulated * 1e3,
+            "instrumented_calls_per_s": n_calls / simulated,
+            "rest_note": "Drake's own work: plant step (SAP), C++ systems, loggers, port "
+                         "traffic, event dispatch, plus ~1.7 µs of timing wrapper per "
+                         "instrumented call",
             "methods": rows}
 
 
@@ -411,12 +468,12 @@ def TickCosts(opts: Options, log) -> dict:
         runs += [(r, opts.contact_tick_duration, contact) for r in CONTACT_TICK_RUNS]
     for (label, stem, name, owned), duration, table in runs:
         try:
-            with InstrumentMethods(targets) as recorder:
+            with InstrumentMethods(targets, cpu_clock=True) as recorder:
                 scenario = Load(stem, name)
-                station, simulator, root, wall = _Simulate(scenario, duration)
+                station, root, wall, cpu = _Simulate(scenario, duration)
                 simulated = root.get_time()
                 if label == "fig4_line/multirate" and table is tick:
-                    accounting = _Accounting(recorder, simulated, wall)
+                    accounting = _Accounting(recorder, simulated, wall, cpu)
                 for sysname in owned:
                     cls, _ = systems[sysname]
                     keys = _Keys(systems, sysname)
@@ -428,7 +485,7 @@ def TickCosts(opts: Options, log) -> dict:
                         raise RuntimeError(f"no {cls.__name__} in {label}")
                     ports = REFERENCE_CONTROLLER_PORTS if sysname == "reference" else None
                     entry["isolated"] = _Isolated(instances[0], root, recorder, keys,
-                                                  opts.isolated_calls, ports)
+                                                  opts.isolated_calls, opts.cold_calls, ports)
                     entry["isolated"]["snapshot_time_s"] = float(simulated)
                     log(f"tick {sysname:16s} {label:38s} in-diagram "
                         f"{entry['in_diagram']['median']:7.1f} µs  isolated "
@@ -532,8 +589,10 @@ def FloorCosts(opts: Options) -> dict:
     out["empty update dispatch (+SetTime)"] = Summarize(TimeCalls(
         lambda: empty.EvalUniquePeriodicDiscreteUpdate(ectx), n,
         setup=lambda k: ectx.SetTime(1e-9 * (1 + k % 2))))
-    out["instrument wrapper overhead"] = {"median": WrapperOverheadNs(max(n, 2000)) * 1e-3,
-                                          "p99": _Nan(), "n": max(n, 2000)}
+    for label, cpu_clock in (("instrument wrapper overhead", False),
+                             ("instrument wrapper overhead (with CPU clock)", True)):
+        out[label] = {"median": WrapperOverheadNs(max(n, 2000), cpu_clock) * 1e-3,
+                      "p99": _Nan(), "n": max(n, 2000)}
     return out
 
 
@@ -599,14 +658,16 @@ def RateSweep(opts: Options, log) -> list[dict]:
                "fig7_force_std_N": _Nan(), "fig7_contact_loss_fraction": _Nan(),
                "real_time_factor": _Nan()}
         fig4, fig7 = SWEEP_SCENARIOS[cell.controller]
-        sim_total, wall_total = 0.0, 0.0
+        sim_total, wall_total, cpu_total = 0.0, 0.0, 0.0
         for stem, name, duration, key in (
             ("fig4_line", fig4, opts.sweep_fig4_duration, "fig4"),
             ("fig7_force", fig7, opts.sweep_fig7_duration, "fig7"),
         ):
             try:
-                s = Run(scenario=Load(stem, name, overrides), duration=duration,
-                        label=f"{stem}/{name}").summary
+                scenario = Load(stem, name, overrides)
+                c0 = time.process_time()
+                s = Run(scenario=scenario, duration=duration, label=f"{stem}/{name}").summary
+                cpu_total += time.process_time() - c0
             except Exception as e:
                 row[f"{key}_error"] = _Err(e)
                 continue
@@ -626,6 +687,8 @@ def RateSweep(opts: Options, log) -> list[dict]:
                 row["fig7_force_mean_error_N"] = force.get("mean", _Nan())
         if wall_total > 0:
             row["real_time_factor"] = sim_total / wall_total
+            # CPU of the whole Run (build and metrics included): a lower bound.
+            row["cpu_real_time_factor"] = sim_total / cpu_total
         log(f"sweep {cell.controller:13s} {cell.outer_hz:6.0f}/{cell.inner_hz or 0:5.0f} Hz "
             f"h={row['plant_step_s']:.3g}: fig4 rms {row['fig4_position_rms_mm']:.3f} mm, "
             f"fig7 std {row['fig7_force_std_N']:.3f} N, RTF {row['real_time_factor']:.2f}")
@@ -663,7 +726,7 @@ def Profile(opts: Options, log) -> dict:
         simulator.AdvanceTo(opts.profile_duration)
         profiler.stop()
         wall = time.perf_counter() - t0
-        top, text = _PyinstrumentTop(profiler.last_session)
+        top, text = _PyinstrumentTop(profiler.last_session, "Profile")
     else:
         import cProfile
         import pstats
@@ -690,7 +753,10 @@ def Profile(opts: Options, log) -> dict:
             "text": text}
 
 
-def _PyinstrumentTop(session) -> tuple[list[dict], str]:
+DRAKE_SELF = "Drake C++ inside Simulator.AdvanceTo (plant, SAP, dispatch)"
+
+
+def _PyinstrumentTop(session, caller: str) -> tuple[list[dict], str]:
     totals: dict[tuple, float] = {}
 
     def Walk(frame):
@@ -706,8 +772,8 @@ def _PyinstrumentTop(session) -> tuple[list[dict], str]:
         key = (root.function, root.file_path_short or "", root.line_no or 0)
         totals[key] = root.total_self_time
         Walk(root)
-    top = [{"function": f"{Path(f).name}:{line}({fn})", "self_s": s}
-           for (fn, f, line), s in totals.items()]
+    top = [{"function": (DRAKE_SELF if fn == caller else f"{Path(f).name}:{line}({fn})"),
+            "self_s": s} for (fn, f, line), s in totals.items()]
     top.sort(key=lambda r: -r["self_s"])
     from pyinstrument.renderers import ConsoleRenderer
 
@@ -821,14 +887,16 @@ def Markdown(data: dict) -> str:
         L += ["## Real-time factor (simulated s / wall s)", "",
               f"{data['settings']['rtf_runs']} run(s) each of min(scenario duration, "
               f"{data['settings']['rtf_cap']:g} s); build excluded.", "",
+              "'CPU' = simulated s / process CPU s: what the machine would give were it not "
+              "shared.", "",
               "| experiment | controller | plant step [s] | simulated [s] | median | min | "
-              "max | runs | status |", "|---|---|---|---|---|---|---|---|---|"]
+              "max | CPU median | runs | status |", "|---|---|---|---|---|---|---|---|---|---|"]
         for label, e in rtf.items():
             status = ", ".join(sorted(set(e.get("status", [])))) or e.get("error", "")
             L.append(f"| {label} | {e.get('controller', '')} | {e.get('plant_step_s', '')} | "
                      f"{_F(e.get('duration_s'), '{:g}')} | {_F(e.get('median'), '{:.2f}')} | "
                      f"{_F(e.get('min'), '{:.2f}')} | {_F(e.get('max'), '{:.2f}')} | "
-                     f"{e.get('runs', 0)} | {status} |")
+                     f"{_F(e.get('cpu_median'), '{:.2f}')} | {e.get('runs', 0)} | {status} |")
         L.append("")
 
     for key, title in (("tick_us", "Tick cost per update [µs]"),
@@ -837,20 +905,23 @@ def Markdown(data: dict) -> str:
         if not tick:
             continue
         L += [f"## {title}", "",
-              "In diagram: inclusive of the Python outputs the update's port evaluations "
-              "trigger (self = exclusive). Isolated: fixed inputs from the end of the "
-              "in-diagram run; 'dispatch' adds Drake's event dispatch and SetTime.", "",
-              "| system | scenario | in-diagram median | p99 | self median | n | "
-              "isolated median | p99 | with dispatch | target |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "In diagram: wall time, inclusive of the Python outputs the update's port "
+              "evaluations trigger (self = exclusive; CPU = thread CPU time). Isolated: "
+              "fixed inputs from the end of the in-diagram run, hot caches; 'dispatch' adds "
+              "Drake's event dispatch and SetTime; 'cold' flushes the caches (32 MB "
+              "rewritten) before each call, as the running diagram does.", "",
+              "| system | scenario | in-diagram median | p99 | self | CPU | n | "
+              "isolated median | p99 | with dispatch | cold | target |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for name, e in tick.items():
             d, i = e.get("in_diagram", {}), e.get("isolated", {})
             target = TICK_TARGETS_US.get(name)
             L.append(f"| {name} | {e.get('scenario', e.get('error', ''))} | "
                      f"{_F(d.get('median'))} | {_F(d.get('p99'))} | "
-                     f"{_F(d.get('self_median'))} | {d.get('n', 0)} | {_F(i.get('median'))} | "
+                     f"{_F(d.get('self_median'))} | {_F(d.get('cpu_median'))} | "
+                     f"{d.get('n', 0)} | {_F(i.get('median'))} | "
                      f"{_F(i.get('p99'))} | {_F(i.get('with_dispatch_median'))} | "
-                     f"{'≤ %.0f' % target if target else ''} |")
+                     f"{_F(i.get('cold_median'))} | {'≤ %.0f' % target if target else ''} |")
         L.append("")
     if data.get("tick_us", {}).get("reference"):
         L += ["`reference` is one output calc of the task reference source; a controller "
@@ -875,7 +946,7 @@ def Markdown(data: dict) -> str:
               "periods = min(5e-4 s, fastest controller period) unless noted.", "",
               "| controller | outer [Hz] | inner [Hz] | plant step [s] | sensors [s] | "
               "Fig 4 RMS [mm] | Fig 4 max [mm] | Fig 7 std [N] | Fig 7 contact loss | "
-              "RTF | note |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "RTF | CPU RTF | note |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in cells:
             status = [r.get(f"{k}_status") for k in ("fig4", "fig7")]
             bad = [s for s in status if s and s != "ok"]
@@ -887,7 +958,8 @@ def Markdown(data: dict) -> str:
                      f"{_F(r['fig4_position_max_mm'], '{:.3f}')} | "
                      f"{_F(r['fig7_force_std_N'], '{:.3f}')} | "
                      f"{_F(r['fig7_contact_loss_fraction'], '{:.3f}')} | "
-                     f"{_F(r['real_time_factor'], '{:.2f}')} | {note} |")
+                     f"{_F(r['real_time_factor'], '{:.2f}')} | "
+                     f"{_F(r.get('cpu_real_time_factor'), '{:.2f}')} | {note} |")
         L.append("")
         rs = c.get("rate_sweep", {})
         if rs:
@@ -906,15 +978,18 @@ def Markdown(data: dict) -> str:
     if acc:
         L += ["## Where the time goes: one multi-rate Fig 4 run", "",
               f"Instrumented run of {acc['simulated_s']:.2f} simulated s: "
-              f"{acc['wall_us_per_sim_ms']:.0f} µs of wall time per simulated ms, of which "
-              f"{acc['python_us_per_sim_ms']:.0f} µs in the project's Python methods "
-              f"(exclusive times) and {acc['rest_us_per_sim_ms']:.0f} µs elsewhere "
-              f"({acc['rest_note']}).", "",
-              "| method | calls / s | median [µs] | µs per simulated ms | share of wall |",
+              f"{acc['wall_us_per_sim_ms']:.0f} µs of wall time and "
+              f"{acc['cpu_us_per_sim_ms']:.0f} µs of CPU time per simulated ms (the rest of "
+              f"the wall time the process was descheduled). Of the CPU time, "
+              f"{acc['python_us_per_sim_ms']:.0f} µs is in the project's Python methods "
+              f"(exclusive CPU times, below) and {acc['rest_us_per_sim_ms']:.0f} µs "
+              f"elsewhere ({acc['rest_note']}; "
+              f"{acc['instrumented_calls_per_s']:.0f} instrumented calls per simulated s).",
+              "", "| method | calls / s | median [µs] | µs per simulated ms | share of CPU |",
               "|---|---|---|---|---|"]
-        for r in acc["methods"][:16]:
+        for r in acc["methods"][:18]:
             L.append(f"| {r['method']} | {r['calls_per_s']:.0f} | {r['median_us']:.1f} | "
-                     f"{r['us_per_sim_ms']:.1f} | {100 * r['share_of_wall']:.1f} % |")
+                     f"{r['us_per_sim_ms']:.1f} | {100 * r['share_of_cpu']:.1f} % |")
         L.append("")
     prof = data.get("profile", {})
     if prof.get("top_self"):

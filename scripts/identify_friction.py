@@ -284,6 +284,7 @@ class _Bench:
     tau_log: object
     model_log: object
     simulator: Simulator
+    model: IdentifiedModel
 
 
 def _Constant(q: np.ndarray) -> PiecewisePolynomial:
@@ -322,7 +323,7 @@ def MakeBench(config: IdentificationConfig) -> _Bench:
     diagram.set_name("friction_identification")
     simulator = Simulator(diagram)
     return _Bench(diagram, plant, instance, reference, offset, mask, state_log, tau_log,
-                  model_log, simulator)
+                  model_log, simulator, model)
 
 
 def RunSegment(
@@ -450,13 +451,25 @@ def FitCoulombViscous(v: np.ndarray, tau: np.ndarray) -> tuple[float, float, flo
     return float(theta[0]), float(theta[1]), float(theta[2]), float(np.sqrt(np.mean(residual**2)))
 
 
-def BreakawayTorque(log: dict, joint: int, threshold: float) -> float:
-    """τ − τ_model at the first sample with |v_j| > threshold (NaN if none)."""
+def BreakawayTorque(
+    log: dict, joint: int, threshold: float, A_row: np.ndarray, sign: float
+) -> tuple[float, float]:
+    """Breakaway of a ramp towards `sign` → (τ_b, τ at the threshold crossing) [N·m].
+
+    k* = the first sample with |v_j| > threshold. τ_b = the peak, over samples 0…k*, of
+    the friction torque τ_f = τ − τ_model − Â_j q̈ (q̈ by differencing v): the commanded
+    torque at k* itself still carries the inertial term Â_j q̈ of the joint accelerating to
+    the threshold while the ramp goes on rising. Both NaN if the joint never broke away.
+    """
     moving = np.flatnonzero(np.abs(log["v"][:, joint]) > threshold)
     if moving.size == 0:
-        return math.nan
+        return math.nan, math.nan
     k = moving[0]
-    return float(log["tau"][k, joint] - log["tau_model"][k, joint])
+    tau = log["tau"][: k + 1, joint] - log["tau_model"][: k + 1, joint]
+    # τ_f = τ − τ_model − Â_j q̈
+    q_ddot = np.gradient(log["v"], log["t"], axis=0)[: k + 1]
+    tau_f = tau - q_ddot @ A_row
+    return float(sign * np.max(sign * tau_f)), float(tau[-1])
 
 
 # ----------------------------------------------------------------------------------------
@@ -507,7 +520,8 @@ def IdentifyJoint(bench: _Bench, config: IdentificationConfig, joint: int, param
     lowest = min(config.speeds)
     mask = ones.copy()
     mask[joint] = 0.0
-    breakaway = {}
+    A_row = bench.model.MassMatrix(q_test)[joint].copy()
+    breakaway, at_threshold = {}, {}
     for sign in (1.0, -1.0):
         prior = next(p["tau_mean"] for p in points if p["v_command"] == sign * lowest)
         t, tau_r = RampProfile(config, prior)
@@ -516,7 +530,9 @@ def IdentifyJoint(bench: _Bench, config: IdentificationConfig, joint: int, param
             torque_offset=RampTrajectory(t, tau_r, joint), mask=mask, duration=t[-1],
             stop_joint=joint, stop_speed=2.0 * config.breakaway_velocity,
         )
-        breakaway[sign] = BreakawayTorque(log, joint, config.breakaway_velocity)
+        breakaway[sign], at_threshold[sign] = BreakawayTorque(
+            log, joint, config.breakaway_velocity, A_row, sign
+        )
 
     # Configured levels at q_test (v → 0⁺ / 0⁻ with the asymmetry; r(q_test); no drift)
     Fs = params.coulomb[joint] + params.static_minus_coulomb[joint]
@@ -538,6 +554,7 @@ def IdentifyJoint(bench: _Bench, config: IdentificationConfig, joint: int, param
         "breakaway_measured_positive": breakaway[1.0],
         "breakaway_configured_negative": float(level_minus),
         "breakaway_measured_negative": -breakaway[-1.0],
+        "breakaway_at_threshold": 0.5 * (at_threshold[1.0] - at_threshold[-1.0]),
         "ripple_factor_at_q_test": float(
             FrictionLevel(np.zeros(N), q_test, 0.0, params)[joint] / Fs
         ),
@@ -577,7 +594,6 @@ def run(*, config: IdentificationConfig, out_dir: Path, quick: bool = False) -> 
     records = []
     for j in config.joints:
         t0 = time.perf_counter()
-        sim0 = 0.0
         record = IdentifyJoint(bench, config, j - 1, params)
         record["wall_s"] = time.perf_counter() - t0
         records.append(record)
@@ -585,7 +601,6 @@ def run(*, config: IdentificationConfig, out_dir: Path, quick: bool = False) -> 
               f"(configured {record['breakaway_configured']:.4f}) N·m, fit Fc "
               f"{record['fit_coulomb']:.4f} N·m, σ2 {record['fit_viscous']:.4f} N·m·s/rad, "
               f"rms {record['fit_rms_error']:.4f} N·m  [{record['wall_s']:.1f} s]", flush=True)
-        del sim0
     fragment = EstimateFragment(records, config.sign_width)
     (out_dir / "friction_estimate.yaml").write_text(FragmentText(fragment))
     data = {

@@ -123,7 +123,7 @@ FIGURE_CAPTIONS = {
 def LoadGains(path: Path | None) -> tuple[dict | None, str]:
     """The conventional-gains mapping and a sentence saying where it came from."""
     if path is None or not path.exists():
-        where = path.relative_to(REPO) if path and path.is_relative_to(REPO) else path
+        where = _Rel(path)
         return None, (f"Conventional OSC gains: the scenario defaults (`{where}` does not "
                       "exist; run `scripts/tune_conventional.py` and copy its "
                       "`conventional_gains.yaml` there).")
@@ -132,10 +132,17 @@ def LoadGains(path: Path | None) -> tuple[dict | None, str]:
         raise SystemExit(f"error: {path} must hold a YAML mapping usable as scenario_text")
     osc = data.get("controller", {}).get("osc", {})
     gains = osc.get("gains", {})
-    where = path.relative_to(REPO) if path.is_relative_to(REPO) else path
-    text = (f"Conventional OSC gains: from `{where}` — K_mp = {gains.get('kp_motion', 'default')}"
-            f", K_md = {gains.get('kd_motion', 'default')}, period "
-            f"{osc.get('period', 'default')} s (applied to every `controller.name: osc` run).")
+    where = _Rel(path)
+    def Six(v, unit: str) -> str:
+        if isinstance(v, list) and v and all(x == v[0] for x in v):
+            return f"{v[0]:g} {unit} (all {len(v)} axes)"
+        return f"{v} {unit}" if v is not None else "the scenario default"
+
+    period = osc.get("period")
+    text = (f"Conventional OSC gains: from `{where}` — K_mp = {Six(gains.get('kp_motion'), '1/s²')}, "
+            f"K_md = {Six(gains.get('kd_motion'), '1/s')}, period "
+            f"{'the default' if period is None else f'{period * 1e3:g} ms'} (applied to every "
+            "`controller.name: osc` run; the multi-rate OSC keeps K_mp = 4000, K_md = 120).")
     return data, text
 
 
@@ -234,6 +241,11 @@ def _Has(logs: dict, key: str, *fields) -> bool:
     return len(d.get("t", [])) > 1 and all(f in d for f in fields)
 
 
+def _Legend(ax, **kwargs) -> None:
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kwargs)
+
+
 def _Save(fig, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -243,8 +255,10 @@ def _Save(fig, path: Path) -> None:
 def PlotFig3c(path: Path, logs: dict) -> None:
     plt = _Plt()
     keys = {"IJC": "fig3c_joint_tracking/ijc", "CT": "fig3c_joint_tracking/computed_torque"}
-    fig, axes = plt.subplots(4, 2, figsize=(9, 8), sharex=True)
+    fig, axes = plt.subplots(4, 2, figsize=(9, 8))
     axes = axes.ravel()
+    for j in range(1, 7):
+        axes[j].sharex(axes[0])
     rms = {}
     for label, key in keys.items():
         if not _Has(logs, key, "desired_state", "true_state"):
@@ -257,8 +271,9 @@ def PlotFig3c(path: Path, logs: dict) -> None:
     for j in range(7):
         axes[j].set_ylabel(f"joint {j + 1} [mrad]")
         axes[j].grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    _Legend(axes[0], fontsize=8)
     axes[6].set_xlabel("time [s]")
+    axes[5].set_xlabel("time [s]")
     width = 0.4
     for i, (label, r) in enumerate(rms.items()):
         axes[7].bar(np.arange(1, 8) + (i - 0.5) * width, r, width, label=label)
@@ -318,13 +333,13 @@ def PlotFig5(path: Path, logs: dict) -> None:
         ax_p.set_xlabel("y [m]")
         ax_p.set_ylabel("z [m]")
         ax_p.set_aspect("equal", adjustable="datalim")
-        ax_p.legend(fontsize=8)
+        _Legend(ax_p, fontsize=8)
         e = _TaskError(d)
         for i, name in enumerate("xyz"):
             ax_e.plot(d["t"], e[:, i], lw=0.8, label=name)
         ax_e.set_xlabel("time [s]")
         ax_e.set_ylabel("error [mm]")
-        ax_e.legend(fontsize=8, ncol=3)
+        _Legend(ax_e, fontsize=8, ncol=3)
         for ax in (ax_p, ax_e):
             ax.grid(alpha=0.3)
     fig.suptitle(FIGURE_CAPTIONS["fig5"], fontsize=9)
@@ -349,7 +364,7 @@ def PlotFig6(path: Path, logs: dict) -> None:
         axes[i + 1].set_ylabel(f"{name} error [mm]")
     for ax in axes:
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    _Legend(axes[0], fontsize=8)
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(FIGURE_CAPTIONS["fig6"], fontsize=9)
     _Save(fig, path)
@@ -386,7 +401,7 @@ def PlotFig7(path: Path, logs: dict) -> None:
             ax.set_ylabel("force along x [N]")
             top = float(np.max(np.abs(fd))) if len(fd) else 1.0
             ax.set_ylim(-0.5 * top, 2.5 * top)
-    axes[0, 0].legend(fontsize=7)
+    _Legend(axes[0, 0], fontsize=7)
     for c in range(2):
         axes[1, c].set_xlabel("time [s]")
     fig.suptitle(FIGURE_CAPTIONS["fig7"], fontsize=9)
@@ -405,8 +420,10 @@ def PlotFig9(path: Path, logs: dict, summaries: dict) -> None:
         if not _Has(logs, key, "force_desired", field):
             continue
         d = logs[key]
-        s = summaries.get(key, {})
-        t_c = float(s.get("contact_time_s", 0.0) or 0.0)
+        t_c = summaries.get(key, {}).get("contact_time_s")
+        if t_c is None and "contact_time" in d:
+            t_c = float(d["contact_time"][-1, 0])
+        t_c = float(t_c or 0.0)
         t = d["t"] - max(t_c, 0.0)
         f, fd, _ = _ForceAlong(d, contact_key=field, measured_key="")
         axes[0].plot(t, f, lw=lw, color=color, label=label)
@@ -419,11 +436,22 @@ def PlotFig9(path: Path, logs: dict, summaries: dict) -> None:
     axes[1].set_xlabel("time since contact [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        _Legend(ax, fontsize=7)
     axes[0].set_ylim(-5, 35)
     axes[1].set_ylim(-6, 6)
     fig.suptitle(FIGURE_CAPTIONS["fig9"], fontsize=9)
     _Save(fig, path)
+
+
+def LoadLogs(out: Path) -> dict:
+    """Every run's logs back from OUT/runs/<file>_<scenario>/log.npz."""
+    logs = {}
+    for exp in EXPERIMENTS:
+        path = out / "runs" / f"{exp.file}_{exp.name}" / "log.npz"
+        if path.exists():
+            with np.load(path) as data:
+                logs[exp.key] = {k: data[k] for k in data.files}
+    return logs
 
 
 def MakeFigures(out: Path, logs: dict, summaries: dict) -> dict:
@@ -547,6 +575,13 @@ def WriteDocs(out: Path, study: dict) -> Path:
 # ---------------------------------------------------------------------------------------
 
 
+def _Rel(path: Path | None) -> str:
+    if path is None:
+        return "none"
+    path = Path(path).resolve()
+    return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
+
+
 def _Jsonable(x):
     if isinstance(x, dict):
         return {str(k): _Jsonable(v) for k, v in x.items()}
@@ -590,7 +625,8 @@ def run(*, quick: bool, out: Path, meshcat=None, gains_file: Path | None = GAINS
     figures = MakeFigures(out, logs, summaries)
     study = {
         "command": "python scripts/reproduce_paper.py" + (" --quick" if quick else "")
-                   + (f" --out {out}" if out != DEFAULT_OUT else ""),
+                   + (f" --out {out}" if out != DEFAULT_OUT else "")
+                   + (f" --gains {_Rel(gains_file)}" if gains_file != GAINS_FILE else ""),
         "quick": quick, "started": started, "wall_s": time.perf_counter() - wall0,
         "cpu_count": os.cpu_count(), "out": str(out), "truth": truth, "notes": notes,
         "gains": gains, "figures": figures, "runs": list(summaries.values()),
@@ -619,6 +655,8 @@ def main(argv=None) -> int:
     out = Path(args.out).resolve()
     if args.report_only:
         study = json.loads((out / "study.json").read_text())
+        study["figures"] = MakeFigures(out, LoadLogs(out), {s["run"]: s for s in study["runs"]})
+        (out / "study.json").write_text(json.dumps(_Jsonable(study), indent=2))
     else:
         meshcat = None
         if not args.no_meshcat:
