@@ -31,7 +31,6 @@ from collections.abc import Iterable, Iterator, Mapping
 
 import numpy as np
 
-
 KINDS = ("wall", "wall_self", "cpu", "cpu_self")
 
 

@@ -116,7 +116,8 @@ def _RunEvidence(key: str, s: Mapping | None) -> dict:
         ev["joint_error_mrad"] = {k: j.get(k) for k in ("rms", "max", "per_joint_rms") if k in j}
     if isinstance(s.get("force_error_N"), Mapping):
         ev["force_error_N"] = dict(s["force_error_N"])
-    for k in ("contact_time_s", "metrics_window_start_s"):
+    for k in ("contact_time_s", "metrics_window_start_s", "position_peak",
+              "joint_speed_max_rad_s", "force_phases"):
         if k in s:
             ev[k] = s[k]
     return ev
@@ -149,8 +150,11 @@ def _RatioClaim(results, cid, figure, claim, paper, key_num, key_den, path, boun
                       f"not measured: {why}")
     ratio = num / den
     holds = bool(ratio >= bound and _Valid(s_num) and _Valid(s_den))
-    return _Claim(cid, figure, claim, paper, ratio, "-", holds, crit, ev,
-                  f"{num:.4g} / {den:.4g} {unit_note}")
+    note = f"{num:.4g} / {den:.4g} {unit_note}"
+    if ratio < 1.0:
+        note += (f"; the relation is reversed: `{key_den}` has the larger error, "
+                 f"{1.0 / ratio:.3g} times `{key_num}`'s")
+    return _Claim(cid, figure, claim, paper, ratio, "-", holds, crit, ev, note)
 
 
 def _BoundClaim(results, cid, figure, claim, paper, key, path, bound, unit, *, above=False,
@@ -181,8 +185,9 @@ def _BoundClaim(results, cid, figure, claim, paper, key, path, bound, unit, *, a
 def _NoContactLoss(s):
     f = _Value(s, "force_error_N", "contact_loss_fraction")
     ok = f is not None and f == 0.0
-    return ok, "contact_loss_fraction = 0", "" if f is None else \
-        f"contact lost for {f * 100:.2f} % of the regulation window"
+    note = "" if f is None else ("no contact loss" if f == 0.0 else
+                                 f"contact lost for {f * 100:.2f} % of the regulation window")
+    return ok, "contact_loss_fraction = 0", note
 
 
 def MakeClaims(results: Mapping) -> list[dict]:
@@ -403,6 +408,43 @@ def _AxisSentence(ev: Mapping) -> str:
     return s
 
 
+def _PeakSentence(ev: Mapping) -> str:
+    """When the max position error happens, and how fast the reference moves then."""
+    p = ev.get("position_peak") or {}
+    t, v, v_max = (_Finite(p.get(k)) for k in ("t", "speed_mm_s", "reference_peak_speed_mm_s"))
+    if t is None or v is None:
+        return ""
+    if v_max is not None and v_max < 1e-6:
+        return f"Its max error occurs at t = {t:.2f} s (the tool-tip reference holds still)."
+    s = f"Its max error occurs at t = {t:.2f} s, where the reference moves at {v:.3g} mm/s"
+    if v_max is not None and v_max > 0:
+        s += f" ({v / v_max * 100:.0f} % of its peak speed {v_max:.3g} mm/s"
+        s += "; the reference is nearly at rest there, at a start, stop or reversal)" \
+            if v < 0.1 * v_max else ")"
+    return s + "."
+
+
+def _PhaseSentence(ev: Mapping) -> str:
+    """The force error split into holding / moving / the last 2 s, and its peak."""
+    ph = ev.get("force_phases") or {}
+    parts = []
+    for name, words in (("holding", "while the reference holds still"),
+                        ("moving", "while it moves"), ("last_2s", "over the last 2 s")):
+        if name in ph:
+            parts.append(f"RMS {_Fmt(ph[name]['rms'])} N (std {_Fmt(ph[name]['std'])} N) "
+                         f"{words}")
+    if not parts:
+        return ""
+    s = "Split in time, the force error is " + ", ".join(parts)
+    peak = ph.get("peak") or {}
+    if _Finite(peak.get("t")) is not None:
+        s += f"; its peak, {_Fmt(peak.get('error'))} N, is at t = {peak['t']:.2f} s"
+        t_c = _Finite(ev.get("contact_time_s"))
+        if t_c is not None and t_c >= 0:
+            s += f" ({peak['t'] - t_c:.2f} s after contact)"
+    return s + "."
+
+
 def _JointSentence(ev: Mapping) -> str:
     j = ev.get("joint_error_mrad") or {}
     per = j.get("per_joint_rms") or []
@@ -453,11 +495,18 @@ def WhyParagraph(claim: Mapping) -> str:
                      f"{claim['criterion']}.")
         if claim.get("note"):
             parts.append(claim["note"][0].upper() + claim["note"][1:] + ".")
+    force_claim = claim.get("unit") == "N"
     for ev in claim.get("evidence", []):
         parts.append(_RunSentence(ev))
-        for sentence in (_AxisSentence(ev), _JointSentence(ev), _ForceSentence(ev)):
-            if sentence:
-                parts.append(sentence)
+        sentences = (_ForceSentence(ev), _PhaseSentence(ev)) if force_claim else \
+            (_AxisSentence(ev), _PeakSentence(ev), _JointSentence(ev))
+        parts += [x for x in sentences if x]
+    speeds = [(ev["run"], ev["joint_speed_max_rad_s"][0]) for ev in claim.get("evidence", [])
+              if len(ev.get("joint_speed_max_rad_s") or []) == 7]
+    if str(claim.get("id", "")).startswith("fig6") and len(speeds) == 2:
+        (ra, va), (rb, vb) = speeds
+        parts.append(f"Joint 1 peaks at {va:.3g} rad/s in `{ra}` and {vb:.3g} rad/s in "
+                     f"`{rb}` (×{vb / max(va, 1e-12):.2g}).")
     bad = [ev for ev in claim.get("evidence", []) if ev.get("status") not in
            (None, "not_run") + DEVICE_OK_STATUSES]
     if bad:

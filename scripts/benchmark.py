@@ -85,6 +85,7 @@ class Options:
     isolated_calls: int
     cold_calls: int  # isolated calls after a cache flush each
     floor_calls: int
+    ablation_duration: float  # [s]
     sweep_fig4_duration: float  # [s]
     sweep_fig7_duration: float  # [s]
     profile_duration: float  # [s]
@@ -94,11 +95,11 @@ def MakeOptions(quick: bool) -> Options:
     if quick:
         return Options(quick=True, rtf_runs=1, rtf_cap=0.3, tick_duration=0.3,
                        contact_tick_duration=0.0, isolated_calls=300, cold_calls=20,
-                       floor_calls=300,
+                       floor_calls=300, ablation_duration=0.3,
                        sweep_fig4_duration=0.3, sweep_fig7_duration=0.3, profile_duration=0.3)
     return Options(quick=False, rtf_runs=3, rtf_cap=3.0, tick_duration=1.5,
                    contact_tick_duration=3.5, isolated_calls=3000, cold_calls=200,
-                   floor_calls=5000,
+                   floor_calls=5000, ablation_duration=2.0,
                    sweep_fig4_duration=3.0, sweep_fig7_duration=6.0, profile_duration=3.0)
 
 
@@ -261,6 +262,8 @@ _EVENT_PREFIXES = ("_Update", "_Calc", "_Check", "_Publish", "_Initialize")
 def _AccountingTargets() -> dict:
     """'Class.method' → [(class, method)] for every event / output method of every
     pa10_drake LeafSystem (the accounting of where a run's Python time goes)."""
+    from pydrake.systems.framework import LeafSystem
+
     import pa10_drake.controllers.computed_torque  # noqa: F401  (register the subclasses)
     import pa10_drake.controllers.joint_pid  # noqa: F401
     import pa10_drake.controllers.multirate_osc  # noqa: F401
@@ -271,7 +274,6 @@ def _AccountingTargets() -> dict:
     import pa10_drake.safety  # noqa: F401
     import pa10_drake.sensors  # noqa: F401
     import pa10_drake.task_references  # noqa: F401
-    from pydrake.systems.framework import LeafSystem
 
     targets = {}
     stack = list(LeafSystem.__subclasses__())
@@ -474,12 +476,14 @@ def TickCosts(opts: Options, log) -> dict:
                 simulated = root.get_time()
                 if label == "fig4_line/multirate" and table is tick:
                     accounting = _Accounting(recorder, simulated, wall, cpu)
+                for sysname in owned:  # every in-diagram figure before any isolated run
+                    entry = table.setdefault(sysname, {})
+                    entry["scenario"] = label
+                    entry["in_diagram"] = _InDiagram(recorder, _Keys(systems, sysname))
                 for sysname in owned:
                     cls, _ = systems[sysname]
                     keys = _Keys(systems, sysname)
-                    entry = table.setdefault(sysname, {})
-                    entry["scenario"] = label
-                    entry["in_diagram"] = _InDiagram(recorder, keys)
+                    entry = table[sysname]
                     instances = _FindSystems(station.diagram, cls)
                     if not instances:
                         raise RuntimeError(f"no {cls.__name__} in {label}")
@@ -593,6 +597,48 @@ def FloorCosts(opts: Options) -> dict:
                              ("instrument wrapper overhead (with CPU clock)", True)):
         out[label] = {"median": WrapperOverheadNs(max(n, 2000), cpu_clock) * 1e-3,
                       "p99": _Nan(), "n": max(n, 2000)}
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# Ablation: what each part of the default truth costs
+
+
+ABLATIONS = (
+    ("default", {}),
+    ("friction off", {"robot": {"friction": {"enabled": False}}}),
+    ("ideal encoders + F/T", {"robot": {"encoders": {"ideal": True},
+                                        "ft_sensor": {"ideal": True}}}),
+    ("friction off, ideal sensors", {"robot": {"friction": {"enabled": False},
+                                               "encoders": {"ideal": True},
+                                               "ft_sensor": {"ideal": True}}}),
+    ("loggers at 5 ms", {"logging": {"period": 5e-3}}),
+    ("safety check at 10 ms", {"safety": {"check_period": 1e-2}}),
+    ("plant step 1e-3 (sensors, inner loop 1 kHz)",
+     {"robot": {"plant": {"time_step": 1e-3}, "encoders": {"period": 1e-3},
+                "ft_sensor": {"period": 1e-3}},
+      "controller": {"multirate_osc": {"inner_period": 1e-3}}}),
+)
+
+
+def Ablation(opts: Options, log) -> list[dict]:
+    """RTF of the multi-rate Fig 4 run with one part of the truth removed or slowed."""
+    out = []
+    for label, overrides in ABLATIONS:
+        row = {"variant": label, "overrides": overrides}
+        try:
+            r = TimedRun(Load("fig4_line", "multirate", overrides), opts.ablation_duration)
+            row.update(r)
+        except Exception as e:
+            row["error"] = _Err(e)
+        log(f"ablation {label:45s} RTF {row.get('real_time_factor', float('nan')):.2f} "
+            f"(CPU {row.get('cpu_real_time_factor', float('nan')):.2f}) {row.get('error', '')}")
+        out.append(row)
+    base = out[0].get("cpu_s", _Nan()) / out[0].get("simulated_s", 1.0)
+    for row in out:
+        if "cpu_s" in row:
+            # CPU µs per simulated ms saved by the variant
+            row["cpu_us_per_sim_ms_saved"] = (base - row["cpu_s"] / row["simulated_s"]) * 1e6
     return out
 
 
@@ -974,6 +1020,20 @@ def Markdown(data: dict) -> str:
                          f"**{'reaches' if v['reaches'] else 'does not reach'}**")
             L.append("")
 
+    abl = data.get("ablation", [])
+    if abl:
+        L += ["## Ablation: the multi-rate Fig 4 run with one part removed", "",
+              f"{data['settings']['ablation_duration']:g} s simulated each; 'saved' = CPU µs "
+              "per simulated ms below the default.", "",
+              "| variant | RTF | CPU RTF | CPU µs / sim ms saved | status |",
+              "|---|---|---|---|---|"]
+        for r in abl:
+            L.append(f"| {r['variant']} | {_F(r.get('real_time_factor'), '{:.2f}')} | "
+                     f"{_F(r.get('cpu_real_time_factor'), '{:.2f}')} | "
+                     f"{_F(r.get('cpu_us_per_sim_ms_saved'), '{:.0f}')} | "
+                     f"{r.get('status', r.get('error', ''))} |")
+        L.append("")
+
     acc = data.get("profile", {}).get("accounting", {})
     if acc:
         L += ["## Where the time goes: one multi-rate Fig 4 run", "",
@@ -1006,7 +1066,7 @@ def Markdown(data: dict) -> str:
 # ----------------------------------------------------------------------------------------
 # Entry points
 
-SECTIONS = ("floor", "ticks", "rtf", "sweep", "profile")
+SECTIONS = ("floor", "ticks", "ablation", "rtf", "sweep", "profile")
 
 
 def run(*, quick: bool = False, out_dir: str | Path | None = None,
@@ -1039,6 +1099,10 @@ def run(*, quick: bool = False, out_dir: str | Path | None = None,
         data["tick_us_contact"] = ticks["tick_us_contact"]
         data["profile"]["accounting"] = ticks["accounting"]
         timings["ticks"] = time.perf_counter() - t0
+    if "ablation" in sections:
+        t0 = time.perf_counter()
+        data["ablation"] = Ablation(opts, log)
+        timings["ablation"] = time.perf_counter() - t0
     if "rtf" in sections:
         t0 = time.perf_counter()
         data["real_time_factor"] = RealTimeFactors(opts, log)

@@ -16,13 +16,21 @@ Fig 4 start pose [0, 0.35, 0, 1.75, 0, −0.53, 0] rad):
        τ = τ_model + m ⊙ (K_p e + K_d ė) + τ_r
 
    (m: servo mask, 1 except the ramped joint; τ_r: the breakaway ramp, else 0). The friction
-   sample is τ − τ_model, the commanded torque minus the model's gravity/inertia terms;
-   its mean over the window is one point of the friction–velocity curve.
+   sample is the commanded torque minus the model's gravity/inertia terms,
+
+       τ_f = τ − τ_model − Â_j(q_test) q̈        (q̈ by differencing v; q̈_d = 0 there)
+
+   and its mean over the window is one point of the friction–velocity curve. The window
+   spans 0.01 rad around q_test (0.02 … 1 s), short against the 0.063 rad period of the
+   wave-generator ripple, so every point is the friction *at q_test*.
 2. **Breakaway ramps.** From rest at q_test (relaxed bristles), the joint's servo is off
    (m_j = 0) and τ_r,j rises smoothly to 85 % of the low-speed friction just measured in
    that direction (0.2 s), then at 25 % of it per second (slow: a step to 0.9·Fs breaks
-   light joints loose through the LuGre presliding). The breakaway torque τ_b is
-   τ − τ_model at the first sample with |v| > 0.01 rad/s. One ramp per sign:
+   light joints loose through the LuGre presliding). The ramp ends at the first sample
+   with |v| > 0.01 rad/s; the breakaway torque τ_b is the peak of τ_f up to that sample
+   (the torque at the crossing itself also carries the inertial torque of the joint
+   accelerating to the threshold while the ramp keeps rising, +2–4 % on joints 1–4; it is
+   reported as `breakaway_at_threshold`). One ramp per sign:
 
        breakaway_measured = (τ_b+ − τ_b−)/2     the identified model's gravity error
                                                 (and any constant offset) cancels
@@ -68,7 +76,6 @@ sys.path.insert(0, str(REPO))
 
 from pydrake.systems.analysis import Simulator  # noqa: E402
 from pydrake.systems.framework import (  # noqa: E402
-    BasicVector,
     Context,
     DiagramBuilder,
     DiscreteValues,
@@ -86,7 +93,9 @@ from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 from pa10_drake.drive import DriveConfig  # noqa: E402
 from pa10_drake.friction import (  # noqa: E402
     FrictionConfig,
+    FrictionEstimateConfig,
     FrictionLevel,
+    FrictionParams,
     LuGreSteadyState,
     MakeFrictionParams,
     StribeckCurve,
@@ -97,6 +106,7 @@ from pa10_drake.sensors import EncoderConfig, ForceSensorConfig  # noqa: E402
 
 N = 7
 DEFAULT_OUT = REPO / "results" / "friction_identification"
+BREAKAWAY_MARKER_SPEED = 5e-4  # [rad/s] where the figure draws the ramps' breakaway
 FIG4_START_POSE = [0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]  # [rad] diagrams/fig4_line.yaml
 
 
@@ -126,7 +136,7 @@ class IdentificationConfig:
     settle_time: float = 0.1  # [s] at constant speed before the window, plus …
     settle_angle: float = 1e-3  # [rad] … the time to travel this angle (bristle transient)
     window_angle: float = 0.01  # [rad] window length at high speed (centred on q_test) …
-    window_min: float = 0.05  # [s] … but at least this long …
+    window_min: float = 0.02  # [s] … but at least this long …
     window_max: float = 1.0  # [s] … and at most this long
     fit_min_speed: float = 0.05  # [rad/s] sweep points used by the Coulomb + viscous fit
     breakaway_velocity: float = 0.01  # [rad/s] |v| threshold that marks the breakaway
@@ -155,9 +165,16 @@ class IdentificationConfig:
             gains = getattr(self, name)
             if len(gains) != N or any(not (k > 0.0) for k in gains):
                 raise ValueError(f"{c}.{name}: {gains}; must be {N} entries > 0")
-        for name in ("acceleration", "min_run_up_time", "window_angle", "window_min",
-                     "breakaway_velocity", "ramp_start_time", "ramp_rate_fraction",
-                     "sign_width"):
+        for name in (
+            "acceleration",
+            "min_run_up_time",
+            "window_angle",
+            "window_min",
+            "breakaway_velocity",
+            "ramp_start_time",
+            "ramp_rate_fraction",
+            "sign_width",
+        ):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{c}.{name}: {getattr(self, name)}; must be > 0")
         if not (self.settle_time >= 0.0 and self.settle_angle >= 0.0):
@@ -173,9 +190,7 @@ class IdentificationConfig:
 
 def QuickConfig() -> IdentificationConfig:
     """Fewer points for the tests: 4 speeds per sign, short windows, all 7 joints."""
-    return IdentificationConfig(
-        speeds=[1e-3, 1e-2, 0.1, 0.5], window_max=0.3, settle_angle=6e-4, window_angle=0.005
-    )
+    return IdentificationConfig(speeds=[1e-3, 1e-2, 0.1, 0.5], window_max=0.3, settle_angle=6e-4)
 
 
 def IdentificationRobotConfig(time_step: float, q_test: list[float]) -> RobotConfig:
@@ -265,8 +280,13 @@ class IdentificationServo(LeafSystem):
         tau_model = A @ self._accel_port.Eval(context) + C + g
         # τ = τ_model + m ⊙ (K_p e + K_d ė) + τ_r
         tau = ServoTorque(
-            tau_model, x_d[:N] - q, x_d[N:] - v, self._kp, self._kd,
-            self._mask_port.Eval(context), self._offset_port.Eval(context),
+            tau_model,
+            x_d[:N] - q,
+            x_d[N:] - v,
+            self._kp,
+            self._kd,
+            self._mask_port.Eval(context),
+            self._offset_port.Eval(context),
         )
         discrete_state.set_value(self._tau_index, tau)
         discrete_state.set_value(self._model_index, tau_model)
@@ -322,8 +342,19 @@ def MakeBench(config: IdentificationConfig) -> _Bench:
     diagram = builder.Build()
     diagram.set_name("friction_identification")
     simulator = Simulator(diagram)
-    return _Bench(diagram, plant, instance, reference, offset, mask, state_log, tau_log,
-                  model_log, simulator, model)
+    return _Bench(
+        diagram=diagram,
+        plant=plant,
+        instance=instance,
+        reference=reference,
+        offset=offset,
+        mask=mask,
+        state_log=state_log,
+        tau_log=tau_log,
+        model_log=model_log,
+        simulator=simulator,
+        model=model,
+    )
 
 
 def RunSegment(
@@ -375,6 +406,7 @@ def RunSegment(
         "v": x.data()[N:].T.copy(),
         "tau": bench.tau_log.FindLog(context).data().T.copy(),
         "tau_model": bench.model_log.FindLog(context).data().T.copy(),
+        "simulated_s": context.get_time(),
     }
 
 
@@ -451,6 +483,19 @@ def FitCoulombViscous(v: np.ndarray, tau: np.ndarray) -> tuple[float, float, flo
     return float(theta[0]), float(theta[1]), float(theta[2]), float(np.sqrt(np.mean(residual**2)))
 
 
+def FrictionSamples(log: dict, joint: int, A_row: np.ndarray) -> np.ndarray:
+    """τ_f = τ − τ_model − Â_j q̈ per sample [N·m] (q̈ by differencing v; used where q̈_d = 0).
+
+    Args:
+        log: a `RunSegment` log.
+        joint: 0-based joint index.
+        A_row: row j of the identified mass matrix Â(q_test).
+    """
+    q_ddot = np.gradient(log["v"], log["t"], axis=0)
+    # τ_f = τ − τ_model − Â_j q̈
+    return log["tau"][:, joint] - log["tau_model"][:, joint] - q_ddot @ A_row
+
+
 def BreakawayTorque(
     log: dict, joint: int, threshold: float, A_row: np.ndarray, sign: float
 ) -> tuple[float, float]:
@@ -465,11 +510,9 @@ def BreakawayTorque(
     if moving.size == 0:
         return math.nan, math.nan
     k = moving[0]
-    tau = log["tau"][: k + 1, joint] - log["tau_model"][: k + 1, joint]
-    # τ_f = τ − τ_model − Â_j q̈
-    q_ddot = np.gradient(log["v"], log["t"], axis=0)[: k + 1]
-    tau_f = tau - q_ddot @ A_row
-    return float(sign * np.max(sign * tau_f)), float(tau[-1])
+    tau_f = FrictionSamples(log, joint, A_row)[: k + 1]
+    tau_k = log["tau"][k, joint] - log["tau_model"][k, joint]
+    return float(sign * np.max(sign * tau_f)), float(tau_k)
 
 
 # ----------------------------------------------------------------------------------------
@@ -480,36 +523,65 @@ def _Round(x: float, digits: int = 5) -> float:
     return float(f"{x:.{digits}g}") if math.isfinite(x) else x
 
 
-def IdentifyJoint(bench: _Bench, config: IdentificationConfig, joint: int, params) -> dict:
-    """Sweeps, ramps and fit of one joint (0-based); returns its JSON record."""
+def IdentifyJoint(
+    bench: _Bench,
+    config: IdentificationConfig,
+    joint: int,
+    params: FrictionParams,
+    gravity_error: np.ndarray,
+) -> dict:
+    """Sweeps, ramps and fit of one joint; returns its JSON record.
+
+    Args:
+        bench: from `MakeBench(config)`.
+        config: the experiment.
+        joint: 0-based joint index.
+        params: the truth friction (for the configured values and the truth columns only).
+        gravity_error: g − ĝ at q_test, truth minus identified model (for the record only:
+            a lab cannot know it) [N·m].
+    """
     q_test = np.asarray(config.q_test, dtype=float)
     ones = np.ones(N)
     zero_offset = _Constant(np.zeros(N))
+    A_row = bench.model.MassMatrix(q_test)[joint].copy()
     points = []
+    simulated = 0.0  # [s] over all runs of this joint
     for sign in (1.0, -1.0):
         for speed in sorted(config.speeds):
             plan = PlanSweep(config, sign * speed, q_test[joint])
             q0 = q_test.copy()
             q0[joint] = plan.q_start
             log = RunSegment(
-                bench, q0=q0, reference=SweepReference(plan, q_test, joint),
-                torque_offset=zero_offset, mask=ones, duration=plan.window_end,
+                bench,
+                q0=q0,
+                reference=SweepReference(plan, q_test, joint),
+                torque_offset=zero_offset,
+                mask=ones,
+                duration=plan.window_end,
             )
+            simulated += log["simulated_s"]
             w = (log["t"] >= plan.window_start) & (log["t"] <= plan.window_end)
-            tau_f = log["tau"][w, joint] - log["tau_model"][w, joint]
+            tau_f = FrictionSamples(log, joint, A_row)[w]
             v_w = log["v"][w, joint]
             # Truth over the same samples: mean of the LuGre steady state at (v(t), q(t))
             truth = np.mean(
-                [LuGreSteadyState(vk, qk, 0.0, params)[1][joint]
-                 for vk, qk in zip(log["v"][w], log["q"][w])]
+                [
+                    LuGreSteadyState(vk, qk, 0.0, params)[1][joint]
+                    for vk, qk in zip(log["v"][w], log["q"][w])
+                ]
             )
-            points.append({
-                "v_command": sign * speed, "v_mean": float(np.mean(v_w)),
-                "v_std": float(np.std(v_w)), "tau_mean": float(np.mean(tau_f)),
-                "tau_std": float(np.std(tau_f)), "truth_window_mean": float(truth),
-                "window_s": [plan.window_start, plan.window_end],
-                "q_window_rad": [float(log["q"][w, joint][0]), float(log["q"][w, joint][-1])],
-            })
+            points.append(
+                {
+                    "v_command": sign * speed,
+                    "v_mean": float(np.mean(v_w)),
+                    "v_std": float(np.std(v_w)),
+                    "tau_mean": float(np.mean(tau_f)),
+                    "tau_std": float(np.std(tau_f)),
+                    "truth_window_mean": float(truth),
+                    "window_s": [plan.window_start, plan.window_end],
+                    "q_window_rad": [float(log["q"][w, joint][0]), float(log["q"][w, joint][-1])],
+                }
+            )
     v_pts = np.array([p["v_mean"] for p in points])
     tau_pts = np.array([p["tau_mean"] for p in points])
     fit = np.abs(v_pts) >= config.fit_min_speed
@@ -520,16 +592,21 @@ def IdentifyJoint(bench: _Bench, config: IdentificationConfig, joint: int, param
     lowest = min(config.speeds)
     mask = ones.copy()
     mask[joint] = 0.0
-    A_row = bench.model.MassMatrix(q_test)[joint].copy()
     breakaway, at_threshold = {}, {}
     for sign in (1.0, -1.0):
         prior = next(p["tau_mean"] for p in points if p["v_command"] == sign * lowest)
         t, tau_r = RampProfile(config, prior)
         log = RunSegment(
-            bench, q0=q_test, reference=_Constant(q_test),
-            torque_offset=RampTrajectory(t, tau_r, joint), mask=mask, duration=t[-1],
-            stop_joint=joint, stop_speed=2.0 * config.breakaway_velocity,
+            bench,
+            q0=q_test,
+            reference=_Constant(q_test),
+            torque_offset=RampTrajectory(t, tau_r, joint),
+            mask=mask,
+            duration=t[-1],
+            stop_joint=joint,
+            stop_speed=2.0 * config.breakaway_velocity,
         )
+        simulated += log["simulated_s"]
         breakaway[sign], at_threshold[sign] = BreakawayTorque(
             log, joint, config.breakaway_velocity, A_row, sign
         )
@@ -555,25 +632,31 @@ def IdentifyJoint(bench: _Bench, config: IdentificationConfig, joint: int, param
         "breakaway_configured_negative": float(level_minus),
         "breakaway_measured_negative": -breakaway[-1.0],
         "breakaway_at_threshold": 0.5 * (at_threshold[1.0] - at_threshold[-1.0]),
+        "gravity_model_error_at_q_test": float(gravity_error[joint]),
         "ripple_factor_at_q_test": float(
             FrictionLevel(np.zeros(N), q_test, 0.0, params)[joint] / Fs
         ),
+        "simulated_s": simulated,
         "points": points,
     }
 
 
 def EstimateFragment(joints: list[dict], sign_width: float) -> dict:
     """`friction_estimate` mapping from the fit (joints not identified keep the default)."""
-    from pa10_drake.friction import FrictionEstimateConfig
-
     default = FrictionEstimateConfig()
     coulomb, viscous = list(default.coulomb), list(default.viscous)
     for record in joints:
         i = int(record["joint"].removeprefix("joint")) - 1
         coulomb[i] = _Round(max(record["fit_coulomb"], 0.0), 4)
         viscous[i] = _Round(max(record["fit_viscous"], 0.0), 4)
-    return {"friction_estimate": {"enabled": True, "coulomb": coulomb, "viscous": viscous,
-                                  "sign_width": float(sign_width)}}
+    return {
+        "friction_estimate": {
+            "enabled": True,
+            "coulomb": coulomb,
+            "viscous": viscous,
+            "sign_width": float(sign_width),
+        }
+    }
 
 
 def FragmentText(fragment: dict) -> str:
@@ -581,41 +664,51 @@ def FragmentText(fragment: dict) -> str:
     import yaml
 
     body = yaml.safe_dump(fragment, default_flow_style=True, width=10_000, sort_keys=False)
-    return ("# Viscous + Coulomb friction estimate identified by scripts/identify_friction.py\n"
-            + body)
+    return (
+        "# Viscous + Coulomb friction estimate identified by scripts/identify_friction.py\n" + body
+    )
 
 
 def run(*, config: IdentificationConfig, out_dir: Path, quick: bool = False) -> dict:
     """Runs the experiment; writes the JSON, the YAML fragment and the PNG; returns the data."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     bench = MakeBench(config)
     params = MakeFrictionParams(FrictionConfig())
+    q_test = np.asarray(config.q_test, dtype=float)
+    gravity_error = IdentifiedModel(IdentifiedModelConfig(exact=True)).Gravity(
+        q_test
+    ) - bench.model.Gravity(q_test)
     records = []
     for j in config.joints:
-        t0 = time.perf_counter()
-        record = IdentifyJoint(bench, config, j - 1, params)
+        t0, c0 = time.perf_counter(), time.process_time()
+        record = IdentifyJoint(bench, config, j - 1, params, gravity_error)
         record["wall_s"] = time.perf_counter() - t0
+        record["cpu_s"] = time.process_time() - c0
         records.append(record)
-        print(f"  {record['joint']}: breakaway {record['breakaway_measured']:.4f} "
-              f"(configured {record['breakaway_configured']:.4f}) N·m, fit Fc "
-              f"{record['fit_coulomb']:.4f} N·m, σ2 {record['fit_viscous']:.4f} N·m·s/rad, "
-              f"rms {record['fit_rms_error']:.4f} N·m  [{record['wall_s']:.1f} s]", flush=True)
+        print(
+            f"  {record['joint']}: breakaway {record['breakaway_measured']:.4f} "
+            f"(configured {record['breakaway_configured']:.4f}) N·m, fit Fc "
+            f"{record['fit_coulomb']:.4f} N·m, σ2 {record['fit_viscous']:.4f} N·m·s/rad, "
+            f"rms {record['fit_rms_error']:.4f} N·m  [{record['simulated_s']:.1f} s simulated "
+            f"in {record['wall_s']:.1f} s]",
+            flush=True,
+        )
     fragment = EstimateFragment(records, config.sign_width)
     (out_dir / "friction_estimate.yaml").write_text(FragmentText(fragment))
     data = {
         "description": "Virtual friction identification on the truth robot (see "
-                       "scripts/identify_friction.py and docs/friction.md)",
+        "scripts/identify_friction.py and docs/friction.md)",
         "quick": quick,
         "units": {"torque": "N·m", "viscous": "N·m·s/rad", "velocity": "rad/s"},
         "config": dataclasses.asdict(config),
         "wall_s": time.perf_counter() - wall0,
+        "cpu_s": time.process_time() - cpu0,
+        "simulated_s": sum(r["simulated_s"] for r in records),
         "friction_estimate": fragment["friction_estimate"],
         "joints": records,
     }
-    (out_dir / "friction_identification.json").write_text(
-        json.dumps(_Jsonable(data), indent=1)
-    )
+    (out_dir / "friction_identification.json").write_text(json.dumps(_Jsonable(data), indent=1))
     PlotCurves(data, params, out_dir / "friction_identification.png")
     return data
 
@@ -649,66 +742,101 @@ def PlotCurves(data: dict, params, path: Path) -> None:
     cols = 4
     rows = math.ceil(len(records) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 2.5 * rows), squeeze=False)
-    speeds = np.geomspace(5e-4, 1.0, 200)
+    speeds = np.geomspace(4e-4, 1.0, 200)
     colors = {1.0: "tab:blue", -1.0: "tab:red"}
     for ax, record in zip(axes.flat, records):
         j = int(record["joint"].removeprefix("joint")) - 1
+        # Measured τ − τ_model = τ_f + (g − ĝ)(q_test): shown without the gravity-model error
+        dg = record["gravity_model_error_at_q_test"]
         for sign in (1.0, -1.0):
             c = colors[sign]
             pts = [p for p in record["points"] if np.sign(p["v_command"]) == sign]
-            ax.plot([abs(p["v_mean"]) for p in pts], [sign * p["tau_mean"] for p in pts],
-                    "o", ms=3.5, color=c, label=f"measured, v {'>' if sign > 0 else '<'} 0")
+            ax.plot(
+                [abs(p["v_mean"]) for p in pts],
+                [sign * (p["tau_mean"] - dg) for p in pts],
+                "o",
+                ms=3.5,
+                color=c,
+            )
+            # Breakaway of the ramp in this direction (less the gravity-model error)
+            key = "breakaway_measured_positive" if sign > 0 else "breakaway_measured_negative"
+            ax.plot([BREAKAWAY_MARKER_SPEED], [record[key] - sign * dg], ">", ms=5, color=c)
             # Truth: LuGre steady state at q_test (asymmetry, ripple r(q_test))
-            truth = [sign * LuGreSteadyState(np.full(N, sign * s), q_test, 0.0, params)[1][j]
-                     for s in speeds]
+            truth = [
+                sign * LuGreSteadyState(np.full(N, sign * s), q_test, 0.0, params)[1][j]
+                for s in speeds
+            ]
             ax.plot(speeds, truth, "-", lw=1.0, color=c, alpha=0.6)
             # Fit: F̂c sign v + σ̂2 v + b, shown from the fit's minimum speed
             vf = speeds[speeds >= fit_min]
-            ax.plot(vf, record["fit_coulomb"] + record["fit_viscous"] * vf
-                    + sign * record["fit_offset"], "--", lw=1.0, color=c)
+            ax.plot(
+                vf,
+                record["fit_coulomb"]
+                + record["fit_viscous"] * vf
+                + sign * (record["fit_offset"] - dg),
+                "--",
+                lw=1.0,
+                color=c,
+            )
         # Symmetric Stribeck curve at the ripple-scaled levels (the odd part of the truth)
         r = record["ripple_factor_at_q_test"]
         stribeck = StribeckCurve(
-            speeds, params.coulomb[j] * r, (params.coulomb[j] + params.static_minus_coulomb[j])
-            * r, params.stribeck_velocity[j], params.stribeck_exponent[j], params.viscous[j],
+            speeds,
+            params.coulomb[j] * r,
+            (params.coulomb[j] + params.static_minus_coulomb[j]) * r,
+            params.stribeck_velocity[j],
+            params.stribeck_exponent[j],
+            params.viscous[j],
         )
         ax.plot(speeds, stribeck, ":", lw=1.0, color="k")
         ax.axvline(fit_min, color="0.8", lw=0.8, zorder=0)
         ax.set_xscale("log")
-        ax.set_title(f"{record['joint']}: F̂c {record['fit_coulomb']:.2f}, "
-                     f"σ̂2 {record['fit_viscous']:.2f}", fontsize=8)
+        ax.set_title(
+            f"{record['joint']}: F̂c {record['fit_coulomb']:.2f}, σ̂2 {record['fit_viscous']:.2f}",
+            fontsize=8,
+        )
         ax.tick_params(labelsize=7)
         ax.set_xlabel("|v| [rad/s]", fontsize=7)
         ax.set_ylabel("|τ_f| [N·m]", fontsize=7)
-    for ax in list(axes.flat)[len(records):]:
+    for ax in list(axes.flat)[len(records) :]:
         ax.axis("off")
     handles = [
         plt.Line2D([], [], marker="o", ls="", color="tab:blue", ms=4, label="measured, v > 0"),
         plt.Line2D([], [], marker="o", ls="", color="tab:red", ms=4, label="measured, v < 0"),
+        plt.Line2D([], [], marker=">", ls="", color="0.4", ms=5, label="breakaway (ramp)"),
         plt.Line2D([], [], ls="-", color="0.4", label="truth at q_test (LuGreSteadyState)"),
         plt.Line2D([], [], ls=":", color="k", label="Stribeck curve · r(q_test)"),
         plt.Line2D([], [], ls="--", color="0.4", label="fit F̂c sign v + σ̂2 v + b"),
     ]
     legend_ax = list(axes.flat)[-1] if len(records) < rows * cols else axes.flat[0]
     legend_ax.legend(handles=handles, loc="center", fontsize=7, frameon=False)
-    fig.suptitle("Friction–velocity curves at q_test (sign-folded: |τ_f| vs |v|)", fontsize=9)
+    fig.suptitle(
+        "Friction–velocity curves at q_test, sign-folded (|τ_f| vs |v|); measured "
+        "τ − τ_model less the identified model's gravity error (g − ĝ)(q_test)",
+        fontsize=9,
+    )
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=80, pil_kwargs={"optimize": True})
     plt.close(fig)
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true",
-                        help="4 speeds per sign and short windows (tests)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="4 speeds per sign and short windows (tests)"
+    )
     parser.add_argument("--out", default=None, help=f"output folder (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
     config = QuickConfig() if args.quick else IdentificationConfig()
     out = Path(args.out) if args.out else DEFAULT_OUT
     data = run(config=config, out_dir=out, quick=args.quick)
-    print(f"wrote {out}/friction_identification.json, friction_estimate.yaml, "
-          f"friction_identification.png ({data['wall_s']:.1f} s)")
+    print(
+        f"wrote {out}/friction_identification.json, friction_estimate.yaml, "
+        f"friction_identification.png ({data['simulated_s']:.1f} s simulated in "
+        f"{data['wall_s']:.1f} s, {data['cpu_s']:.1f} s CPU)"
+    )
     return 0
 
 

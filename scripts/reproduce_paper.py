@@ -139,10 +139,24 @@ def LoadGains(path: Path | None) -> tuple[dict | None, str]:
         return f"{v} {unit}" if v is not None else "the scenario default"
 
     period = osc.get("period")
-    text = (f"Conventional OSC gains: from `{where}` — K_mp = {Six(gains.get('kp_motion'), '1/s²')}, "
-            f"K_md = {Six(gains.get('kd_motion'), '1/s')}, period "
-            f"{'the default' if period is None else f'{period * 1e3:g} ms'} (applied to every "
-            "`controller.name: osc` run; the multi-rate OSC keeps K_mp = 4000, K_md = 120).")
+    kp = Six(gains.get("kp_motion"), "1/s²")
+    kd = Six(gains.get("kd_motion"), "1/s")
+    period_text = "the default" if period is None else f"{period * 1e3:g} ms"
+    text = (f"Conventional OSC gains: from `{where}` — K_mp = {kp}, K_md = {kd}, period "
+            f"{period_text} (applied to every `controller.name: osc` run; the multi-rate OSC "
+            "keeps K_mp = 4000, K_md = 120).")
+    tuning = path.parent / "tuning.json"
+    if tuning.exists():
+        t = json.loads(tuning.read_text())
+        cells, w = t.get("cells", []), t.get("winner") or {}
+        paper = [c for c in cells if c.get("kp") == 4000.0 and c.get("kd") == 120.0]
+        text += (f" They come from `{_Rel(tuning)}`: {len(cells)} runs of {t.get('scenario')} "
+                 f"({t.get('duration_s')} s each; {t.get('rule')}); "
+                 f"{sum(1 for c in cells if c.get('accepted'))} accepted; the winner's RMS "
+                 f"error is {w.get('rms_mm', math.nan):.4f} mm")
+        if paper and paper[0].get("rms_mm") is not None:
+            text += f" (the paper's 4000 / 120 at 1 ms: {paper[0]['rms_mm']:.4f} mm)"
+        text += "."
     return data, text
 
 
@@ -174,14 +188,67 @@ def _NotRun(key: str, message: str) -> dict:
     return {"run": key, "scenario": key, "status": "not_run", "message": message}
 
 
-def _WholeRunMax(logs: dict) -> float | None:
-    """Max position error [mm] over the whole run (start-up transient included)."""
-    if "tip_position" not in logs or "pose_desired" not in logs or not len(logs["t"]):
-        return None
-    mask = np.where(logs["force_selection"][:, :3] > 0.5, 0.0, 1.0) \
-        if "force_selection" in logs else 1.0
-    e = (logs["pose_desired"][:, :3] - logs["tip_position"]) * mask
-    return float(np.max(np.linalg.norm(e, axis=1)) * 1e3)
+def LogEvidence(summary: dict, logs: dict) -> dict:
+    """Numbers from the logs that say *where* an error comes from (added to the summary).
+
+    - position_error_mm.whole_run_max: max over the whole run, start-up transient included;
+    - position_peak: time of the max error in the metrics window, the reference speed there
+      and the reference's peak speed (is the max at a start / stop / reversal?);
+    - joint_speed_max_rad_s: peak |q̇| per joint (friction regime of each joint);
+    - force_phases: force error RMS / std over the regulation window split into holding
+      and moving (reference speed > 1 mm/s along the motion), the last 2 s, and the peak
+      error's time.
+    """
+    out = {}
+    t = logs.get("t")
+    if t is None or len(t) < 2:
+        return out
+    if "true_state" in logs:
+        out["joint_speed_max_rad_s"] = [float(x) for x in
+                                        np.max(np.abs(logs["true_state"][:, 7:14]), axis=0)]
+    pos = summary.get("position_error_mm")
+    if isinstance(pos, dict) and "tip_position" in logs and "pose_desired" in logs:
+        mask = np.where(logs["force_selection"][:, :3] > 0.5, 0.0, 1.0) \
+            if "force_selection" in logs else 1.0
+        e = np.linalg.norm((logs["pose_desired"][:, :3] - logs["tip_position"]) * mask, axis=1)
+        pos = dict(pos, whole_run_max=float(np.max(e) * 1e3))
+        start = float(summary.get("metrics_window_start_s") or 0.0)
+        sel = t >= start
+        if sel.any() and "velocity_desired" in logs:
+            speed = np.linalg.norm(logs["velocity_desired"][:, :3], axis=1)
+            k = np.flatnonzero(sel)[np.argmax(e[sel])]
+            out["position_peak"] = {"t": float(t[k]), "speed_mm_s": float(speed[k] * 1e3),
+                                    "reference_peak_speed_mm_s": float(np.max(speed) * 1e3)}
+        out["position_error_mm"] = pos
+    force = summary.get("force_error_N")
+    window = force.get("window_s") if isinstance(force, dict) else None
+    field = "contact_wrench" if "contact_wrench" in logs else "contact_force"
+    if window and None not in window and field in logs and "force_desired" in logs:
+        a, b = float(window[0]), float(window[1])
+        sel = (t >= a) & (t <= b)
+        if sel.any():
+            fd = logs["force_desired"][:, :3]
+            mag = np.linalg.norm(fd, axis=1)
+            u = fd[np.argmax(mag)] / max(mag.max(), 1e-12)
+            err = fd @ u - logs[field][:, :3] @ u
+            if "velocity_desired" in logs:  # the PA10's tool-tip reference
+                speed = np.linalg.norm(logs["velocity_desired"][:, :3], axis=1)
+            elif "carrier_x_desired" in logs:  # the device's carrier set-point
+                speed = np.abs(np.gradient(logs["carrier_x_desired"], t))
+            else:
+                speed = np.zeros(len(t))
+            moving = speed > 1e-3
+            phases = {}
+            for name, m in (("holding", sel & ~moving), ("moving", sel & moving),
+                            ("last_2s", sel & (t >= b - 2.0))):
+                if m.sum() > 10:
+                    phases[name] = {"rms": float(np.sqrt(np.mean(err[m] ** 2))),
+                                    "std": float(np.std(err[m])),
+                                    "s": float(m.sum() * (t[1] - t[0]))}
+            k = np.flatnonzero(sel)[np.argmax(np.abs(err[sel]))]
+            phases["peak"] = {"error": float(err[k]), "t": float(t[k])}
+            out["force_phases"] = phases
+    return out
 
 
 def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
@@ -210,10 +277,9 @@ def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
                  duration=duration)
     summary = dict(result.summary)
     summary.update(run=exp.key, figure=exp.figure, scenario_text=text, duration_s=duration)
-    whole = _WholeRunMax(result.logs)
-    if whole is not None and isinstance(summary.get("position_error_mm"), dict):
-        summary["position_error_mm"] = dict(summary["position_error_mm"], whole_run_max=whole)
+    if isinstance(summary.get("position_error_mm"), dict):
         summary["metrics_window_start_s"] = scenario.metrics.motion_start
+    summary.update(LogEvidence(summary, result.logs))
     return summary, result.logs
 
 
@@ -545,8 +611,23 @@ def _SmallPng(src: Path, dst: Path) -> None:
         width = int(width * 0.8)
 
 
+DISCUSSION_BEGIN = "<!-- discussion: hand-written, kept when the page is regenerated -->"
+DISCUSSION_END = "<!-- /discussion -->"
+
+
+def ChangedSince(started: str) -> list[str]:
+    """Scenario and library files modified after the study started (by mtime)."""
+    t0 = datetime.datetime.fromisoformat(started).timestamp()
+    files = sorted(DIAGRAMS.glob("*.yaml")) + sorted((REPO / "pa10_drake").rglob("*.py"))
+    return [_Rel(f) for f in files if f.stat().st_mtime > t0 and f.name != "report.py"]
+
+
 def WriteDocs(out: Path, study: dict) -> Path:
-    """docs/reproduction.md and docs/images/repro_*.png from a study."""
+    """docs/reproduction.md and docs/images/repro_*.png from a study.
+
+    A block between DISCUSSION_BEGIN and DISCUSSION_END in the existing page is kept (placed
+    after the claims table): the engineers' reading of the numbers.
+    """
     images = DOCS / "images"
     images.mkdir(parents=True, exist_ok=True)
     figures = {}
@@ -557,15 +638,30 @@ def WriteDocs(out: Path, study: dict) -> Path:
         figures[caption] = f"images/{dst.name}"
     doc_study = dict(study, figures=figures)
     claims, text = Build(doc_study)
-    head, _, rest = text.partition("\n")
-    regen = (
-        "\n\nThis is the committed report of the full reproduction study. Regenerate it (about "
-        f"{study['wall_s'] / 60:.0f} min on {study['cpu_count']} cores) with\n\n"
-        "```\npython scripts/reproduce_paper.py --docs\n```\n\n"
-        "(`--quick --out DIR` runs the shortened study the test uses; `--report-only --out DIR "
-        "--docs` rebuilds this page from an existing study without simulating.) The run's "
-        f"folders, logs and Meshcat replays are in `{study['out']}` of the machine that ran it.")
     path = DOCS / "reproduction.md"
+    old = path.read_text() if path.exists() else ""
+    discussion = ""
+    if DISCUSSION_BEGIN in old and DISCUSSION_END in old:
+        discussion = old[old.index(DISCUSSION_BEGIN):old.index(DISCUSSION_END)] + DISCUSSION_END
+    head, _, rest = text.partition("\n")
+    command = study["command"].replace(f" --out {study['out']}", "")
+    regen = (
+        "\n\nThis is the committed report of the full reproduction study "
+        f"(run started {study['started']}, {study['wall_s'] / 60:.0f} min on "
+        f"{study['cpu_count']} shared cores). Regenerate it with\n\n"
+        f"```\n{command} --docs\n```\n\n"
+        "(`--quick --out DIR` runs the shortened study the test uses; `--report-only --out DIR "
+        "--docs` rebuilds this page and the figures from an existing study without "
+        "simulating.) The run folders (summary, log, plots, Meshcat replay of every run) are "
+        f"in `{_Rel(Path(study['out']))}` on the machine that ran it.")
+    changed = ChangedSince(study["started"])
+    if changed:
+        regen += ("\n\n**Files changed after this run started** (the numbers below predate "
+                  "them): " + ", ".join(f"`{c}`" for c in changed) + ".")
+    if discussion:
+        marker = "\n## Figures"
+        rest = rest.replace(marker, "\n" + discussion + "\n" + marker, 1) \
+            if marker in rest else rest + "\n" + discussion + "\n"
     path.write_text(head + regen + rest)
     return path
 
@@ -655,7 +751,10 @@ def main(argv=None) -> int:
     out = Path(args.out).resolve()
     if args.report_only:
         study = json.loads((out / "study.json").read_text())
-        study["figures"] = MakeFigures(out, LoadLogs(out), {s["run"]: s for s in study["runs"]})
+        logs = LoadLogs(out)
+        for s in study["runs"]:
+            s.update(LogEvidence(s, logs.get(s["run"], {})))
+        study["figures"] = MakeFigures(out, logs, {s["run"]: s for s in study["runs"]})
         (out / "study.json").write_text(json.dumps(_Jsonable(study), indent=2))
     else:
         meshcat = None

@@ -30,7 +30,8 @@ Force path (`improved_force_path`, docs/multirate.md; `false` runs the plain pap
   feeding the raw sensor (and the tool's inertial force) back at the inner rate;
 - along force-controlled task directions the inner loop is split with P_f = J̄ Ω̄ J (the
   joint-velocity component that moves the tip along the force axes): e_f = P_f e,
-  e_m = e − e_f, u = q̈_d + K_P (e_m + s e_f) + K_I ∫ e_m, s = `force_axis_inner_scale`.
+  e_m = e − e_f, u = q̈_d + K_P (e_m + s e_f) + K_I ∫ (e_m + s_I e_f),
+  s = `force_axis_inner_scale`, s_I = `force_axis_integral_scale` (default 0).
   Against a stiff wall an inner integral of e_f is a second integrator of the force error
   (through the wall's stiffness) in series with the outer force PI, and gives a slow,
   poorly damped force oscillation; the outer force PI alone owns the force axes;
@@ -163,6 +164,7 @@ class InnerVelocityLoop(LeafSystem):
         self._reset_each_outer = config.integral_policy == "reset"
         self._improved = config.improved_force_path
         self._scale = config.force_axis_inner_scale
+        self._scale_i = config.force_axis_integral_scale
         self._fric = friction_estimate
         self._tau_max = model.effort_limit
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
@@ -206,8 +208,8 @@ class InnerVelocityLoop(LeafSystem):
             # Split e along the force directions: e_f = P_f e (P_f = J̄ Ω̄ J), e_m = e − e_f;
             # P on e_m + s·e_f, I on e_m only (the outer force PI owns the force axes).
             e_f = r[OUTER["P_f"]].reshape(N, N) @ e
-            e_int = e - e_f
-            e = e_int + self._scale * e_f
+            e_int = e - (1.0 - self._scale_i) * e_f
+            e = e - (1.0 - self._scale) * e_f
         tau_prev = s[INNER["tau"]]
         integral = SaturationAntiWindup(integral, e_int, self._dt, tau_prev, self._tau_max,
                                         self._ilim)

@@ -24,12 +24,13 @@ class OscGains:
     kp_motion: list[float] = field(default_factory=lambda: _six(4000.0))  # K_mp [1/s²]
     kd_motion: list[float] = field(default_factory=lambda: _six(120.0))  # K_md [1/s]
     # Force gains: along a force axis with contact stiffness k the ideal loop is
-    # s³ + K_FV s² + K_FP k s + K_FI k = 0; defaults place a triple pole at −30 rad/s for
-    # the default wall (k ≈ 4.8e4 N/m in series with the tip): K_FV = 90, K_FP = 2700/k,
-    # K_FI = 27000/k.
-    kp_force: list[float] = field(default_factory=lambda: _six(0.056))  # K_FP [m/(s²·N)]
-    ki_force: list[float] = field(default_factory=lambda: _six(0.56))  # K_FI [m/(s³·N)]
-    kv_force: list[float] = field(default_factory=lambda: _six(90.0))  # K_FV [1/s]
+    # s³ + K_FV s² + K_FP k s + K_FI k = 0; defaults place a triple pole at −ω = −60 rad/s
+    # for the default wall (k ≈ 4.8e4 N/m in series with the tip): K_FV = 3ω = 180,
+    # K_FP = 3ω²/k = 0.225, K_FI = ω³/k = 4.5 (chosen from ω ∈ {30, 40, 50, 60} on Fig 7/9,
+    # docs/multirate.md).
+    kp_force: list[float] = field(default_factory=lambda: _six(0.225))  # K_FP [m/(s²·N)]
+    ki_force: list[float] = field(default_factory=lambda: _six(4.5))  # K_FI [m/(s³·N)]
+    kv_force: list[float] = field(default_factory=lambda: _six(180.0))  # K_FV [1/s]
     force_integral_limit: list[float] = field(default_factory=lambda: _six(20.0))  # [N·s]
     # What the force integral does when contact is lost: "integrate" (keep integrating the
     # clamped error F_d − 0, so a PI pushes back to the surface through friction), or
@@ -90,7 +91,8 @@ class MultirateOscConfig:
     # Force path (docs/multirate.md); `improved_force_path: false` runs the plain paper law.
     improved_force_path: bool = True
     sensor_cutoff_hz: float = 30.0  # [Hz] low-pass on F_sensor in the Jᵀ F_sensor terms
-    force_axis_inner_scale: float = 0.2  # [-] inner K_P, K_I scale along force directions
+    force_axis_inner_scale: float = 1.0  # [-] inner K_P scale along force directions
+    force_axis_integral_scale: float = 0.0  # [-] inner K_I scale along force directions
 
     def __post_init__(self):
         CheckPositive("MultirateOscConfig", "outer_period", self.outer_period)
@@ -107,3 +109,5 @@ class MultirateOscConfig:
         CheckNonNegative("MultirateOscConfig", "sensor_cutoff_hz", self.sensor_cutoff_hz)
         CheckNonNegative("MultirateOscConfig", "force_axis_inner_scale",
                          self.force_axis_inner_scale)
+        CheckNonNegative("MultirateOscConfig", "force_axis_integral_scale",
+                         self.force_axis_integral_scale)

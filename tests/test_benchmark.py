@@ -1,0 +1,105 @@
+"""scripts/benchmark.py --quick writes a benchmark.json of the documented structure.
+
+Structure only: no assertion on any timing (they depend on the machine and its load).
+One subprocess run of the quick benchmark (~30 s on the 2-core machine).
+"""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+SYSTEMS = ("outer_osc", "inner_loop", "conventional_osc", "friction", "encoders",
+           "ft_sensor", "reference", "computed_torque", "joint_pid")
+FLOOR = ("CalcMassMatrix", "CalcBiasTerm", "CalcGravityGeneralizedForces",
+         "CalcJacobianSpatialVelocity", "CalcBiasSpatialAcceleration",
+         "SetPositions+SetVelocities", "np.linalg.cholesky 7x7", "two np.linalg.solve",
+         "opspace.OpspaceTerms")
+CELL_FIELDS = ("controller", "outer_hz", "inner_hz", "fig4_position_rms_mm",
+               "fig4_position_max_mm", "fig7_force_std_N", "fig7_contact_loss_fraction",
+               "real_time_factor")
+EXPERIMENT_FILES = ("fig3c_joint_tracking", "fig4_line", "fig5_star", "fig6_null_space",
+                    "fig7_force", "fig9_contour")
+
+
+def _Positive(x) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x) and x > 0
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("benchmark")
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "benchmark.py"), "--quick", "--out", str(out)],
+        capture_output=True, text=True, timeout=170, cwd=REPO,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads((out / "benchmark.json").read_text()), out
+
+
+def test_top_level_keys_and_markdown(quick):
+    data, out = quick
+    for key in ("machine", "real_time_factor", "tick_us", "floor_us", "rate_sweep"):
+        assert key in data, key
+    text = (out / "benchmarks.md").read_text()
+    assert "| system |" in text and "Rate sweep" in text and "8 kHz" in text
+
+
+def test_machine(quick):
+    m = quick[0]["machine"]
+    for key in ("cpu", "cores", "python", "drake", "numpy", "date"):
+        assert m.get(key), key
+    assert m["cores"] >= 1
+
+
+def test_real_time_factor_per_experiment(quick):
+    rtf = quick[0]["real_time_factor"]
+    # Every paper-experiment file contributes at least one `file/scenario` label.
+    for stem in EXPERIMENT_FILES:
+        assert any(label.startswith(stem + "/") for label in rtf), stem
+    for label, entry in rtf.items():
+        assert "error" not in entry, (label, entry.get("error"))
+        assert entry["runs"] == 1  # --quick
+        for key in ("median", "min", "max"):
+            assert _Positive(entry[key]), (label, key)
+        assert entry["min"] <= entry["median"] <= entry["max"]
+
+
+def test_tick_us_both_modes(quick):
+    tick = quick[0]["tick_us"]
+    for name in SYSTEMS:
+        assert name in tick, name
+        assert "error" not in tick[name], (name, tick[name].get("error"))
+        for mode in ("in_diagram", "isolated"):
+            d = tick[name][mode]
+            assert _Positive(d["median"]) and _Positive(d["p99"]), (name, mode)
+            assert d["p99"] >= d["median"]
+            assert d["n"] > 0
+
+
+def test_floor(quick):
+    floor = quick[0]["floor_us"]
+    for name in FLOOR:
+        assert _Positive(floor[name]["median"]), name
+        assert _Positive(floor[name]["p99"]), name
+
+
+def test_rate_sweep_cells(quick):
+    cells = quick[0]["rate_sweep"]
+    controllers = {c["controller"] for c in cells}
+    assert controllers == {"osc", "multirate_osc"}
+    for c in cells:
+        for key in CELL_FIELDS:
+            assert key in c, key
+        assert _Positive(c["real_time_factor"])
+        assert c["fig4_status"] == "ok" and c["fig7_status"] == "ok"
+        # Fig 4 errors exist after 0.3 s; the Fig 7 regulation window starts later (null).
+        assert _Positive(c["fig4_position_rms_mm"])
+        if c["controller"] == "osc":
+            assert c["inner_hz"] is None
+        else:
+            assert c["inner_hz"] % c["outer_hz"] == 0

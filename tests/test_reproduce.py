@@ -1,0 +1,194 @@
+"""The Section III study: claims and report from synthetic summaries, and the quick study.
+
+The unit tests build summaries by hand (what `simulation.Run` writes) and check the claims'
+arithmetic and the report's 'why' paragraphs; the last test runs
+`scripts/reproduce_paper.py --quick` in a subprocess (a few minutes) and checks its outputs.
+"""
+
+import copy
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pa10_drake import report
+
+REPO = Path(__file__).resolve().parent.parent
+FIELDS = ("id", "figure", "claim", "paper", "measured", "unit", "holds")
+FIGURES = ("fig3c", "fig4", "fig5", "fig6", "fig7", "fig9")
+
+
+def _Motion(rms, mx, per_axis_rms=(0.01, 0.02, 0.03), status="ok"):
+    return {"status": status, "message": "" if status == "ok" else "stopped by safety",
+            "simulated_s": 3.0, "wall_s": 6.0, "real_time_factor": 0.5,
+            "position_error_mm": {"rms": rms, "max": mx, "final": rms,
+                                  "per_axis_rms": list(per_axis_rms),
+                                  "per_axis_max": [2 * x for x in per_axis_rms]}}
+
+
+def _Force(std, p2p, rms, loss=0.0, status="ok"):
+    return {"status": status, "message": "", "simulated_s": 7.0, "wall_s": 14.0,
+            "real_time_factor": 0.5, "contact_time_s": 1.5,
+            "force_error_N": {"mean": 0.01, "std": std, "rms": rms, "peak_to_peak": p2p,
+                              "contact_loss_fraction": loss, "window_s": [3.0, 7.0]}}
+
+
+def _Joint(rms, per_joint):
+    return {"status": "ok", "message": "", "simulated_s": 6.0, "wall_s": 6.0,
+            "real_time_factor": 1.0,
+            "joint_error_mrad": {"rms": rms, "max": 3 * rms, "per_joint_rms": per_joint}}
+
+
+def _AllHold() -> dict:
+    """Summaries for which every claim holds (the paper's picture)."""
+    return {
+        "fig3c_joint_tracking/ijc": _Joint(10.0, [5, 10, 6, 8, 4, 3, 2]),
+        "fig3c_joint_tracking/computed_torque": _Joint(1.0, [0.5, 1, 0.6, 0.8, 0.4, 0.3, 0.2]),
+        "fig4_line/conventional": _Motion(0.6, 2.0),
+        "fig4_line/multirate": _Motion(0.05, 0.09),
+        "fig5_star/multirate_low_speed": _Motion(0.03, 0.08),
+        "fig5_star/multirate_high_speed": _Motion(0.04, 0.095),
+        "fig6_null_space/multirate_null_a": _Motion(0.04, 0.1),
+        "fig6_null_space/multirate_null_b": _Motion(0.05, 0.12),
+        "fig7_force/multirate_1N": _Force(0.05, 0.3, 0.06),
+        "fig7_force/conventional_1N": _Force(0.8, 3.0, 0.9),
+        "fig7_force/multirate_10N": _Force(0.2, 0.8, 0.25),
+        "fig7_force/conventional_10N": _Force(1.5, 6.0, 1.6),
+        "fig9_contour/multirate": _Force(0.4, 2.0, 0.5),
+        "fig9_contour/compliance_device": _Force(0.5, 2.2, 0.6),
+        "fig4_line/multirate_ideal": _Motion(0.003, 0.01),
+        "fig4_line/conventional_ideal": _Motion(0.004, 0.02),
+    }
+
+
+def _ById(claims):
+    return {c["id"]: c for c in claims}
+
+
+def test_every_claim_has_the_fields_and_holds_on_the_papers_picture():
+    claims = report.MakeClaims(_AllHold())
+    assert [c["id"] for c in claims] == list(report.CLAIM_IDS)
+    for c in claims:
+        assert all(f in c for f in FIELDS), c["id"]
+        assert c["holds"] is True, (c["id"], c["criterion"], c["measured"])
+    by = _ById(claims)
+    # IJC / CT: 10.0 / 1.0 = 10; conventional / multi-rate: 0.6 / 0.05 = 12.
+    assert by["fig3c_ct_over_ijc_rms_ratio"]["measured"] == pytest.approx(10.0)
+    assert by["fig4_conventional_over_multirate_rms_ratio"]["measured"] == pytest.approx(12.0)
+    # Null ratio: max(0.04, 0.05) / min(...) = 1.25; max over both runs: 0.12 mm.
+    assert by["fig6_null_ratio"]["measured"] == pytest.approx(1.25)
+    assert by["fig6_max_mm"]["measured"] == pytest.approx(0.12)
+    assert by["fig9_device_rms_N"]["measured"] == pytest.approx(0.6)
+    text = report.MakeReport(claims, {"Fig 4": "fig4.png"}, "- truth line")
+    assert "15 of 15 claims hold" in text
+    assert "## Claims that do not hold" not in text
+    assert "![Fig 4](fig4.png)" in text
+    assert text.index("truth line") < text.index("## Claims")
+
+
+def test_a_failing_position_claim_gets_a_why_paragraph_naming_the_dominant_axis():
+    results = _AllHold()
+    # z dominates: 0.3² / (0.01² + 0.02² + 0.3²) = 0.09 / 0.0905 → 99 %.
+    results["fig5_star/multirate_high_speed"] = _Motion(0.2, 0.45, (0.01, 0.02, 0.3))
+    claims = report.MakeClaims(results)
+    c = _ById(claims)["fig5_high_speed_max_mm"]
+    assert c["holds"] is False and c["measured"] == pytest.approx(0.45)
+    text = report.MakeReport(claims, {}, "truth")
+    assert "### `fig5_high_speed_max_mm` (does not hold)" in text
+    why = text.split("### `fig5_high_speed_max_mm` (does not hold)")[1]
+    assert "the z axis dominates" in why and "99 %" in why
+    assert "real-time factor of 0.5" in why
+
+
+def test_contact_loss_fails_the_1N_claim_and_is_reported():
+    results = _AllHold()
+    results["fig7_force/multirate_1N"] = _Force(0.05, 0.3, 0.06, loss=0.12)
+    claims = report.MakeClaims(results)
+    c = _ById(claims)["fig7_1N_multirate_std_N"]
+    assert c["holds"] is False  # std 0.05 ≤ 0.1 N but contact lost for 12 % of the window
+    why = report.WhyParagraph(c)
+    assert "contact is lost for 12.0 % of the window" in why
+
+
+def test_a_run_that_did_not_end_ok_cannot_support_a_claim():
+    results = _AllHold()
+    results["fig4_line/multirate"] = _Motion(0.05, 0.09, status="safety_stop")
+    c = _ById(report.MakeClaims(results))["fig4_multirate_max_mm"]
+    assert c["measured"] == pytest.approx(0.09) and c["holds"] is False
+    assert "ended `safety_stop`" in report.WhyParagraph(c)
+
+
+def test_an_absent_run_is_not_measured_with_its_reason():
+    results = _AllHold()
+    del results["fig9_contour/compliance_device"]
+    results["fig4_line/multirate_ideal"] = {"status": "not_run",
+                                            "message": "no scenario multirate_ideal"}
+    by = _ById(report.MakeClaims(results))
+    for cid in ("fig9_multirate_rms_N", "fig9_device_rms_N", "sanity_ideal_multirate_max_mm"):
+        assert by[cid]["holds"] is None, cid
+    assert by["fig9_device_rms_N"]["measured"] is None
+    assert "fig9_contour/compliance_device is absent" in by["fig9_device_rms_N"]["note"]
+    assert "no scenario multirate_ideal" in by["sanity_ideal_multirate_max_mm"]["note"]
+    text = report.MakeReport(list(by.values()), {}, "truth")
+    assert "### `fig9_device_rms_N` (not measured)" in text
+    assert "not measured" in text.split("## Claims")[1].split("\n")[2]
+
+
+def test_conventional_chatter_claims_compare_with_the_multirate_run():
+    results = _AllHold()
+    # conventional 10 N p-p 1.2 N < 2 × multi-rate 0.8 N = 1.6 N: no chatter; std 0.3 > 0.2.
+    results["fig7_force/conventional_10N"] = _Force(0.3, 1.2, 0.4)
+    by = _ById(report.MakeClaims(results))
+    assert by["fig7_10N_conventional_peak_to_peak_N"]["holds"] is False
+    assert by["fig7_10N_multirate_std_N"]["holds"] is True
+    # the multi-rate std (0.2 N) is not below a conventional std of 0.15 N
+    results["fig7_force/conventional_10N"] = _Force(0.15, 1.2, 0.4)
+    assert _ById(report.MakeClaims(results))["fig7_10N_multirate_std_N"]["holds"] is False
+
+
+def test_truth_differences_ignore_the_experiments_own_fields():
+    ref = {"robot": {"plant": {"time_step": 5e-4, "initial_q": [0.0] * 7},
+                     "wall": {"enabled": False, "position": [0, 0, 0], "stiffness": 5e4},
+                     "friction": {"enabled": True}},
+           "identified_model": {"exact": False}, "friction_estimate": {"enabled": True},
+           "controller": {"name": "osc"}}
+    other = copy.deepcopy(ref)
+    other["robot"]["plant"]["initial_q"] = [1.0] * 7
+    other["robot"]["wall"].update(enabled=True, position=[0.8, 0, 0.5])
+    other["controller"]["name"] = "multirate_osc"
+    assert report.TruthDifferences(ref, other) == []
+    other["robot"]["friction"]["enabled"] = False
+    other["robot"]["wall"]["stiffness"] = 1e5
+    assert report.TruthDifferences(ref, other) == [
+        "robot.friction.enabled = False", "robot.wall.stiffness = 100000.0"]
+
+
+def test_describe_truth_states_friction_model_errors_and_sensors():
+    from pa10_drake.scenario import Scenario
+
+    text = report.DescribeTruth(Scenario())
+    for word in ("LuGre", "Identified model: link masses scaled", "Encoders:",
+                 "Wrist F/T sensor:", "torque-constant gain"):
+        assert word in text, word
+
+
+def test_quick_study_writes_every_output(tmp_path):
+    out = tmp_path / "quick"
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "reproduce_paper.py"), "--quick", "--out",
+         str(out)], cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    claims = json.loads((out / "claims.json").read_text())
+    by = _ById(claims)
+    assert set(report.CLAIM_IDS) <= set(by)
+    for c in claims:
+        assert all(f in c for f in FIELDS), c["id"]
+    assert (out / "report.md").read_text().startswith("# ")
+    for name in FIGURES:
+        assert (out / f"{name}.png").stat().st_size > 10_000, name
+    assert (out / "runs" / "fig4_line_multirate" / "summary.json").exists()
+    for cid in ("sanity_ideal_multirate_max_mm", "sanity_ideal_conventional_max_mm"):
+        assert by[cid]["measured"] is not None and by[cid]["measured"] <= 0.05, by[cid]
+        assert by[cid]["holds"] is True, by[cid]
