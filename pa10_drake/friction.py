@@ -667,6 +667,19 @@ class FrictionEstimateConfig:
             raise ValueError(f"{c}.sign_width: {self.sign_width}; must be > 0 rad/s")
 
 
+def ViscousCoulomb(v: np.ndarray, Fc: np.ndarray, sigma2: np.ndarray, width: float) -> np.ndarray:
+    """τ̂_f = F̂c tanh(v/w) + σ̂2 v on arrays (the hot-path form of `FrictionEstimate`)."""
+    return Fc * np.tanh(v / width) + sigma2 * v
+
+
+def FrictionEstimateArrays(config: FrictionEstimateConfig):
+    """(F̂c, σ̂2, w) as arrays for `ViscousCoulomb`; zero gains when the estimate is off."""
+    if not config.enabled:
+        return np.zeros(N_JOINTS), np.zeros(N_JOINTS), 1.0
+    return (np.asarray(config.coulomb, float), np.asarray(config.viscous, float),
+            float(config.sign_width))
+
+
 def FrictionEstimate(v: np.ndarray, config: FrictionEstimateConfig) -> np.ndarray:
     """τ̂_f = F̂c tanh(v/w) + σ̂2 v  [N·m]: the torque friction takes, to be added by the motor.
 
@@ -677,6 +690,4 @@ def FrictionEstimate(v: np.ndarray, config: FrictionEstimateConfig) -> np.ndarra
     if not config.enabled:
         return np.zeros(N_JOINTS)
     # τ̂_f = F̂c tanh(v/w) + σ̂2 v
-    return (
-        np.asarray(config.coulomb) * np.tanh(v / config.sign_width) + np.asarray(config.viscous) * v
-    )
+    return ViscousCoulomb(v, *FrictionEstimateArrays(config))

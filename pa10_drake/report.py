@@ -622,7 +622,7 @@ def MakeReport(
 
 def _Range(values) -> str:
     v = [float(x) for x in values]
-    return f"{min(v):g}…{max(v):g}"
+    return f"{v[0]:g}" if min(v) == max(v) else f"{min(v):g}…{max(v):g}"
 
 
 def DescribeTruth(scenario) -> str:

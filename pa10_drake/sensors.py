@@ -141,6 +141,12 @@ class JointEncoders(LeafSystem):
         output.SetFromVector(context.get_discrete_state(self._xd).get_value()[: 2 * N_JOINTS])
 
 
+def Cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b for 3-vectors (np.cross costs ~30 µs a call; this ~1 µs)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def CompensatedToolWrench(
     F_pc_C: np.ndarray,
     R_WC: np.ndarray,
@@ -163,7 +169,7 @@ def CompensatedToolWrench(
     f_pc_W = R_WC @ F_pc_C[3:]
     weight = tool_mass * gravity_W
     f = f_pc_W + weight
-    n = n_pc_W + np.cross(p_WCo - p_WP, f_pc_W) + np.cross(p_WCm - p_WP, weight)
+    n = n_pc_W + Cross(p_WCo - p_WP, f_pc_W) + Cross(p_WCm - p_WP, weight)
     return np.concatenate([f, n])
 
 
@@ -203,11 +209,18 @@ class WristForceSensor(LeafSystem):
         self._p_SCm = (m_s * p_SScm + m_t * (X_ST @ p_TTcm)) / self._mass
         self._p_SP = (X_ST @ X_TP).translation()
         self._gravity = plant.gravity_field().gravity_vector()
+        self._weight = self._mass * self._gravity
+        self._p_PS = -self._p_SP  # sensor origin from the tip, in S
+        self._p_PCm = self._p_SCm - self._p_SP  # assembly COM from the tip, in S
         self._rng = np.random.default_rng(config.seed)
         self._alpha = LowPassCoefficient(config.cutoff_hz, config.period)
         self._bias = np.asarray(config.bias, dtype=float)
         self._noise = np.asarray(config.noise_std, dtype=float)
         self._res = np.asarray(config.resolution, dtype=float)
+        self._quantise = bool(np.all(self._res > 0))
+        self._res_safe = np.where(self._res > 0, self._res, 1.0)
+        if np.any(self._res > 0) and not self._quantise:
+            raise ValueError("ForceSensorConfig.resolution: use all zeros or all > 0")
 
         self._reaction_port = self.DeclareAbstractInputPort(
             name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate()
@@ -228,19 +241,19 @@ class WristForceSensor(LeafSystem):
             self.DeclareStateOutputPort("measured_wrench", self._xd)
 
     def TrueWrench(self, context) -> np.ndarray:
-        """The exact compensated wrench (no sensor effects)."""
-        F = self._reaction_port.Eval(context)[self._weld_index]
-        if not np.any(F.get_coeffs()):  # sampled port before the plant's first step: zeros
+        """The exact compensated wrench (no sensor effects; `CompensatedToolWrench` inlined
+        with the sensor-frame offsets precomputed)."""
+        F_C = self._reaction_port.Eval(context)[self._weld_index].get_coeffs()  # [n; f] in C
+        if not F_C.any():  # sampled port before the plant's first step: all zeros
             return np.zeros(6)  # (a weld carrying the tool is never exactly zero afterwards)
-        poses = self._poses_port.Eval(context)
-        X_WS = poses[self._sensor_body]
-        R_WS = X_WS.rotation().matrix()
-        p_WS = X_WS.translation()
-        F_C = np.concatenate([F.rotational(), F.translational()])
-        return CompensatedToolWrench(
-            F_C, R_WS, p_WS, p_WS + R_WS @ self._p_SP, p_WS + R_WS @ self._p_SCm,
-            self._mass, self._gravity,
-        )
+        R_WS = self._poses_port.Eval(context)[self._sensor_body].rotation().matrix()
+        # f = R f_pc + m g;  n = R n_pc + (p_Co − p_P) × R f_pc + (p_Cm − p_P) × m g
+        f_pc_W = R_WS @ F_C[3:]
+        out = np.empty(6)
+        out[:3] = f_pc_W + self._weight
+        out[3:] = (R_WS @ F_C[:3] + Cross(R_WS @ self._p_PS, f_pc_W)
+                   + Cross(R_WS @ self._p_PCm, self._weight))
+        return out
 
     def _CalcIdeal(self, context, output):
         output.SetFromVector(self.TrueWrench(context))
@@ -252,10 +265,10 @@ class WristForceSensor(LeafSystem):
     # y⁺ = α y + (1 − α) · Q(F_true + b + w),  w ~ N(0, σ²)
     def _Update(self, context, discrete_state):
         raw = self.TrueWrench(context) + self._bias + self._noise * self._rng.standard_normal(6)
+        if self._quantise:
+            raw = np.round(raw / self._res_safe) * self._res_safe
         y = context.get_discrete_state(self._xd).get_value()
-        discrete_state.set_value(
-            self._xd, self._alpha * y + (1.0 - self._alpha) * Quantise(raw, self._res)
-        )
+        discrete_state.set_value(self._xd, self._alpha * y + (1.0 - self._alpha) * raw)
 
 
 class ContactWrench(LeafSystem):

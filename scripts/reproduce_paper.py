@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Reproduces every experiment of the paper's Section III and writes a claims report.
 
-    python scripts/reproduce_paper.py                    # the reference study (~20 min)
+    python scripts/reproduce_paper.py                    # the reference study (~7 min, 2 cores)
     python scripts/reproduce_paper.py --quick --out tmp  # shortened runs (a few minutes)
     python scripts/reproduce_paper.py --docs             # + docs/reproduction.md, docs/images/
     python scripts/reproduce_paper.py --report-only --out DIR [--docs]   # no simulation
@@ -120,31 +120,37 @@ FIGURE_CAPTIONS = {
 # ---------------------------------------------------------------------------------------
 
 
-def LoadGains(path: Path | None) -> tuple[dict | None, str]:
-    """The conventional-gains mapping and a sentence saying where it came from."""
-    if path is None or not path.exists():
-        where = _Rel(path)
-        return None, (f"Conventional OSC gains: the scenario defaults (`{where}` does not "
-                      "exist; run `scripts/tune_conventional.py` and copy its "
-                      "`conventional_gains.yaml` there).")
-    data = yaml.safe_load(path.read_text())
-    if not isinstance(data, dict):
-        raise SystemExit(f"error: {path} must hold a YAML mapping usable as scenario_text")
-    osc = data.get("controller", {}).get("osc", {})
-    gains = osc.get("gains", {})
-    where = _Rel(path)
+def _GainsSentence(kp_motion, kd_motion, period) -> str:
     def Six(v, unit: str) -> str:
         if isinstance(v, list) and v and all(x == v[0] for x in v):
             return f"{v[0]:g} {unit} (all {len(v)} axes)"
         return f"{v} {unit}" if v is not None else "the scenario default"
 
-    period = osc.get("period")
-    kp = Six(gains.get("kp_motion"), "1/s²")
-    kd = Six(gains.get("kd_motion"), "1/s")
-    period_text = "the default" if period is None else f"{period * 1e3:g} ms"
-    text = (f"Conventional OSC gains: from `{where}` — K_mp = {kp}, K_md = {kd}, period "
-            f"{period_text} (applied to every `controller.name: osc` run; the multi-rate OSC "
-            "keeps K_mp = 4000, K_md = 120).")
+    period_text = "the scenario default" if period is None else f"{period * 1e3:g} ms"
+    return (f"K_mp = {Six(kp_motion, '1/s²')}, K_md = {Six(kd_motion, '1/s')}, period "
+            f"{period_text}")
+
+
+def LoadGains(path: Path | None) -> tuple[dict | None, str]:
+    """The conventional-gains mapping and a sentence saying where it came from."""
+    if path is None or not path.exists():
+        from pa10_drake.scenario import LoadScenario
+
+        osc = LoadScenario(filename=DIAGRAMS / "fig4_line.yaml",
+                           scenario_name="conventional").controller.osc
+        return None, (
+            "Conventional OSC gains: the scenario files' own — fig4_line [conventional]: "
+            f"{_GainsSentence(osc.gains.kp_motion, osc.gains.kd_motion, osc.period)} "
+            f"(`{_Rel(path)}` does not exist; `scripts/tune_conventional.py` writes one).")
+    data = yaml.safe_load(path.read_text())
+    if not isinstance(data, dict):
+        raise SystemExit(f"error: {path} must hold a YAML mapping usable as scenario_text")
+    osc = data.get("controller", {}).get("osc", {})
+    gains = osc.get("gains", {})
+    text = (f"Conventional OSC gains: from `{_Rel(path)}` — "
+            f"{_GainsSentence(gains.get('kp_motion'), gains.get('kd_motion'), osc.get('period'))}"
+            " (applied to every `controller.name: osc` run; the multi-rate OSC keeps "
+            "K_mp = 4000, K_md = 120).")
     tuning = path.parent / "tuning.json"
     if tuning.exists():
         t = json.loads(tuning.read_text())
@@ -658,6 +664,7 @@ def WriteDocs(out: Path, study: dict) -> Path:
     if changed:
         regen += ("\n\n**Files changed after this run started** (the numbers below predate "
                   "them): " + ", ".join(f"`{c}`" for c in changed) + ".")
+    regen += "\n"
     if discussion:
         marker = "\n## Figures"
         rest = rest.replace(marker, "\n" + discussion + "\n" + marker, 1) \

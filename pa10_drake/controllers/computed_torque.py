@@ -27,7 +27,7 @@ from pydrake.systems.framework import LeafSystem
 
 from pa10_drake.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
 from pa10_drake.controllers.common import CheckFinite, SaturationAntiWindup
-from pa10_drake.friction import FrictionEstimate, FrictionEstimateConfig
+from pa10_drake.friction import FrictionEstimateArrays, FrictionEstimateConfig, ViscousCoulomb
 from pa10_drake.model import IdentifiedModel
 
 N = 7
@@ -72,6 +72,7 @@ class ComputedTorque(LeafSystem):
         self._use_desired = config.friction_velocity == "desired"
         self._model = model
         self._fric = friction_estimate
+        self._fric_arrays = FrictionEstimateArrays(friction_estimate)
         self._tau_max = model.effort_limit
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._xd_port = self.DeclareVectorInputPort(name="desired_state", size=2 * N)
@@ -103,6 +104,6 @@ class ComputedTorque(LeafSystem):
         integral = SaturationAntiWindup(s[:N], e, self._T, s[N:], self._tau_max, self._ilim)
         u = a_d + self._kd * edot + self._kp * e + self._ki * integral
         A, C, g = self._model.JointDynamics(q, v)
-        tau_f = FrictionEstimate(xd[N:] if self._use_desired else v, self._fric)
+        tau_f = ViscousCoulomb(xd[N:] if self._use_desired else v, *self._fric_arrays)
         tau = np.clip(A @ u + C + g + tau_f, -self._tau_max, self._tau_max)
         discrete_state.set_value(self._state, np.concatenate([integral, tau]))

@@ -57,7 +57,7 @@ from pa10_drake.controllers.common import CheckFinite, SaturationAntiWindup
 from pa10_drake.controllers.osc import DeclareTaskReferencePorts, ReadTaskReferences
 from pa10_drake.controllers.osc_config import MultirateOscConfig
 from pa10_drake.controllers.osc_law import OscLaw
-from pa10_drake.friction import FrictionEstimate, FrictionEstimateConfig
+from pa10_drake.friction import FrictionEstimateArrays, FrictionEstimateConfig, ViscousCoulomb
 from pa10_drake.model import IdentifiedModel
 from pa10_drake.sensors import LowPassCoefficient
 
@@ -166,6 +166,7 @@ class InnerVelocityLoop(LeafSystem):
         self._scale = config.force_axis_inner_scale
         self._scale_i = config.force_axis_integral_scale
         self._fric = friction_estimate
+        self._fric_arrays = FrictionEstimateArrays(friction_estimate)
         self._tau_max = model.effort_limit
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
@@ -219,7 +220,7 @@ class InnerVelocityLoop(LeafSystem):
         J = r[OUTER["J"]].reshape(6, N)
         # Jᵀ F_s: held, filtered outer value (improved) or the raw sensor at δt (paper)
         F_s = r[OUTER["F_used"]] if self._improved else self._F_port.Eval(context)
-        tau_f = FrictionEstimate(v_d if self._fric_at_reference else v, self._fric)
+        tau_f = ViscousCoulomb(v_d if self._fric_at_reference else v, *self._fric_arrays)
         # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
         tau = A @ u + r[OUTER["Cg"]] + tau_f + J.T @ F_s
         tau = np.clip(tau, -self._tau_max, self._tau_max)

@@ -35,7 +35,7 @@ from pydrake.systems.framework import LeafSystem
 from pa10_drake.controllers.common import CheckFinite
 from pa10_drake.controllers.osc_config import OscConfig
 from pa10_drake.controllers.osc_law import OscLaw, TaskReferences
-from pa10_drake.friction import FrictionEstimate, FrictionEstimateConfig
+from pa10_drake.friction import FrictionEstimateArrays, FrictionEstimateConfig, ViscousCoulomb
 from pa10_drake.model import IdentifiedModel
 from pa10_drake.sensors import LowPassCoefficient
 
@@ -65,6 +65,7 @@ class OperationalSpaceController(LeafSystem):
         self._T = config.period
         self._law = OscLaw(config.gains, model, config.period)
         self._fric = friction_estimate
+        self._fric_arrays = FrictionEstimateArrays(friction_estimate)
         self._use_friction = config.friction_compensation and friction_estimate.enabled
         self._tau_max = model.effort_limit
         self._alpha = (LowPassCoefficient(config.sensor_cutoff_hz, config.period)
@@ -99,7 +100,7 @@ class OperationalSpaceController(LeafSystem):
         tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), s[:6])
         tau = tick.tau
         if self._use_friction:
-            tau = tau + FrictionEstimate(v, self._fric)
+            tau = tau + ViscousCoulomb(v, *self._fric_arrays)
         tau = np.clip(tau, -self._tau_max, self._tau_max)
         out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         out[:6] = tick.integral
