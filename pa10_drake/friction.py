@@ -77,6 +77,9 @@ FRICTION_ACTUATOR_SUFFIX = "_friction"
 # Suggested truth values, /work/shared/reference/pa10_parameters.md (*estimated*).
 PA10_COULOMB = [8.0, 8.0, 4.0, 4.0, 1.0, 1.0, 1.0]  # [N·m]
 PA10_VISCOUS = [10.0, 10.0, 5.0, 5.0, 2.0, 2.0, 2.0]  # [N·m·s/rad] (HuMAnS placeholder)
+# The controllers' estimate as identified by scripts/identify_friction.py (docs/friction.md).
+IDENTIFIED_COULOMB = [8.114, 7.712, 4.273, 3.764, 1.063, 1.034, 1.059]  # [N·m]
+IDENTIFIED_VISCOUS = [10.01, 9.979, 5.0, 5.004, 2.001, 2.001, 2.001]  # [N·m·s/rad]
 PA10_BRISTLE_STIFFNESS = [1e5, 1e5, 5e4, 5e4, 1e4, 1e4, 1e4]  # [N·m/rad]
 # Effective joint inertia for the critical bristle damping σ1 = 2√(σ0 I) [kg·m²]:
 # reflected rotor inertia (0.75 / 0.2125 / 0.00575, NUS model) + a crude link estimate at
@@ -653,9 +656,11 @@ class FrictionEstimateConfig:
     """Viscous + Coulomb friction model used by the controllers (paper eq. 16, 18)."""
 
     enabled: bool = True  # [-] False: the estimate is zero
-    coulomb: list[float] = dataclasses.field(default_factory=lambda: list(PA10_COULOMB))  # [N·m] F̂c
+    # Defaults: the virtual identification (scripts/identify_friction.py, full run at the
+    # Fig 4 start pose; diagrams/fragments/friction_estimate_identified.yaml), not the truth.
+    coulomb: list[float] = dataclasses.field(default_factory=lambda: list(IDENTIFIED_COULOMB))  # [N·m] F̂c
     viscous: list[float] = dataclasses.field(
-        default_factory=lambda: list(PA10_VISCOUS)
+        default_factory=lambda: list(IDENTIFIED_VISCOUS)
     )  # [N·m·s/rad] σ̂2
     sign_width: float = 0.01  # [rad/s] w of the smooth sign tanh(v/w)
 

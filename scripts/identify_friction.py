@@ -194,8 +194,9 @@ def QuickConfig() -> IdentificationConfig:
 
 
 def IdentificationRobotConfig(time_step: float, q_test: list[float]) -> RobotConfig:
-    """The truth robot of the experiment: default truth friction and identified-model-free
-    plant; wall off, ideal encoders and F/T sensor, calibrated drive (module docstring)."""
+    """The truth robot of the experiment: default truth friction, plant step `time_step`,
+    starting at q_test; wall off, ideal encoders and F/T sensor, calibrated drive (module
+    docstring)."""
     return RobotConfig(
         plant=PlantConfig(time_step=time_step, initial_q=list(q_test)),
         wall=WallConfig(enabled=False),
@@ -432,6 +433,13 @@ class SweepPlan:
 
 
 def PlanSweep(config: IdentificationConfig, v: float, q_test: float) -> SweepPlan:
+    """Run-up, settling and window of the run at signed speed v through the angle q_test.
+
+    Args:
+        config: the experiment (run-up, settling and window settings).
+        v: commanded joint speed, signed [rad/s].
+        q_test: the tested joint's angle at the window centre [rad].
+    """
     speed = abs(v)
     # run-up T_a = max(T_min, |v|/a); ∫ v s(t/T_a) dt over the run-up = v T_a/2
     run_up = max(config.min_run_up_time, speed / config.acceleration)

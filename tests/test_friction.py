@@ -346,7 +346,10 @@ def test_anchor_step_with_sap_pd_law_reproduces_lugre():
 
 
 def test_friction_estimate_closed_form():
-    config = FrictionEstimateConfig(sign_width=0.01)
+    config = FrictionEstimateConfig(
+        coulomb=[8.0, 8.0, 4.0, 4.0, 1.0, 1.0, 1.0], viscous=[10.0, 10.0, 5.0, 5.0, 2.0, 2.0, 2.0],
+        sign_width=0.01,
+    )
     v = np.array([0.0, 0.01, -0.01, 1.0, -1.0, 0.005, 2.0])
     # Fc tanh(v/w) + σ2 v: joint 2: 8 tanh(1) + 10·0.01 = 6.1928; joint 4: 4 tanh(100) + 5 = 9
     expected = np.array(config.coulomb) * np.tanh(v / 0.01) + np.array(config.viscous) * v
