@@ -23,7 +23,6 @@ _base: &base
 _ideal: &ideal
   identified_model: {exact: true}
   friction_estimate: {enabled: false}
-  safety: {check_period: 0.001}
   robot:
     plant:
       time_step: 0.0001

@@ -59,7 +59,7 @@ class ControllerConfig:
 class SafetyConfig:
     """The safety monitor stops the run (status + message) when any bound is crossed."""
 
-    check_period: float = 2e-3  # [s]
+    check_period: float = 5e-3  # [s]
     joint_limit_margin: float = 0.02  # [rad] allowed overshoot past a URDF position limit
     max_joint_error: float = 0.5  # [rad] joint-space tracking error bound
     max_position_error: float = 0.05  # [m] tool-tip position error bound (task space)
@@ -74,7 +74,7 @@ class SafetyConfig:
 
 @dataclass
 class LoggingConfig:
-    period: float = 1e-3  # [s] sample period of every logger
+    period: float = 2e-3  # [s] sample period of every logger (500 Hz resolves the ≤ 50 Hz force dynamics)
     meshcat_fps: float = 32.0  # [1/s] visualisation / recording rate
 
     def __post_init__(self):
