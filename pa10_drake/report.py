@@ -117,7 +117,8 @@ def _RunEvidence(key: str, s: Mapping | None) -> dict:
     if isinstance(s.get("force_error_N"), Mapping):
         ev["force_error_N"] = dict(s["force_error_N"])
     for k in ("contact_time_s", "metrics_window_start_s", "position_peak",
-              "joint_speed_max_rad_s", "force_phases"):
+              "joint_speed_max_rad_s", "force_phases", "first_contact_s", "peak_contact_N",
+              "free_space_sensor_max_N"):
         if k in s:
             ev[k] = s[k]
     return ev
@@ -473,7 +474,17 @@ def _ForceSentence(ev: Mapping) -> str:
     t_c = _Finite(ev.get("contact_time_s"))
     if t_c is not None:
         s += f" (contact at t = {t_c:.2f} s)" if t_c >= 0 else " (no contact was detected)"
-    return s + "."
+    s += "."
+    t_1 = _Finite(ev.get("first_contact_s"))
+    if t_c is not None and t_c >= 0 and t_1 is not None and t_1 > t_c + 0.05:
+        s += (f" The approach latched contact at t = {t_c:.2f} s but the tool first touched "
+              f"the wall at t = {t_1:.2f} s: a false latch — in free space the wrist sensor "
+              f"already read {_Fmt(ev.get('free_space_sensor_max_N'))} N along the force "
+              "direction — so the force loop drove the tool into the wall")
+        if _Finite(ev.get("peak_contact_N")) is not None:
+            s += f" (peak contact force {_Fmt(ev['peak_contact_N'])} N)"
+        s += "."
+    return s
 
 
 def _WindowText(w) -> str:

@@ -679,6 +679,9 @@ def SweepCells(quick: bool) -> list[SweepCell]:
     cells = [SweepCell("osc", hz, None) for hz in (500.0, 1000.0, 2000.0, 4000.0, 8000.0)]
     cells += [SweepCell("multirate_osc", outer, inner)
               for inner in (2000.0, 4000.0) for outer in (250.0, 500.0, 1000.0)]
+    cells.append(SweepCell("osc", 8000.0, None, plant_step=1.25e-4,
+                           sensor_period=DEFAULT_SENSOR_PERIOD,
+                           note="control: 8 kHz OSC, sensors at 2 kHz"))
     cells.append(SweepCell("multirate_osc", 500.0, 2000.0, plant_step=1.25e-4,
                            sensor_period=DEFAULT_SENSOR_PERIOD,
                            note="control: the 8 kHz cell's plant step"))
@@ -831,10 +834,11 @@ def _PyinstrumentTop(session, caller: str) -> tuple[list[dict], str]:
 # Conclusions and the markdown report
 
 
-def _Find(cells, controller, outer, inner, h=None):
+def _Find(cells, controller, outer, inner, h=None, sensor=None):
     for c in cells:
         if (c["controller"] == controller and c["outer_hz"] == outer and c["inner_hz"] == inner
-                and (h is None or abs(c["plant_step_s"] - h) < 1e-12)):
+                and (h is None or abs(c["plant_step_s"] - h) < 1e-12)
+                and (sensor is None or abs(c["sensor_period_s"] - sensor) < 1e-12)):
             return c
     return None
 
@@ -864,26 +868,33 @@ def Conclusions(data: dict) -> dict:
         "max_median": max(meds) if meds else _Nan(),
         "experiments_below": len(below), "experiments": len(rtf)}
     cells = data.get("rate_sweep", [])
-    conv8 = _Find(cells, "osc", 8000.0, None)
+    conv8 = _Find(cells, "osc", 8000.0, None, sensor=1.25e-4)
+    conv8_slow = _Find(cells, "osc", 8000.0, None, sensor=DEFAULT_SENSOR_PERIOD)
     mr = _Find(cells, "multirate_osc", 500.0, 2000.0, DEFAULT_PLANT_STEP)
-    mr_same = (_Find(cells, "multirate_osc", 500.0, 2000.0, conv8["plant_step_s"])
-               if conv8 else None)
+    mr_same = _Find(cells, "multirate_osc", 500.0, 2000.0, 1.25e-4)
     verdicts = {}
-    for label, ref in (("vs_multirate_500Hz_default_step", mr),
-                       ("vs_multirate_500Hz_same_step", mr_same)):
-        if conv8 is None or ref is None:
+    for label, conv, ref in (
+        ("osc_8kHz_vs_multirate_500Hz_default_step", conv8, mr),
+        ("osc_8kHz_vs_multirate_500Hz_same_step", conv8, mr_same),
+        ("osc_8kHz_sensors_2kHz_vs_multirate_500Hz_same_step", conv8_slow, mr_same),
+    ):
+        if conv is None or ref is None:
             continue
         v = {}
         for key in ("fig4_position_rms_mm", "fig7_force_std_N"):
-            a, b = conv8.get(key), ref.get(key)
+            a, b = conv.get(key), ref.get(key)
             v[f"{key}_ratio"] = a / b if _Finite(a) and _Finite(b) and b > 0 else _Nan()
-        v["reaches"] = bool(all(_Finite(r) and r <= REACH_TOLERANCE
-                                for k, r in v.items() if k.endswith("ratio")))
+        a, b = conv.get("fig7_contact_loss_fraction"), ref.get("fig7_contact_loss_fraction")
+        v["fig7_contact_loss"] = [a, b]
+        v["reaches"] = bool(
+            all(_Finite(r) and r <= REACH_TOLERANCE for k, r in v.items() if k.endswith("ratio"))
+            and _Finite(a) and _Finite(b) and a <= b + 0.01)
         verdicts[label] = v
     out["rate_sweep"] = verdicts
     out["rate_sweep"]["criterion"] = (
-        f"the 8 kHz conventional OSC 'reaches' the 500 Hz multi-rate OSC when both its Fig 4 "
-        f"RMS and its Fig 7 force std are at most {REACH_TOLERANCE:.2f}× the multi-rate's")
+        f"the 8 kHz conventional OSC 'reaches' the 500 Hz multi-rate OSC when its Fig 4 RMS "
+        f"and its Fig 7 force std are at most {REACH_TOLERANCE:.2f}× the multi-rate's and it "
+        f"loses contact at most 1 % more of the regulation window")
     return out
 
 
@@ -988,8 +999,9 @@ def Markdown(data: dict) -> str:
     if cells:
         L += ["## Rate sweep (default truth)", "",
               "Fig 4: tool-tip position error over the whole run; Fig 7: force along x over "
-              "the regulation window (contact + ramp + settle → end). Plant step and sensor "
-              "periods = min(5e-4 s, fastest controller period) unless noted.", "",
+              "the regulation window (contact + ramp + settle → end); a small std with a "
+              "large contact-loss fraction means the tool was mostly off the wall. Plant step "
+              "and sensor periods = min(5e-4 s, fastest controller period) unless noted.", "",
               "| controller | outer [Hz] | inner [Hz] | plant step [s] | sensors [s] | "
               "Fig 4 RMS [mm] | Fig 4 max [mm] | Fig 7 std [N] | Fig 7 contact loss | "
               "RTF | CPU RTF | note |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -1014,9 +1026,11 @@ def Markdown(data: dict) -> str:
             for label, v in rs.items():
                 if not isinstance(v, dict):
                     continue
+                loss = v.get("fig7_contact_loss", [None, None])
                 L.append(f"- {label}: Fig 4 RMS ratio "
                          f"{_F(v.get('fig4_position_rms_mm_ratio'), '{:.2f}')}, Fig 7 std "
-                         f"ratio {_F(v.get('fig7_force_std_N_ratio'), '{:.2f}')} → "
+                         f"ratio {_F(v.get('fig7_force_std_N_ratio'), '{:.2f}')}, contact "
+                         f"loss {_F(loss[0], '{:.2f}')} vs {_F(loss[1], '{:.2f}')} → "
                          f"**{'reaches' if v['reaches'] else 'does not reach'}**")
             L.append("")
 

@@ -203,7 +203,10 @@ def LogEvidence(summary: dict, logs: dict) -> dict:
     - joint_speed_max_rad_s: peak |q̇| per joint (friction regime of each joint);
     - force_phases: force error RMS / std over the regulation window split into holding
       and moving (reference speed > 1 mm/s along the motion), the last 2 s, and the peak
-      error's time.
+      error's time;
+    - first_contact_s, peak_contact_N, free_space_sensor_max_N: when the tool first really
+      touched the wall, the largest contact force, and the largest sensor reading along
+      the force direction before that touch (a false contact latch shows here).
     """
     out = {}
     t = logs.get("t")
@@ -254,6 +257,15 @@ def LogEvidence(summary: dict, logs: dict) -> dict:
             k = np.flatnonzero(sel)[np.argmax(np.abs(err[sel]))]
             phases["peak"] = {"error": float(err[k]), "t": float(t[k])}
             out["force_phases"] = phases
+        # Did the approach latch on a real touch? First true contact vs the latch time.
+        touching = np.linalg.norm(logs[field][:, :3], axis=1) > 1e-3
+        if touching.any():
+            k0 = int(np.argmax(touching))
+            out["first_contact_s"] = float(t[k0])
+            out["peak_contact_N"] = float(np.max(np.linalg.norm(logs[field][:, :3], axis=1)))
+            meas = "measured_wrench" if "measured_wrench" in logs else "measured_force"
+            if meas in logs and k0 > 0:
+                out["free_space_sensor_max_N"] = float(np.max(np.abs(logs[meas][:k0, :3] @ u)))
     return out
 
 

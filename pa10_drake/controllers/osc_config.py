@@ -79,8 +79,15 @@ class MultirateOscConfig:
     outer_period: float = 2e-3  # [s] Δt (500 Hz)
     inner_period: float = 5e-4  # [s] δt (2 kHz), Δt / δt must be an integer
     gains: OscGains = field(default_factory=OscGains)  # paper: K_mp = 4000, K_md = 120
-    inner_kp: list[float] = field(default_factory=lambda: [150.0] * N)  # K_P [1/s]
-    inner_ki: list[float] = field(default_factory=lambda: [4000.0] * N)  # K_I [1/s²]
+    # Inner PI per joint (acceleration units: the torque scales with Â, so the light wrist
+    # joints need larger K_P, K_I to break stiction as fast as the heavy ones). Tuned on
+    # Fig 4/5: uniform 150 / 4000 gave Fig 4 RMS 0.122 mm, these 0.084 mm.
+    inner_kp: list[float] = field(  # K_P [1/s]
+        default_factory=lambda: [200.0, 200.0, 300.0, 300.0, 400.0, 400.0, 400.0]
+    )
+    inner_ki: list[float] = field(  # K_I [1/s²]
+        default_factory=lambda: [1e4, 1e4, 2e4, 2e4, 4e4, 4e4, 4e4]
+    )
     inner_integral_limit: list[float] = field(default_factory=lambda: [0.01] * N)  # [rad]
     # Reference over the outer period: "hold" (paper) or "interpolate" (q_d, q̇_d ramped).
     reference_mode: str = "interpolate"
