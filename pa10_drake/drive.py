@@ -18,7 +18,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Saturation
 
-from pa10_drake.config_check import CheckLength, CheckPositive
+from pa10_drake.config_check import CheckLength, CheckNonNegative, CheckPositive
 
 N_JOINTS = 7
 
@@ -33,9 +33,27 @@ class DriveConfig:
         default_factory=lambda: [1.03, 0.97, 1.02, 0.98, 1.03, 0.97, 1.02]
     )
 
+    # Harmonic-drive elasticity (optional, off by default; `elastic_drive.py`): a two-mass
+    # model per joint, encoders on the motor side.
+    elastic: bool = False
+    # Transmission stiffness k [N·m/rad] (estimated: ~7.5e4 for a ratio-100 drive of the
+    # shoulder size, CompliantJointToolbox WMBig10k; scaled down for the smaller joints).
+    transmission_stiffness: list[float] = field(
+        default_factory=lambda: [7.5e4, 7.5e4, 3.0e4, 3.0e4, 1.0e4, 1.0e4, 1.0e4]
+    )
+    # Transmission damping d [N·m·s/rad] (estimated, ζ ≈ 0.05 of the motor-side mode).
+    transmission_damping: list[float] = field(
+        default_factory=lambda: [24.0, 24.0, 8.0, 8.0, 0.8, 0.8, 0.8]
+    )
+
     def __post_init__(self):
         CheckLength("DriveConfig", "torque_constant_gain", self.torque_constant_gain, N_JOINTS)
         CheckPositive("DriveConfig", "torque_constant_gain", self.torque_constant_gain)
+        CheckLength("DriveConfig", "transmission_stiffness", self.transmission_stiffness,
+                    N_JOINTS)
+        CheckPositive("DriveConfig", "transmission_stiffness", self.transmission_stiffness)
+        CheckLength("DriveConfig", "transmission_damping", self.transmission_damping, N_JOINTS)
+        CheckNonNegative("DriveConfig", "transmission_damping", self.transmission_damping)
 
 
 def DriveTorque(tau_command: np.ndarray, effort_limit: np.ndarray, gain: np.ndarray) -> np.ndarray:

@@ -375,6 +375,11 @@ def _Fmt(x, digits=3) -> str:
     return "n/a" if v is None else f"{v:.{digits}g}"
 
 
+def _WithUnit(x, unit: str) -> str:
+    """A measured value with its unit (none for the dimensionless ratios, unit '-')."""
+    return _Fmt(x, 4) if unit in ("-", "") else f"{_Fmt(x, 4)} {unit}"
+
+
 def _RunSentence(ev: Mapping) -> str:
     """Status, simulated time and RTF of one run, in words."""
     if ev.get("status") == "not_run":
@@ -502,8 +507,8 @@ def WhyParagraph(claim: Mapping) -> str:
     if claim.get("holds") is None:
         parts.append(f"Not measured. {claim.get('note') or ''}".strip())
     else:
-        parts.append(f"Measured {_Fmt(claim['measured'], 4)} {claim['unit']}; the criterion is "
-                     f"{claim['criterion']}.")
+        parts.append(f"Measured {_WithUnit(claim['measured'], claim['unit'])}; the criterion "
+                     f"is {claim['criterion']}.")
         if claim.get("note"):
             parts.append(claim["note"][0].upper() + claim["note"][1:] + ".")
     force_claim = claim.get("unit") == "N"
@@ -545,7 +550,7 @@ def ClaimsTable(claims: Iterable[Mapping]) -> str:
     rows = ["| id | fig | claim | paper | measured | criterion | holds |",
             "|---|---|---|---|---|---|---|"]
     for c in claims:
-        m = "—" if c["measured"] is None else f"{_Fmt(c['measured'], 4)} {c['unit']}".strip()
+        m = "—" if c["measured"] is None else _WithUnit(c["measured"], c["unit"])
         rows.append("| " + " | ".join(_Cell(x) for x in (
             f"`{c['id']}`", c["figure"], c["claim"], c["paper"], m, c.get("criterion", ""),
             HoldsText(c["holds"]))) + " |")

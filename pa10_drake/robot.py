@@ -16,7 +16,9 @@ logging:
     - applied_torque (joint torque after saturation and torque-constant error, 7)
     - query_object, contact_results, body_poses (visualisation and logging)
 
-Inside: a discrete MultibodyPlant (SAP family solver, time step from the scenario) with the
+With `drive.elastic` the motor torque drives a two-mass harmonic-drive model
+(`elastic_drive.py`) whose transmission torque acts on the links, and the encoders read the
+motor side. Inside: a discrete MultibodyPlant (SAP family solver, time step from the scenario) with the
 PA10 welded to the world and a box wall welded at the scenario's pose; the drive stage
 (`drive.py`); the joint-friction element (`friction.py`): implicit presliding/Coulomb part
 through PD-only friction actuators, viscous part as joint damping, bristle update as a
@@ -40,6 +42,7 @@ from pydrake.systems.primitives import ConstantVectorSource, Multiplexer, PassTh
 
 from pa10_drake.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
 from pa10_drake.drive import AddDrive, DriveConfig
+from pa10_drake.elastic_drive import ElasticDrive
 from pa10_drake.friction import (
     AddJointFrictionActuators,
     ConnectJointFriction,
@@ -144,6 +147,17 @@ def AddWall(plant, wall: WallConfig):
     plant.RegisterVisualGeometry(world, X_WB, box, "wall_visual", np.array([0.55, 0.7, 0.85, 0.6]))
 
 
+def _GravityTorque(plant, instance):
+    """q → gravity torque of the truth plant (the drive's physical initial state only)."""
+    context = plant.CreateDefaultContext()
+
+    def torque(q):
+        plant.SetPositions(context, instance, q)
+        return -plant.CalcGravityGeneralizedForces(context)
+
+    return torque
+
+
 def MakeRobot(config: RobotConfig):
     """Builds the robot Diagram (module docstring). Returns (diagram, plant, instance)."""
     builder = DiagramBuilder()
@@ -159,6 +173,12 @@ def MakeRobot(config: RobotConfig):
     if config.wall.enabled:
         AddWall(plant, config.wall)
     joints = ArmJoints(plant, instance)
+    motors = [plant.GetJointActuatorByName(f"joint{i}_motor", instance) for i in range(1, 8)]
+    if config.drive.elastic:
+        # The rotor becomes its own body (ElasticDrive): take ρ² I_r out of the plant.
+        J_m = np.array([a.default_gear_ratio() ** 2 * a.default_rotor_inertia() for a in motors])
+        for a in motors:
+            a.set_default_rotor_inertia(0.0)
     # Friction element (before Finalize): PD-only friction actuators + joint damping.
     if config.friction.enabled:
         AddJointFrictionActuators(plant, instance, joints, config.friction)
@@ -173,6 +193,25 @@ def MakeRobot(config: RobotConfig):
     drive_in, drive_out = AddDrive(builder, config.drive, effort_limit)
     applied = builder.AddNamedSystem("applied_torque", PassThrough(N_JOINTS))
     builder.Connect(drive_out, applied.get_input_port())
+    state_port = plant.get_state_output_port(instance)
+    encoder_source = state_port
+    if config.drive.elastic:
+        elastic = builder.AddNamedSystem(
+            "elastic_drive",
+            ElasticDrive(J_m, config.drive.transmission_stiffness,
+                         config.drive.transmission_damping, config.plant.time_step,
+                         static_torque=_GravityTorque(plant, instance)),
+        )
+        builder.Connect(applied.get_output_port(), elastic.GetInputPort("motor_torque"))
+        builder.Connect(state_port, elastic.GetInputPort("link_state"))
+        builder.Connect(elastic.GetOutputPort("generalized_force"),
+                        plant.get_applied_generalized_force_input_port())
+        encoder_source = elastic.GetOutputPort("motor_state")  # encoders on the motors
+        motor_cmd = builder.AddNamedSystem("motor_actuation_zero",
+                                           ConstantVectorSource(np.zeros(N_JOINTS)))
+        motor_out = motor_cmd.get_output_port()
+    else:
+        motor_out = applied.get_output_port()
     n_act = plant.num_actuated_dofs(instance)
     if n_act > N_JOINTS:
         # Friction actuators carry zero feed-forward; their force is the implicit PD term.
@@ -180,11 +219,11 @@ def MakeRobot(config: RobotConfig):
         zeros = builder.AddNamedSystem(
             "friction_feedforward", ConstantVectorSource(np.zeros(n_act - N_JOINTS))
         )
-        builder.Connect(applied.get_output_port(), mux.get_input_port(0))
+        builder.Connect(motor_out, mux.get_input_port(0))
         builder.Connect(zeros.get_output_port(), mux.get_input_port(1))
         builder.Connect(mux.get_output_port(), plant.get_actuation_input_port(instance))
     else:
-        builder.Connect(applied.get_output_port(), plant.get_actuation_input_port(instance))
+        builder.Connect(motor_out, plant.get_actuation_input_port(instance))
     builder.ExportInput(drive_in, "actuation")
 
     if config.friction.enabled:
@@ -193,14 +232,13 @@ def MakeRobot(config: RobotConfig):
         )
         ConnectJointFriction(builder, plant, instance, friction)
 
-    state_port = plant.get_state_output_port(instance)
     builder.ExportOutput(state_port, "true_state")
 
     if config.encoders.ideal:
-        builder.ExportOutput(state_port, "measured_state")
+        builder.ExportOutput(encoder_source, "measured_state")
     else:
         encoders = builder.AddNamedSystem("encoders", JointEncoders(config.encoders))
-        builder.Connect(state_port, encoders.get_input_port())
+        builder.Connect(encoder_source, encoders.get_input_port())
         builder.ExportOutput(encoders.GetOutputPort("measured_state"), "measured_state")
 
     ft = builder.AddNamedSystem("ft_sensor", WristForceSensor(plant, config.ft_sensor))

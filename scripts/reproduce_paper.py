@@ -105,7 +105,7 @@ FIGURE_CAPTIONS = {
     "fig3c": "Fig 3c — joint tracking errors, independent joint PID (IJC) vs computed torque "
              "(CT) with the identified model",
     "fig4": "Fig 4 — tool-tip x/y/z errors on the 0.2 m line in +y: (I) conventional OSC, "
-            "(II) multi-rate OSC",
+            "(II) multi-rate OSC (each column on its own scale)",
     "fig5": "Fig 5 — star trajectory (multi-rate OSC): (a) low speed and (b) high speed "
             "paths, (c) low and (d) high speed errors",
     "fig6": "Fig 6 — two null-space sinusoids on joint 1 (multi-rate OSC): q1, x/y/z errors",
@@ -788,7 +788,7 @@ def main(argv=None) -> int:
         print(f"wrote {WriteDocs(out, study)}")
     print(f"\n{'id':44s} {'measured':>12s}  holds")
     for c in claims:
-        m = "—" if c["measured"] is None else f"{c['measured']:.4g} {c['unit']}"
+        m = "—" if c["measured"] is None else f"{c['measured']:.4g} {c['unit']}".rstrip(" -")
         print(f"{c['id']:44s} {m:>12s}  {report.HoldsText(c['holds']).strip('*')}")
     print(f"\nwrote {out / 'claims.json'}, {out / 'report.md'} ({study['wall_s'] / 60:.1f} min)")
     return 0
