@@ -23,12 +23,22 @@ _b: &b
     null_joint: 0
     null_amplitude: 0.30
     null_frequency: 0.4
+# Conventional OSC gains from `python scripts/tune_conventional.py` (grid K_mp 500…256000,
+# ζ 0.7/1.0, 1 kHz/2 kHz on the Fig 4 move under the default truth; best RMS: K_mp 128000,
+# K_md 715.5 (ζ = 1), 2 kHz — results/tuning/tuning.json). Used by every conventional run.
+_conventional: &conventional
+  name: osc
+  osc:
+    period: 0.0005
+    gains:
+      kp_motion: [128000.0, 128000.0, 128000.0, 128000.0, 128000.0, 128000.0]
+      kd_motion: [715.542, 715.542, 715.542, 715.542, 715.542, 715.542]
 conventional_null_a:
   <<: [*a, *base]
-  controller: {name: osc}
+  controller: *conventional
 conventional_null_b:
   <<: [*b, *base]
-  controller: {name: osc}
+  controller: *conventional
 multirate_null_a:
   <<: [*a, *base]
   controller: {name: multirate_osc}

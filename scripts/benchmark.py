@@ -606,12 +606,14 @@ def FloorCosts(opts: Options) -> dict:
 
 ABLATIONS = (
     ("default", {}),
-    ("friction off", {"robot": {"friction": {"enabled": False}}}),
+    ("friction off (truth and estimate)", {"robot": {"friction": {"enabled": False}},
+                                           "friction_estimate": {"enabled": False}}),
     ("ideal encoders + F/T", {"robot": {"encoders": {"ideal": True},
                                         "ft_sensor": {"ideal": True}}}),
     ("friction off, ideal sensors", {"robot": {"friction": {"enabled": False},
                                                "encoders": {"ideal": True},
-                                               "ft_sensor": {"ideal": True}}}),
+                                               "ft_sensor": {"ideal": True}},
+                                     "friction_estimate": {"enabled": False}}),
     ("loggers at 5 ms", {"logging": {"period": 5e-3}}),
     ("safety check at 10 ms", {"safety": {"check_period": 1e-2}}),
     ("plant step 1e-3 (sensors, inner loop 1 kHz)",
@@ -637,8 +639,8 @@ def Ablation(opts: Options, log) -> list[dict]:
     base = out[0].get("cpu_s", _Nan()) / out[0].get("simulated_s", 1.0)
     for row in out:
         if "cpu_s" in row:
-            # CPU µs per simulated ms saved by the variant
-            row["cpu_us_per_sim_ms_saved"] = (base - row["cpu_s"] / row["simulated_s"]) * 1e6
+            # CPU µs per simulated ms saved by the variant (s/s × 1e3 = µs/ms)
+            row["cpu_us_per_sim_ms_saved"] = (base - row["cpu_s"] / row["simulated_s"]) * 1e3
     return out
 
 
