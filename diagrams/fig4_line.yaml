@@ -4,6 +4,7 @@
 # along +x, tip at (0.779, 0, 0.498) m; J's condition number ≈ 12 along the whole line
 # (σ_min(J) ≈ 0.17), well away from singularities. No wall in reach.
 _base: &base
+  metrics: {motion_start: 0.5}  # errors during the motion (after start_delay), not the start-up
   description: "Fig 4: 0.2 m straight line in +y in 2 s"
   duration: 3.0
   robot:

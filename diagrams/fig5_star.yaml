@@ -2,6 +2,7 @@
 # visited every second point), 2 s per segment (low speed) and 1 s (high speed: peak
 # ~0.18 m/s, mean 0.095 m/s), same gains. Start pose as Fig 4, no wall in reach.
 _base: &base
+  metrics: {motion_start: 0.5}  # errors during the motion (after start_delay), not the start-up
   description: "Fig 5: star trajectory"
   robot:
     plant:

@@ -2,6 +2,7 @@
 # sinusoid (eqs 13–15), two different null trajectories: (a) 0.15 rad at 0.2 Hz,
 # (b) 0.30 rad at 0.4 Hz. Start pose as Fig 4, no wall in reach.
 _base: &base
+  metrics: {motion_start: 0.5}  # errors during the motion (after start_delay), not the start-up
   description: "Fig 6: null-space sinusoid on joint 1 while holding the pose"
   duration: 6.0
   robot:

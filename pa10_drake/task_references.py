@@ -490,6 +490,9 @@ class TaskReferenceConfig:
     approach_speed: float = 0.01  # [m/s]
     approach_ramp_time: float = 0.5  # [s] minimum-jerk speed ramp at the approach start
     contact_threshold: float = 0.5  # [N] along approach_direction
+    # Consecutive samples above the threshold before contact latches (rejects a sensor
+    # spike or the tool's inertial force from latching a false contact) [-].
+    contact_debounce: int = 3
     approach_timeout: float = 10.0  # [s] from the approach start
 
     def __post_init__(self):
@@ -555,6 +558,10 @@ class TaskReferenceConfig:
         finite("approach_speed", 0.0, strict=True)
         finite("approach_ramp_time", 0.0)
         finite("contact_threshold", 0.0, strict=True)
+        if self.contact_debounce < 1:
+            raise ValueError(
+                f"TaskReferenceConfig.contact_debounce: {self.contact_debounce}; must be >= 1"
+            )
         finite("approach_timeout", 0.0, strict=True)
 
 
@@ -595,11 +602,12 @@ def MakeMainTrajectory(config: TaskReferenceConfig):
 _T_CONTACT = 0  # [s] time the contact latched, −1 before
 _T_FAIL = 1  # [s] time the approach timed out, −1 before
 _F_ENGAGE = 2  # [N] measured force along the task force axis at the latch
+_N_ABOVE = 3  # [-] consecutive samples above the contact threshold so far
 _SAMPLE_SLOP = 1e-9  # [s] tolerance when comparing sample times with configured times
 
 
 def _LatchState(context: Context) -> np.ndarray:
-    """Read-only view of [t_c, t_fail, f_engage]."""
+    """Read-only view of [t_c, t_fail, f_engage, n_above]."""
     return context.get_discrete_state_vector().get_value()
 
 
@@ -709,7 +717,7 @@ class TaskReferenceSource(LeafSystem):
         self._zero6 = np.zeros(6)
 
         # Latch state [t_c, t_fail, f_engage] and its periodic update.
-        self.DeclareDiscreteState(np.array([-1.0, -1.0, 0.0]))
+        self.DeclareDiscreteState(np.array([-1.0, -1.0, 0.0, 0.0]))
         if config.approach_enabled:
             self.DeclarePeriodicDiscreteUpdateEvent(
                 period_sec=period, offset_sec=0.0, update=self._UpdateLatch
@@ -760,11 +768,18 @@ class TaskReferenceSource(LeafSystem):
         F = self._wrench_port.Eval(context)
         # Contact when the pushing force along the approach direction uᵀf crosses the threshold.
         if float(self._u @ F[:3]) >= cfg.contact_threshold:
-            # f_engage = (diag(R_WT, R_WT)ᵀ F)ₐ = w_Wᵀ F
-            discrete_state.set_value(np.array([t, -1.0, float(self._w_W @ F)]))
+            n_above = x[_N_ABOVE] + 1.0
+            if n_above >= cfg.contact_debounce:
+                # f_engage = (diag(R_WT, R_WT)ᵀ F)ₐ = w_Wᵀ F
+                discrete_state.set_value(np.array([t, -1.0, float(self._w_W @ F), n_above]))
+            else:
+                discrete_state.set_value(np.array([-1.0, -1.0, 0.0, n_above]))
             return EventStatus.Succeeded()
         if t - cfg.start_delay >= cfg.approach_timeout - _SAMPLE_SLOP:
-            discrete_state.set_value(np.array([-1.0, t, 0.0]))
+            discrete_state.set_value(np.array([-1.0, t, 0.0, 0.0]))
+            return EventStatus.Succeeded()
+        if x[_N_ABOVE] > 0.0:
+            discrete_state.set_value(np.array([-1.0, -1.0, 0.0, 0.0]))
             return EventStatus.Succeeded()
         return EventStatus.DidNothing()
 

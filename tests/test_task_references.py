@@ -370,6 +370,7 @@ def ApproachConfig(**overrides):
         approach_speed=0.02,
         approach_ramp_time=0.2,
         contact_threshold=1.0,
+        contact_debounce=1,  # latch on the first sample above the threshold (exact timing)
         approach_timeout=2.0,
     )
     base.update(overrides)
@@ -424,7 +425,7 @@ def test_approach_latch_starts_main_phase_at_contact():
         assert y["force_active"][0] == 1.0 and y["approach_failed"][0] == 0.0
     # Just before the latch the approach reference was at p_c too (continuous position)
     probe.SetTime(t_c)
-    probe.SetDiscreteState(np.array([-1.0, -1.0, 0.0]))
+    probe.SetDiscreteState(np.array([-1.0, -1.0, 0.0, 0.0]))
     np.testing.assert_allclose(dut.GetOutputPort("pose_desired").Eval(probe)[:3], p_c, atol=1e-15)
 
     # The latch holds when the force goes away (e.g. a bounce)
@@ -618,3 +619,27 @@ def test_source_argument_validation():
         TaskReferenceSource(TaskReferenceConfig(), X_WE_START, QUAT0, Q_REST, PERIOD)
     with pytest.raises(ValueError, match="^TaskReferenceSource.quat_WE_start: "):
         TaskReferenceSource(TaskReferenceConfig(), P0, np.zeros(4), Q_REST, PERIOD)
+
+
+def test_contact_latch_needs_debounce_consecutive_samples():
+    # contact_debounce = 3: a 2-sample spike does not latch; 3 samples in a row do, at the
+    # third sample.
+    cfg = ApproachConfig(contact_debounce=3)
+    dut = TaskReferenceSource(cfg, P0, QUAT0, Q_REST, PERIOD)
+    simulator = Simulator(dut)
+    context = simulator.get_mutable_context()
+    wrench = dut.GetInputPort("measured_wrench")
+    push = np.array([0.0, 0.0, -3.0, 0.0, 0.0, 0.0])
+    wrench.FixValue(context, np.zeros(6))
+    simulator.AdvanceTo(0.3 - 1e-6)
+    wrench.FixValue(context, push)
+    simulator.AdvanceTo(0.3 + PERIOD + 1e-6)  # samples 0.30 and 0.30 + T above
+    wrench.FixValue(context, np.zeros(6))
+    simulator.AdvanceTo(0.4)
+    assert dut.GetOutputPort("contact_time").Eval(context)[0] == -1.0
+    t0 = context.get_time()
+    wrench.FixValue(context, push)
+    simulator.AdvanceTo(t0 + 10 * PERIOD)
+    t_c = dut.GetOutputPort("contact_time").Eval(context)[0]
+    # Samples at t0 + T, t0 + 2T, t0 + 3T (t0 itself was evaluated with zeros) → third one.
+    assert t_c > t0 and t_c == pytest.approx(t0 + 3 * PERIOD, abs=PERIOD * 1.01)

@@ -104,7 +104,9 @@ class OuterOsc(LeafSystem):
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
-        self._state = self.DeclareDiscreteState(OUTER_SIZE)
+        initial = np.zeros(OUTER_SIZE)
+        initial[OUTER["t_k"]] = -1.0  # no outer sample yet (the inner loop checks this)
+        self._state = self.DeclareDiscreteState(initial)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._dt, offset_sec=0.0, update=self._Update
         )
@@ -167,6 +169,7 @@ class InnerVelocityLoop(LeafSystem):
         self._scale_i = config.force_axis_integral_scale
         self._fric = friction_estimate
         self._fric_arrays = FrictionEstimateArrays(friction_estimate)
+        self._model = model
         self._tau_max = model.effort_limit
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
@@ -193,6 +196,12 @@ class InnerVelocityLoop(LeafSystem):
         s = context.get_discrete_state(self._state).get_value()
         v = x[N:]
         t_k = r[OUTER["t_k"]][0]
+        if t_k < 0.0:
+            # Before the first outer sample (the instant t = 0): hold the arm, τ = Ĉ + Ĝ.
+            _, C, g = self._model.JointDynamics(x[:N], v)
+            out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
+            out[INNER["tau"]] = np.clip(C + g, -self._tau_max, self._tau_max)
+            return
         qdd = r[OUTER["qdd"]]
         # Reference velocity: model trajectory (interpolate) or its end value (hold)
         tau_k = min(t - t_k, self._Dt) if self._interpolate else self._Dt
