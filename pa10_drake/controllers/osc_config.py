@@ -89,8 +89,10 @@ class MultirateOscConfig:
         default_factory=lambda: [1e4, 1e4, 2e4, 2e4, 4e4, 4e4, 4e4]
     )
     inner_integral_limit: list[float] = field(default_factory=lambda: [0.01] * N)  # [rad]
-    # Reference over the outer period: "hold" (paper) or "interpolate" (q_d, q̇_d ramped).
-    reference_mode: str = "interpolate"
+    # Reference over the outer period: "hold" (paper: q̇_d = q̇ + q̈ Δt held) or
+    # "interpolate" (q̇_d(t) = q̇ + q̈ (t − t_k)). Measured (default truth): hold gives Fig 4
+    # RMS 0.071 mm vs 0.093, Fig 6 ratio 1.23 vs 1.9, Fig 7 1 N std 0.030 N vs 0.040.
+    reference_mode: str = "hold"
     # τ̂_f of eq (18) evaluated at the "reference" joint velocity or the "measured" one.
     friction_velocity: str = "reference"
     # ∫(q̇_d − q̇) across outer periods: "carry" (paper) or "reset" at each outer sample.
