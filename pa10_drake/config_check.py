@@ -117,6 +117,12 @@ def _CheckValue(value, hint, path: str) -> None:
             _CheckValue(v, args[0] if args else typing.Any, f"{path}[{i}]")
         return
     if hint is float:
+        if isinstance(value, str):
+            try:  # PyYAML reads 1.0e4 (YAML 1.2 float, fine for Drake) as a string
+                float(value)
+                return
+            except ValueError:
+                pass
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{path}: expected a number, got {value!r}")
         return

@@ -205,3 +205,20 @@ def test_fault_present_at_start_stops_the_run_at_t0():
     assert s["status"] == "nan"
     assert s["simulated_s"] == 0.0
     assert "t = 0.0000 s" in s["message"], s["message"]
+
+
+def test_exponent_floats_and_misspelt_keys_in_scenario_text():
+    # PyYAML reads 1.0e4 as a string (YAML 1.1); it is a valid float for Drake's loader.
+    scenario = LoadScenario(
+        filename=DIAGRAMS / "fig4_line.yaml", scenario_name="multirate",
+        scenario_text="{robot: {wall: {stiffness: 2.5e4}}}",
+    )
+    assert scenario.robot.wall.stiffness == 2.5e4
+    # A misspelt key names the field and suggests the right one.
+    with pytest.raises(ValueError, match=r"robot\.wall\.stifness.*did you mean 'stiffness'"):
+        LoadScenario(filename=DIAGRAMS / "fig4_line.yaml", scenario_name="multirate",
+                     scenario_text="{robot: {wall: {stifness: 2.5e4}}}")
+    # A real non-number is still refused, naming the field.
+    with pytest.raises(ValueError, match=r"robot\.wall\.stiffness: expected a number"):
+        LoadScenario(filename=DIAGRAMS / "fig4_line.yaml", scenario_name="multirate",
+                     scenario_text="{robot: {wall: {stiffness: soft}}}")
