@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import hashlib
 import importlib.metadata
 import inspect
 import io
@@ -43,7 +44,9 @@ import json
 import math
 import os
 import platform
+import shutil
 import sys
+import tempfile
 import time
 import traceback
 from dataclasses import asdict, dataclass
@@ -96,7 +99,7 @@ def MakeOptions(quick: bool) -> Options:
         return Options(quick=True, rtf_runs=1, rtf_cap=0.3, tick_duration=0.3,
                        contact_tick_duration=0.0, isolated_calls=300, cold_calls=20,
                        floor_calls=300, ablation_duration=0.3,
-                       sweep_fig4_duration=0.3, sweep_fig7_duration=0.3, profile_duration=0.3)
+                       sweep_fig4_duration=0.7, sweep_fig7_duration=0.3, profile_duration=0.3)
     return Options(quick=False, rtf_runs=3, rtf_cap=3.0, tick_duration=1.5,
                    contact_tick_duration=3.5, isolated_calls=3000, cold_calls=200,
                    floor_calls=5000, ablation_duration=2.0,
@@ -127,6 +130,34 @@ def Jsonable(x):
     if isinstance(x, float) and not math.isfinite(x):
         return None
     return x
+
+
+def FreezeScenarios() -> Path:
+    """Copies diagrams/*.yaml (and fragments) to a temporary folder that every later `Load`
+    reads, so files edited while the benchmark runs do not change it half-way."""
+    global DIAGRAMS
+    frozen = Path(tempfile.mkdtemp(prefix="pa10_benchmark_diagrams_"))
+    shutil.copytree(REPO / "diagrams", frozen, dirs_exist_ok=True,
+                    ignore=shutil.ignore_patterns("*.svg", "*.dot", "*.png"))
+    DIAGRAMS = frozen
+    return frozen
+
+
+def CodeState() -> dict:
+    """Digest and newest modification time of the code and scenarios being measured."""
+    import pa10_drake
+
+    files = sorted(Path(pa10_drake.__file__).parent.rglob("*.py"))
+    files += sorted(DIAGRAMS.rglob("*.yaml"))
+    digest = hashlib.sha256()
+    for f in files:
+        digest.update(f.name.encode())
+        digest.update(f.read_bytes())
+    newest = max(files, key=lambda f: f.stat().st_mtime)
+    return {"sha256": digest.hexdigest()[:16], "files": len(files),
+            "package": str(Path(pa10_drake.__file__).parent),
+            "newest_file": f"{newest.name} "
+                           f"{datetime.datetime.fromtimestamp(newest.stat().st_mtime):%H:%M:%S}"}
 
 
 def Load(stem: str, name: str, overrides: dict | None = None):
@@ -919,6 +950,10 @@ def Markdown(data: dict) -> str:
             if isinstance(v, list):
                 v = " / ".join(f"{x:.2f}" for x in v) + " (1 / 5 / 15 min)"
             L.append(f"| {k} | {v} |")
+    code = data.get("code", {})
+    if code:
+        L.append(f"| code measured | {code['package']}, {code['files']} files, sha256 "
+                 f"{code['sha256']}…, newest {code['newest_file']} |")
     L += ["", "Timings are wall-clock on a shared 2-core machine with other simulations "
           "running: medians are meaningful to ~±20 %, p99 and real-time factors less so.", ""]
 
@@ -1095,7 +1130,8 @@ def run(*, quick: bool = False, out_dir: str | Path | None = None,
 
     opts = MakeOptions(quick)
     t_start = time.perf_counter()
-    data = {"machine": MachineInfo(), "settings": asdict(opts),
+    frozen = FreezeScenarios()
+    data = {"machine": MachineInfo(), "code": CodeState(), "settings": asdict(opts),
             "real_time_factor": {}, "tick_us": {}, "tick_us_contact": {}, "floor_us": {},
             "rate_sweep": [], "profile": {}}
     data["settings"]["sections"] = list(sections)
@@ -1138,6 +1174,7 @@ def run(*, quick: bool = False, out_dir: str | Path | None = None,
     data["settings"]["section_wall_s"] = timings
     data["settings"]["total_wall_s"] = time.perf_counter() - t_start
     data["conclusions"] = Conclusions(data)
+    shutil.rmtree(frozen, ignore_errors=True)
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
