@@ -687,6 +687,7 @@ class SweepCell:
     plant_step: float | None = None  # [s] None: min(5e-4, fastest period)
     sensor_period: float | None = None  # [s] None: min(5e-4, fastest period)
     note: str = ""
+    paper_gains: bool = False  # conventional OSC with the paper's K_mp = 4000, K_md = 120
 
     def Fastest(self) -> float:
         return 1.0 / (self.inner_hz if self.inner_hz else self.outer_hz)
@@ -698,6 +699,9 @@ class SweepCell:
                  "ft_sensor": {"period": sensor}}
         if self.controller == "osc":
             controller = {"osc": {"period": 1.0 / self.outer_hz}}
+            if self.paper_gains:
+                controller["osc"]["gains"] = {"kp_motion": [4000.0] * 6,
+                                              "kd_motion": [120.0] * 6}
         else:
             controller = {"multirate_osc": {"outer_period": 1.0 / self.outer_hz,
                                             "inner_period": 1.0 / self.inner_hz}}
@@ -718,6 +722,8 @@ def SweepCells(quick: bool) -> list[SweepCell]:
     cells.append(SweepCell("multirate_osc", 500.0, 2000.0, plant_step=1.25e-4,
                            sensor_period=DEFAULT_SENSOR_PERIOD,
                            note="control: the 8 kHz cell's plant step"))
+    cells += [SweepCell("osc", hz, None, paper_gains=True,
+                        note="paper gains K_mp 4000, K_md 120") for hz in (1000.0, 8000.0)]
     return cells
 
 
@@ -735,7 +741,7 @@ def RateSweep(opts: Options, log) -> list[dict]:
                "inner_hz": cell.inner_hz,
                "plant_step_s": overrides["robot"]["plant"]["time_step"],
                "sensor_period_s": overrides["robot"]["encoders"]["period"],
-               "note": cell.note,
+               "note": cell.note, "paper_gains": cell.paper_gains,
                "fig4_position_rms_mm": _Nan(), "fig4_position_max_mm": _Nan(),
                "fig7_force_std_N": _Nan(), "fig7_contact_loss_fraction": _Nan(),
                "real_time_factor": _Nan()}
@@ -901,8 +907,10 @@ def Conclusions(data: dict) -> dict:
         "max_median": max(meds) if meds else _Nan(),
         "experiments_below": len(below), "experiments": len(rtf)}
     cells = data.get("rate_sweep", [])
-    conv8 = _Find(cells, "osc", 8000.0, None, sensor=1.25e-4)
-    conv8_slow = _Find(cells, "osc", 8000.0, None, sensor=DEFAULT_SENSOR_PERIOD)
+    scenario_gains = [c for c in cells if not c.get("paper_gains")]
+    conv8 = _Find(scenario_gains, "osc", 8000.0, None, sensor=1.25e-4)
+    conv8_slow = _Find(scenario_gains, "osc", 8000.0, None, sensor=DEFAULT_SENSOR_PERIOD)
+    conv8_paper = _Find([c for c in cells if c.get("paper_gains")], "osc", 8000.0, None)
     mr = _Find(cells, "multirate_osc", 500.0, 2000.0, DEFAULT_PLANT_STEP)
     mr_same = _Find(cells, "multirate_osc", 500.0, 2000.0, 1.25e-4)
     verdicts = {}
@@ -910,6 +918,7 @@ def Conclusions(data: dict) -> dict:
         ("osc_8kHz_vs_multirate_500Hz_default_step", conv8, mr),
         ("osc_8kHz_vs_multirate_500Hz_same_step", conv8, mr_same),
         ("osc_8kHz_sensors_2kHz_vs_multirate_500Hz_same_step", conv8_slow, mr_same),
+        ("osc_8kHz_paper_gains_vs_multirate_500Hz_default_step", conv8_paper, mr),
     ):
         if conv is None or ref is None:
             continue
