@@ -1,0 +1,263 @@
+"""Closed-loop and timing tests of the conventional OSC (issue 4) and the multi-rate OSC
+(issue 5), each against an independent computation."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from pa10_drake import opspace
+from pa10_drake.controllers.multirate_osc import (
+    INNER,
+    OUTER,
+    OUTER_SIZE,
+    EulerStep,
+    InnerVelocityLoop,
+    MakeMultirateOsc,
+    ModelAcceleration,
+)
+from pa10_drake.controllers.osc_config import MultirateOscConfig, OscConfig, OscGains
+from pa10_drake.controllers.osc_law import OscLaw, RotationToQuaternion, TaskReferences
+from pa10_drake.friction import FrictionEstimateConfig
+from pa10_drake.model import IdentifiedModel, IdentifiedModelConfig, ParsePa10
+from pa10_drake.robot import (
+    MakeRobot,
+    PlantConfig,
+    RobotConfig,
+    SetRobotInitialState,
+    WallConfig,
+)
+from pa10_drake.scenario import LoadScenario
+from pa10_drake.sensors import EncoderConfig, ForceSensorConfig
+from pa10_drake.simulation import Run
+from pa10_drake.task_references import TaskReferenceConfig, TaskReferenceSource
+
+REPO = Path(__file__).resolve().parent.parent
+FIG4 = REPO / "diagrams" / "fig4_line.yaml"
+FIG7 = REPO / "diagrams" / "fig7_force.yaml"
+Q0 = np.array([0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0])
+N = 7
+
+
+def _References(p, quat, v_d, a_d, q_rest):
+    return TaskReferences(
+        pose_desired=np.concatenate([p, quat]), velocity_desired=v_d,
+        acceleration_desired=a_d, force_desired=np.zeros(6), force_selection=np.zeros(6),
+        task_frame=np.eye(3).ravel(), null_posture=np.concatenate([q_rest, np.zeros(N)]),
+    )
+
+
+def test_exact_osc_makes_the_truth_plant_a_double_integrator():
+    """ẍ = J q̈ + J̇ q̇ of a continuous truth plant under τ_OSC equals u_motion (11)."""
+    truth = MultibodyPlant(time_step=0.0)
+    instance = ParsePa10(truth)
+    truth.Finalize()
+    ctx = truth.CreateDefaultContext()
+    model = IdentifiedModel(IdentifiedModelConfig(exact=True))
+    law = OscLaw(OscGains(), model, 1e-3)
+    rng = np.random.default_rng(3)
+    tip = truth.GetFrameByName("tool_tip")
+    for _ in range(5):
+        q = Q0 + 0.2 * rng.standard_normal(N)
+        v = 0.3 * rng.standard_normal(N)
+        mq = model.Evaluate(q, v)
+        # A reference 0.2 mm / 0.5 mrad off with some velocity and acceleration (small
+        # enough that no joint reaches its effort limit, which the plant would clamp).
+        p_d = mq.p_WE + 2e-4 * rng.standard_normal(3)
+        quat = RotationToQuaternion(mq.R_WE)
+        dq = np.concatenate([[1.0], 2.5e-4 * rng.standard_normal(3)])
+        w, x, y, z = quat
+        a, b, c, d = dq  # q_d = dq ⊗ q
+        quat_d = np.array([a * w - b * x - c * y - d * z, a * x + b * w + c * z - d * y,
+                           a * y - b * z + c * w + d * x, a * z + b * y - c * x + d * w])
+        v_d = mq.J @ v + 0.005 * rng.standard_normal(6)
+        a_d = 0.2 * rng.standard_normal(6)
+        ref = _References(p_d, quat_d / np.linalg.norm(quat_d), v_d, a_d, Q0)
+        tau = law.Tick(q, v, np.zeros(6), ref, np.zeros(6)).tau
+        assert np.all(np.abs(tau) < model.effort_limit), tau
+        # Independent u (11) from the pose error and the twist J q̇.
+        x_err = opspace.PoseError(p_d, ref.pose_desired[3:], mq.p_WE, quat)
+        u = a_d + 120.0 * (v_d - mq.J @ v) + 4000.0 * x_err
+        truth.SetPositions(ctx, instance, q)
+        truth.SetVelocities(ctx, instance, v)
+        truth.get_actuation_input_port().FixValue(ctx, tau)
+        qdd = truth.EvalTimeDerivatives(ctx).get_vector().CopyToVector()[N:]
+        J = model.TipJacobian(q)
+        xdd = J @ qdd + mq.Jdot_v
+        # (the truth's own tool-tip frame agrees with the model's: kinematics only)
+        assert np.allclose(tip.CalcPoseInWorld(ctx).translation(), mq.p_WE, atol=1e-12)
+        np.testing.assert_allclose(xdd, u, rtol=1e-6, atol=1e-6 * np.linalg.norm(u))
+
+
+def _IdealRun(filename, name, text="{}", duration=None):
+    scenario = LoadScenario(filename=filename, scenario_name=name, scenario_text=text)
+    return Run(scenario=scenario, duration=duration).summary
+
+
+@pytest.mark.parametrize("name", ["conventional_ideal", "multirate_ideal"])
+def test_ideal_fig4_line_tracked_to_0p05_mm(name):
+    s = _IdealRun(FIG4, name)
+    assert s["status"] == "ok", s["message"]
+    assert s["position_error_mm"]["max"] <= 0.05, s["position_error_mm"]
+
+
+@pytest.mark.parametrize("name", ["conventional_1N_ideal", "multirate_1N_ideal"])
+@pytest.mark.parametrize("target", [1.0, 10.0])
+def test_ideal_force_regulation_mean_error_within_0p02_N(name, target):
+    s = _IdealRun(FIG7, name, f"{{task_reference: {{force_target: {target}}}}}", duration=5.0)
+    assert s["status"] == "ok", s["message"]
+    f = s["force_error_N"]
+    assert f["contact_loss_fraction"] == 0.0
+    assert abs(f["mean"]) <= 0.02, f
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("kp_motion", [-1.0] * 6), ("kv_force", [0.0, 0.0, -3.0, 0.0, 0.0, 0.0]),
+     ("null_kd", [1.0] * 6)],
+)
+def test_bad_osc_gains_name_the_field(field, value):
+    with pytest.raises(ValueError, match=f"OscGains.{field}"):
+        OscGains(**{field: value})
+
+
+def test_bad_multirate_rates_name_the_field():
+    # δt must divide Δt; both must be multiples of the plant step.
+    with pytest.raises(ValueError, match="outer_period"):
+        LoadScenario(filename=FIG4, scenario_name="multirate",
+                     scenario_text="{controller: {multirate_osc: {outer_period: 0.00175}}}")
+    with pytest.raises(ValueError, match="inner_period"):
+        LoadScenario(filename=FIG4, scenario_name="multirate",
+                     scenario_text="{controller: {multirate_osc: {inner_period: 0.0007}}}")
+    with pytest.raises(ValueError, match="inner_period"):
+        MultirateOscConfig(inner_period=-1e-3)
+
+
+def test_euler_step_and_model_acceleration_by_hand():
+    # (21): q⁺ = q + q̇ Δt, q̇⁺ = q̇ + q̈ Δt; e.g. q = 0.1, q̇ = 0.2, q̈ = −3, Δt = 2 ms:
+    # q⁺ = 0.1004, q̇⁺ = 0.194.
+    q, v, qdd = np.full(N, 0.1), np.full(N, 0.2), np.full(N, -3.0)
+    q_next, v_next = EulerStep(q, v, qdd, 2e-3)
+    np.testing.assert_allclose(q_next, 0.1004, rtol=1e-15)
+    np.testing.assert_allclose(v_next, 0.194, rtol=1e-15)
+    # (20) with A = diag(2), C + G = 1, J = [I 0], F = 1: q̈ = (τ − 1 − Jᵀ F)/2.
+    A = 2.0 * np.eye(N)
+    J = np.hstack([np.eye(6), np.zeros((6, 1))])
+    tau = np.arange(N, dtype=float)
+    qdd = ModelAcceleration(A, tau, np.ones(N), J, np.ones(6))
+    np.testing.assert_allclose(qdd, (tau - 1.0 - np.r_[np.ones(6), 0.0]) / 2.0)
+
+
+def _MultirateTimingLogs(duration=0.1, h=5e-4):
+    """The multi-rate controller on fixed measurements and a moving reference."""
+    cfg = MultirateOscConfig()
+    model = IdentifiedModel(IdentifiedModelConfig())
+    builder = DiagramBuilder()
+    ctrl = builder.AddSystem(MakeMultirateOsc(cfg, model, FrictionEstimateConfig()))
+    X = model.ToolTipPose(Q0)
+    ref = builder.AddSystem(TaskReferenceSource(
+        TaskReferenceConfig(kind="line", line_displacement=[0.0, 0.2, 0.0], line_duration=0.5),
+        X.translation(), X.rotation().ToQuaternion().wxyz(), Q0, cfg.outer_period))
+    meas = builder.AddSystem(ConstantVectorSource(np.concatenate([Q0, np.zeros(N)])))
+    wrench = builder.AddSystem(ConstantVectorSource(np.zeros(6)))
+    builder.Connect(meas.get_output_port(), ctrl.GetInputPort("measured_state"))
+    builder.Connect(wrench.get_output_port(), ctrl.GetInputPort("measured_wrench"))
+    builder.Connect(wrench.get_output_port(), ref.GetInputPort("measured_wrench"))
+    for i in range(ctrl.num_input_ports()):
+        name = ctrl.get_input_port(i).get_name()
+        if ref.HasOutputPort(name):
+            builder.Connect(ref.GetOutputPort(name), ctrl.GetInputPort(name))
+    outer_log = LogVectorOutput(ctrl.GetOutputPort("outer_reference"), builder, h)
+    inner_log = LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, h)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    sim.AdvanceTo(duration)
+    ctx = sim.get_context()
+    return cfg, h, outer_log.FindLog(ctx), inner_log.FindLog(ctx)
+
+
+def test_outer_changes_at_multiples_of_outer_period_and_inner_at_inner_period():
+    cfg, h, outer, inner = _MultirateTimingLogs()
+    for log, period in ((outer, cfg.outer_period), (inner, cfg.inner_period)):
+        t, y = log.sample_times(), log.data().T
+        changed = np.flatnonzero(np.any(y[1:] != y[:-1], axis=1)) + 1
+        # A change at sample j means an update at t_j − h (see the joint-controller test).
+        k = (t[changed] - h) / period
+        assert len(k) > 5
+        np.testing.assert_allclose(k, np.round(k), atol=1e-6)
+    # The inner loop does update more often than the outer one.
+    t_o = outer.sample_times()[np.flatnonzero(np.any(np.diff(outer.data().T, axis=0), 1)) + 1]
+    t_i = inner.sample_times()[np.flatnonzero(np.any(np.diff(inner.data().T, axis=0), 1)) + 1]
+    assert len(t_i) >= 3 * len(t_o)
+
+
+def _OuterVector(model, q, v, qdd=None):
+    """A held outer output for (q, v) with q̈ = 0 (the inner loop then tracks q̇_d = v)."""
+    r = np.zeros(OUTER_SIZE)
+    A, C, g = model.JointDynamics(q, v)
+    r[OUTER["q"]] = q
+    r[OUTER["v"]] = v
+    r[OUTER["qdd"]] = 0.0 if qdd is None else qdd
+    r[OUTER["t_k"]] = 0.0
+    r[OUTER["A"]] = A.ravel()
+    r[OUTER["Cg"]] = g  # held gravity; Coriolis small at these speeds
+    return r
+
+
+def test_inner_loop_alone_tracks_a_constant_velocity_through_friction():
+    """Truth robot with friction; the inner loop fed a constant q̇_d: zero steady error."""
+    v_ref = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2])  # wrist roll at 0.2 rad/s
+    model = IdentifiedModel(IdentifiedModelConfig())
+    cfg = MultirateOscConfig()
+    robot_cfg = RobotConfig(plant=PlantConfig(initial_q=list(Q0)), wall=WallConfig(enabled=False),
+                            encoders=EncoderConfig(), ft_sensor=ForceSensorConfig(ideal=True))
+    robot, plant, instance = MakeRobot(robot_cfg)
+    builder = DiagramBuilder()
+    r = builder.AddSystem(robot)
+    inner = builder.AddSystem(InnerVelocityLoop(cfg, model, FrictionEstimateConfig()))
+    outer = builder.AddSystem(ConstantVectorSource(_OuterVector(model, Q0, v_ref)))
+    builder.Connect(outer.get_output_port(), inner.GetInputPort("outer_reference"))
+    builder.Connect(r.GetOutputPort("measured_state"), inner.GetInputPort("measured_state"))
+    builder.Connect(r.GetOutputPort("measured_wrench"), inner.GetInputPort("measured_wrench"))
+    builder.Connect(inner.GetOutputPort("actuation"), r.GetInputPort("actuation"))
+    log = LogVectorOutput(r.GetOutputPort("true_state"), builder, 1e-3)
+    sim = Simulator(builder.Build())
+    root = sim.get_mutable_context()
+    SetRobotInitialState(plant, instance, root, robot_cfg)
+    sim.AdvanceTo(1.0)
+    data = log.FindLog(root)
+    t, v = data.sample_times(), data.data().T[:, N:]
+    late = t > 0.7
+    # Mean velocity error over the last 0.3 s: integral action removes the friction offset.
+    err = v[late].mean(axis=0) - v_ref
+    assert abs(err[6]) < 2e-3, err
+    assert np.all(np.abs(err[:6]) < 2e-3), err
+
+
+def test_inner_integral_does_not_wind_up_under_saturation():
+    model = IdentifiedModel(IdentifiedModelConfig())
+    cfg = MultirateOscConfig()
+    dut = InnerVelocityLoop(cfg, model, FrictionEstimateConfig())
+    ctx = dut.CreateDefaultContext()
+    # Ask joint 1 for 20 rad/s from rest: the torque saturates at its 158 N·m limit.
+    v_ref = np.zeros(N)
+    v_ref[0] = 20.0
+    dut.GetInputPort("outer_reference").FixValue(ctx, _OuterVector(model, Q0, v_ref))
+    dut.GetInputPort("measured_state").FixValue(ctx, np.concatenate([Q0, np.zeros(N)]))
+    dut.GetInputPort("measured_wrench").FixValue(ctx, np.zeros(6))
+    ds = dut.AllocateDiscreteVariables()
+    integrals = []
+    for _ in range(20):
+        dut._Update(ctx, ds)
+        ctx.SetDiscreteState(ds.get_vector().CopyToVector())
+        s = ctx.get_discrete_state_vector().CopyToVector()
+        integrals.append(s[INNER["integral"]][0])
+        tau = s[INNER["tau"]]
+    assert abs(tau[0]) == pytest.approx(model.effort_limit[0])
+    # Integrated once (the first tick, before the torque saturated), then frozen: ∫ = e δt.
+    assert integrals[0] == pytest.approx(20.0 * cfg.inner_period)
+    assert max(integrals) == pytest.approx(integrals[0])
