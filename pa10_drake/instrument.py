@@ -17,7 +17,7 @@ CPU time `time.thread_time_ns`, blind to the time the process is descheduled on 
 machine) around the original method. Calls of instrumented methods nested inside another
 (e.g. a reference output computed lazily while the controller's update evaluates its input
 ports) are counted in both: kind "wall" is *inclusive*, "wall_self" excludes the nested
-instrumented calls. The wrapper costs ~0.4 µs a call, ~1.7 µs with the CPU clock
+instrumented calls. The wrapper costs ~0.5 µs a call, ~1 µs with the CPU clock
 (`WrapperOverheadNs` measures it).
 """
 
@@ -114,7 +114,7 @@ def InstrumentMethods(
         targets: name → [(class, method name), …]; all methods of one name record into
             the same list (e.g. every output calc of a reference source). A method missing
             from its class raises AttributeError before anything is patched.
-        cpu_clock: also record the thread's CPU time (costs ~1.3 µs more per call).
+        cpu_clock: also record the thread's CPU time (~0.5 µs more per call).
 
     Yields:
         The TickRecorder collecting the durations [ns].

@@ -27,6 +27,8 @@ N_JOINTS = 7
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 PA10_URDF = MODELS_DIR / "pa10.urdf"
 LINK_NAMES = [f"link{i}" for i in range(1, 8)]
+# Drake's spatial [ω; v] rows → the project's [v; ω] (docs/CONVENTIONS.md)
+_LINEAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
 
 
 @dataclass
@@ -145,11 +147,11 @@ class IdentifiedModel:
         J_wv = plant.CalcJacobianSpatialVelocity(
             ctx, JacobianWrtVariable.kV, self._tip, np.zeros(3), self._world, self._world
         )
-        J = np.vstack([J_wv[3:], J_wv[:3]])
+        J = J_wv[_LINEAR_FIRST]
         Ab = plant.CalcBiasSpatialAcceleration(
             ctx, JacobianWrtVariable.kV, self._tip, np.zeros(3), self._world, self._world
         )
-        Jdot_v = np.concatenate([Ab.translational(), Ab.rotational()])
+        Jdot_v = Ab.get_coeffs()[_LINEAR_FIRST]
         X = self._tip.CalcPoseInWorld(ctx)
         return ModelQuantities(A, C, g, J, Jdot_v, X.translation(), X.rotation().matrix())
 

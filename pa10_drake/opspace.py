@@ -394,13 +394,15 @@ def SelectionMatrices(R_WT: Array, axes_force: Array) -> tuple[Array, Array]:
     return Omega, Omega_bar
 
 
-def _UnitQuaternion(quat: Array, name: str) -> Array:
-    """quat / ‖quat‖; ValueError naming ``name`` if it is not a finite nonzero 4-vector."""
+def _UnitQuaternion(quat: Array, name: str) -> tuple[float, float, float, float]:
+    """quat / ‖quat‖ as four floats; ValueError naming ``name`` if it is not a finite
+    nonzero 4-vector. (Python floats: ~1 µs instead of ~5 µs through np.linalg.norm.)"""
     quat = np.asarray(quat, dtype=float)
-    norm = float(np.linalg.norm(quat)) if quat.shape == (4,) else 0.0
-    if not (np.isfinite(norm) and norm > 0.0):
+    w, x, y, z = quat.tolist() if quat.shape == (4,) else (math.nan,) * 4
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    if not (math.isfinite(norm) and norm > 0.0):
         raise ValueError(f"{name}: must be a finite nonzero quaternion [w, x, y, z]; got {quat}")
-    return quat / norm
+    return w / norm, x / norm, y / norm, z / norm
 
 
 def OrientationError(quat_desired: Array, quat_current: Array) -> Array:
@@ -421,8 +423,8 @@ def OrientationError(quat_desired: Array, quat_current: Array) -> Array:
         ValueError: an input is not a finite nonzero 4-vector.
     """
     # Unit quaternions q_d = (w_d, v_d), q = (w, v)
-    w_d, x_d, y_d, z_d = _UnitQuaternion(quat_desired, "quat_desired").tolist()
-    w, x, y, z = _UnitQuaternion(quat_current, "quat_current").tolist()
+    w_d, x_d, y_d, z_d = _UnitQuaternion(quat_desired, "quat_desired")
+    w, x, y, z = _UnitQuaternion(quat_current, "quat_current")
     # Error quaternion q_e = q_d ⊗ q⁻¹: w_e = w_d w + v_d·v
     w_e = w_d * w + x_d * x + y_d * y + z_d * z
     # vec(q_e) = w v_d − w_d v − v_d × v

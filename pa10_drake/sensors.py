@@ -142,9 +142,11 @@ class JointEncoders(LeafSystem):
 
 
 def Cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b for 3-vectors (np.cross costs ~30 µs a call; this ~1 µs)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    """a × b for 3-vectors (np.cross costs ~15–30 µs a call; this ~1.7 µs: Python floats,
+    not NumPy scalars, which take ~5 µs)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
 
 
 def CompensatedToolWrench(
@@ -297,10 +299,14 @@ class ContactWrench(LeafSystem):
             name="body_poses", model_value=plant.get_body_poses_output_port().Allocate()
         )
         self._plant = plant
+        self._zero6 = np.zeros(6)
         self.DeclareVectorOutputPort(name="contact_wrench", size=6, calc=self._Calc)
 
     def _Calc(self, context, output):
         results = self._results_port.Eval(context)
+        if results.num_point_pair_contacts() == 0:  # free space: no pose lookup
+            output.SetFromVector(self._zero6)
+            return
         X_WT = self._poses_port.Eval(context)[self._tool_int]
         p_WP = X_WT @ self._p_TP
         f = np.zeros(3)
@@ -316,5 +322,5 @@ class ContactWrench(LeafSystem):
             else:
                 continue
             f += f_tool_on_env
-            n += np.cross(info.contact_point() - p_WP, f_tool_on_env)
+            n += Cross(info.contact_point() - p_WP, f_tool_on_env)
         output.SetFromVector(np.concatenate([f, n]))

@@ -63,15 +63,26 @@ import yaml  # noqa: E402
 
 DIAGRAMS = REPO / "diagrams"
 EXPERIMENT_FILES = (
-    "fig3c_joint_tracking", "fig4_line", "fig5_star", "fig6_null_space", "fig7_force",
+    "fig3c_joint_tracking",
+    "fig4_line",
+    "fig5_star",
+    "fig6_null_space",
+    "fig7_force",
     "fig9_contour",
 )
 TICK_TARGETS_US = {"outer_osc": 40.0, "inner_loop": 10.0, "conventional_osc": 40.0}
 RTF_TARGET = 3.0
 DEFAULT_SENSOR_PERIOD = 5e-4  # [s] encoders and F/T of the default truth
 DEFAULT_PLANT_STEP = 5e-4  # [s]
-REFERENCE_CONTROLLER_PORTS = ("pose_desired", "velocity_desired", "acceleration_desired",
-                              "force_desired", "force_selection", "task_frame", "null_posture")
+REFERENCE_CONTROLLER_PORTS = (
+    "pose_desired",
+    "velocity_desired",
+    "acceleration_desired",
+    "force_desired",
+    "force_selection",
+    "task_frame",
+    "null_posture",
+)
 # Conventional OSC reaches the multi-rate OSC when it is at most this factor worse.
 REACH_TOLERANCE = 1.10
 
@@ -96,14 +107,34 @@ class Options:
 
 def MakeOptions(quick: bool) -> Options:
     if quick:
-        return Options(quick=True, rtf_runs=1, rtf_cap=0.3, tick_duration=0.3,
-                       contact_tick_duration=0.0, isolated_calls=300, cold_calls=20,
-                       floor_calls=300, ablation_duration=0.3,
-                       sweep_fig4_duration=0.7, sweep_fig7_duration=0.3, profile_duration=0.3)
-    return Options(quick=False, rtf_runs=3, rtf_cap=3.0, tick_duration=1.5,
-                   contact_tick_duration=3.5, isolated_calls=3000, cold_calls=200,
-                   floor_calls=5000, ablation_duration=2.0,
-                   sweep_fig4_duration=3.0, sweep_fig7_duration=6.0, profile_duration=3.0)
+        return Options(
+            quick=True,
+            rtf_runs=1,
+            rtf_cap=0.3,
+            tick_duration=0.3,
+            contact_tick_duration=0.0,
+            isolated_calls=300,
+            cold_calls=20,
+            floor_calls=300,
+            ablation_duration=0.3,
+            sweep_fig4_duration=0.7,
+            sweep_fig7_duration=0.3,
+            profile_duration=0.3,
+        )
+    return Options(
+        quick=False,
+        rtf_runs=3,
+        rtf_cap=3.0,
+        tick_duration=1.5,
+        contact_tick_duration=3.5,
+        isolated_calls=3000,
+        cold_calls=200,
+        floor_calls=5000,
+        ablation_duration=2.0,
+        sweep_fig4_duration=3.0,
+        sweep_fig7_duration=6.0,
+        profile_duration=3.0,
+    )
 
 
 # ----------------------------------------------------------------------------------------
@@ -137,8 +168,12 @@ def FreezeScenarios() -> Path:
     reads, so files edited while the benchmark runs do not change it half-way."""
     global DIAGRAMS
     frozen = Path(tempfile.mkdtemp(prefix="pa10_benchmark_diagrams_"))
-    shutil.copytree(REPO / "diagrams", frozen, dirs_exist_ok=True,
-                    ignore=shutil.ignore_patterns("*.svg", "*.dot", "*.png"))
+    shutil.copytree(
+        REPO / "diagrams",
+        frozen,
+        dirs_exist_ok=True,
+        ignore=shutil.ignore_patterns("*.svg", "*.dot", "*.png"),
+    )
     DIAGRAMS = frozen
     return frozen
 
@@ -154,18 +189,20 @@ def CodeState() -> dict:
         digest.update(f.name.encode())
         digest.update(f.read_bytes())
     newest = max(files, key=lambda f: f.stat().st_mtime)
-    return {"sha256": digest.hexdigest()[:16], "files": len(files),
-            "package": str(Path(pa10_drake.__file__).parent),
-            "newest_file": f"{newest.name} "
-                           f"{datetime.datetime.fromtimestamp(newest.stat().st_mtime):%H:%M:%S}"}
+    return {
+        "sha256": digest.hexdigest()[:16],
+        "files": len(files),
+        "package": str(Path(pa10_drake.__file__).parent),
+        "newest_file": f"{newest.name} "
+        f"{datetime.datetime.fromtimestamp(newest.stat().st_mtime):%H:%M:%S}",
+    }
 
 
 def Load(stem: str, name: str, overrides: dict | None = None):
     from pa10_drake.scenario import LoadScenario
 
     text = yaml.safe_dump(overrides) if overrides else "{}"
-    return LoadScenario(filename=DIAGRAMS / f"{stem}.yaml", scenario_name=name,
-                        scenario_text=text)
+    return LoadScenario(filename=DIAGRAMS / f"{stem}.yaml", scenario_name=name, scenario_text=text)
 
 
 def MachineInfo() -> dict:
@@ -228,8 +265,14 @@ def TimedRun(scenario, duration: float) -> dict:
     if station.safety.stop is not None:
         status = station.safety.stop.status
     simulated = float(root.get_time())
-    return {"simulated_s": simulated, "wall_s": wall, "cpu_s": cpu, "status": status,
-            "real_time_factor": simulated / wall, "cpu_real_time_factor": simulated / cpu}
+    return {
+        "simulated_s": simulated,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "status": status,
+        "real_time_factor": simulated / wall,
+        "cpu_real_time_factor": simulated / cpu,
+    }
 
 
 def RealTimeFactors(opts: Options, log) -> dict:
@@ -240,17 +283,25 @@ def RealTimeFactors(opts: Options, log) -> dict:
         try:
             scenario = Load(stem, name)
             duration = min(scenario.duration, opts.rtf_cap)
-            entry.update(duration_s=duration, scenario_duration_s=scenario.duration,
-                         plant_step_s=scenario.robot.plant.time_step,
-                         controller=scenario.controller.name)
+            entry.update(
+                duration_s=duration,
+                scenario_duration_s=scenario.duration,
+                plant_step_s=scenario.robot.plant.time_step,
+                controller=scenario.controller.name,
+            )
             for _ in range(opts.rtf_runs):
                 s = TimedRun(scenario, duration)
                 entry["values"].append(s["real_time_factor"])
                 entry["cpu_values"].append(s["cpu_real_time_factor"])
                 entry["status"].append(s["status"])
             v = entry["values"]
-            entry.update(runs=len(v), median=float(np.median(v)), min=float(min(v)),
-                         max=float(max(v)), cpu_median=float(np.median(entry["cpu_values"])))
+            entry.update(
+                runs=len(v),
+                median=float(np.median(v)),
+                min=float(min(v)),
+                max=float(max(v)),
+                cpu_median=float(np.median(entry["cpu_values"])),
+            )
         except Exception as e:  # one broken scenario must not hide the others
             entry.update(median=_Nan(), min=_Nan(), max=_Nan(), error=_Err(e))
         log(f"rtf {label}: {entry.get('median', float('nan')):.2f} {entry.get('error', '')}")
@@ -272,8 +323,11 @@ def _SystemClasses() -> dict:
     from pa10_drake.sensors import JointEncoders, WristForceSensor
     from pa10_drake.task_references import TaskReferenceSource
 
-    reference_calcs = sorted(m for m, f in vars(TaskReferenceSource).items()
-                             if m.startswith("_Calc") and inspect.isfunction(f))
+    reference_calcs = sorted(
+        m
+        for m, f in vars(TaskReferenceSource).items()
+        if m.startswith("_Calc") and inspect.isfunction(f)
+    )
     return {
         "outer_osc": (OuterOsc, ["_Update"]),
         "inner_loop": (InnerVelocityLoop, ["_Update"]),
@@ -404,8 +458,9 @@ def _InDiagram(recorder, keys: list[str]) -> dict:
 _POLLUTE_BYTES = 32 * 2**20
 
 
-def _Isolated(system, root, recorder, keys: list[str], n: int, n_cold: int,
-              output_ports=None) -> dict:
+def _Isolated(
+    system, root, recorder, keys: list[str], n: int, n_cold: int, output_ports=None
+) -> dict:
     """Times the system's unique periodic update (or the given output ports) alone."""
     from pa10_drake.instrument import Summarize, TimeCalls
 
@@ -443,16 +498,28 @@ def _Isolated(system, root, recorder, keys: list[str], n: int, n_cold: int,
 
 # Which run supplies which system (label, scenario file, scenario name).
 TICK_RUNS = (
-    ("fig4_line/multirate", "fig4_line", "multirate",
-     ("outer_osc", "inner_loop", "friction", "encoders", "ft_sensor", "reference")),
+    (
+        "fig4_line/multirate",
+        "fig4_line",
+        "multirate",
+        ("outer_osc", "inner_loop", "friction", "encoders", "ft_sensor", "reference"),
+    ),
     ("fig4_line/conventional", "fig4_line", "conventional", ("conventional_osc",)),
-    ("fig3c_joint_tracking/computed_torque", "fig3c_joint_tracking", "computed_torque",
-     ("computed_torque",)),
+    (
+        "fig3c_joint_tracking/computed_torque",
+        "fig3c_joint_tracking",
+        "computed_torque",
+        ("computed_torque",),
+    ),
     ("fig3c_joint_tracking/ijc", "fig3c_joint_tracking", "ijc", ("joint_pid",)),
 )
 CONTACT_TICK_RUNS = (
-    ("fig7_force/multirate_1N", "fig7_force", "multirate_1N",
-     ("outer_osc", "inner_loop", "ft_sensor", "reference")),
+    (
+        "fig7_force/multirate_1N",
+        "fig7_force",
+        "multirate_1N",
+        ("outer_osc", "inner_loop", "ft_sensor", "reference"),
+    ),
     ("fig7_force/conventional_1N", "fig7_force", "conventional_1N", ("conventional_osc",)),
 )
 
@@ -468,21 +535,31 @@ def _Accounting(recorder, simulated: float, wall: float, cpu: float) -> dict:
             continue
         s = sum(ex) * 1e-9
         total += s
-        rows.append({"method": key, "calls_per_s": len(ex) / simulated,
-                     "median_us": float(np.median(ex)) * 1e-3,
-                     "us_per_sim_ms": s / simulated * 1e3, "share_of_cpu": s / cpu})
+        rows.append(
+            {
+                "method": key,
+                "calls_per_s": len(ex) / simulated,
+                "median_us": float(np.median(ex)) * 1e-3,
+                "us_per_sim_ms": s / simulated * 1e3,
+                "share_of_cpu": s / cpu,
+            }
+        )
     rows.sort(key=lambda r: -r["us_per_sim_ms"])
     n_calls = sum(len(recorder.Get(k, "cpu_self")) for k in recorder.names())
-    return {"simulated_s": simulated, "wall_s": wall, "cpu_s": cpu,
-            "wall_us_per_sim_ms": wall / simulated * 1e3,
-            "cpu_us_per_sim_ms": cpu / simulated * 1e3,
-            "python_us_per_sim_ms": total / simulated * 1e3,
-            "rest_us_per_sim_ms": (cpu - total) / simulated * 1e3,
-            "instrumented_calls_per_s": n_calls / simulated,
-            "rest_note": "Drake's own work: plant step (SAP), C++ systems, loggers, port "
-                         "traffic, event dispatch, plus ~1.7 µs of timing wrapper per "
-                         "instrumented call",
-            "methods": rows}
+    return {
+        "simulated_s": simulated,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "wall_us_per_sim_ms": wall / simulated * 1e3,
+        "cpu_us_per_sim_ms": cpu / simulated * 1e3,
+        "python_us_per_sim_ms": total / simulated * 1e3,
+        "rest_us_per_sim_ms": (cpu - total) / simulated * 1e3,
+        "instrumented_calls_per_s": n_calls / simulated,
+        "rest_note": "Drake's own work: plant step (SAP), C++ systems, loggers, port "
+        "traffic, event dispatch, plus ~1 µs of timing wrapper per "
+        "instrumented call",
+        "methods": rows,
+    }
 
 
 def TickCosts(opts: Options, log) -> dict:
@@ -519,12 +596,21 @@ def TickCosts(opts: Options, log) -> dict:
                     if not instances:
                         raise RuntimeError(f"no {cls.__name__} in {label}")
                     ports = REFERENCE_CONTROLLER_PORTS if sysname == "reference" else None
-                    entry["isolated"] = _Isolated(instances[0], root, recorder, keys,
-                                                  opts.isolated_calls, opts.cold_calls, ports)
+                    entry["isolated"] = _Isolated(
+                        instances[0],
+                        root,
+                        recorder,
+                        keys,
+                        opts.isolated_calls,
+                        opts.cold_calls,
+                        ports,
+                    )
                     entry["isolated"]["snapshot_time_s"] = float(simulated)
-                    log(f"tick {sysname:16s} {label:38s} in-diagram "
+                    log(
+                        f"tick {sysname:16s} {label:38s} in-diagram "
                         f"{entry['in_diagram']['median']:7.1f} µs  isolated "
-                        f"{entry['isolated']['median']:7.1f} µs")
+                        f"{entry['isolated']['median']:7.1f} µs"
+                    )
         except Exception as e:
             log(f"tick run {label} failed: {_Err(e)}")
             for sysname in owned:
@@ -574,20 +660,23 @@ def FloorCosts(opts: Options) -> dict:
         "CalcBiasTerm": lambda: plant.CalcBiasTerm(ctx),
         "CalcGravityGeneralizedForces": lambda: plant.CalcGravityGeneralizedForces(ctx),
         "CalcJacobianSpatialVelocity": lambda: plant.CalcJacobianSpatialVelocity(
-            ctx, kV, tip, zero3, world, world),
+            ctx, kV, tip, zero3, world, world
+        ),
         "CalcBiasSpatialAcceleration": lambda: plant.CalcBiasSpatialAcceleration(
-            ctx, kV, tip, zero3, world, world),
+            ctx, kV, tip, zero3, world, world
+        ),
     }
     out = {}
     for name, call in drake_calls.items():
         out[name] = Summarize(TimeCalls(call, n, setup=Fresh))
         out[name]["warm_median"] = Summarize(TimeCalls(call, n, setup=Warm))["median"]
-    out["SetPositions+SetVelocities"] = Summarize(
-        TimeCalls(lambda: model.SetState(q0, v0), n))
-    out["kinematics (position+velocity)"] = Summarize(TimeCalls(
-        lambda: plant.EvalBodySpatialVelocityInWorld(ctx, link7), n, setup=Fresh))
+    out["SetPositions+SetVelocities"] = Summarize(TimeCalls(lambda: model.SetState(q0, v0), n))
+    out["kinematics (position+velocity)"] = Summarize(
+        TimeCalls(lambda: plant.EvalBodySpatialVelocityInWorld(ctx, link7), n, setup=Fresh)
+    )
     out["CalcPoseInWorld (tool_tip)"] = Summarize(
-        TimeCalls(lambda: tip.CalcPoseInWorld(ctx), n, setup=Fresh))
+        TimeCalls(lambda: tip.CalcPoseInWorld(ctx), n, setup=Fresh)
+    )
 
     mq = model.Evaluate(q0, v0)
     A, J = mq.A, mq.J
@@ -595,10 +684,12 @@ def FloorCosts(opts: Options) -> dict:
     Y = np.linalg.solve(L, J.T)
     config = opspace.TaskSpaceInertiaConfig()
     out["np.linalg.cholesky 7x7"] = Summarize(TimeCalls(lambda: np.linalg.cholesky(A), n))
-    out["two np.linalg.solve"] = Summarize(TimeCalls(
-        lambda: np.linalg.solve(L.T, np.linalg.solve(L, J.T)), n))
-    out["opspace.OpspaceTerms"] = Summarize(TimeCalls(
-        lambda: opspace.OpspaceTerms(A, J, mq.C, mq.g, mq.Jdot_v, config=config), n))
+    out["two np.linalg.solve"] = Summarize(
+        TimeCalls(lambda: np.linalg.solve(L.T, np.linalg.solve(L, J.T)), n)
+    )
+    out["opspace.OpspaceTerms"] = Summarize(
+        TimeCalls(lambda: opspace.OpspaceTerms(A, J, mq.C, mq.g, mq.Jdot_v, config=config), n)
+    )
     # Beside the floor: the calls the ticks make today, for comparison.
     out["IdentifiedModel.Evaluate"] = Summarize(TimeCalls(lambda: model.Evaluate(q0, v0), n))
     out["np.linalg.inv 7x7"] = Summarize(TimeCalls(lambda: np.linalg.inv(A), n))
@@ -613,21 +704,31 @@ def FloorCosts(opts: Options) -> dict:
         def __init__(self):
             super().__init__()
             self.DeclareDiscreteState(1)
-            self.DeclarePeriodicDiscreteUpdateEvent(period_sec=1e-3, offset_sec=0.0,
-                                                    update=self._Update)
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                period_sec=1e-3, offset_sec=0.0, update=self._Update
+            )
 
         def _Update(self, context, discrete_state):
             pass
 
     empty = _Empty()
     ectx = empty.CreateDefaultContext()
-    out["empty update dispatch (+SetTime)"] = Summarize(TimeCalls(
-        lambda: empty.EvalUniquePeriodicDiscreteUpdate(ectx), n,
-        setup=lambda k: ectx.SetTime(1e-9 * (1 + k % 2))))
-    for label, cpu_clock in (("instrument wrapper overhead", False),
-                             ("instrument wrapper overhead (with CPU clock)", True)):
-        out[label] = {"median": WrapperOverheadNs(max(n, 2000), cpu_clock) * 1e-3,
-                      "p99": _Nan(), "n": max(n, 2000)}
+    out["empty update dispatch (+SetTime)"] = Summarize(
+        TimeCalls(
+            lambda: empty.EvalUniquePeriodicDiscreteUpdate(ectx),
+            n,
+            setup=lambda k: ectx.SetTime(1e-9 * (1 + k % 2)),
+        )
+    )
+    for label, cpu_clock in (
+        ("instrument wrapper overhead", False),
+        ("instrument wrapper overhead (with CPU clock)", True),
+    ):
+        out[label] = {
+            "median": WrapperOverheadNs(max(n, 2000), cpu_clock) * 1e-3,
+            "p99": _Nan(),
+            "n": max(n, 2000),
+        }
     return out
 
 
@@ -637,20 +738,38 @@ def FloorCosts(opts: Options) -> dict:
 
 ABLATIONS = (
     ("default", {}),
-    ("friction off (truth and estimate)", {"robot": {"friction": {"enabled": False}},
-                                           "friction_estimate": {"enabled": False}}),
-    ("ideal encoders + F/T", {"robot": {"encoders": {"ideal": True},
-                                        "ft_sensor": {"ideal": True}}}),
-    ("friction off, ideal sensors", {"robot": {"friction": {"enabled": False},
-                                               "encoders": {"ideal": True},
-                                               "ft_sensor": {"ideal": True}},
-                                     "friction_estimate": {"enabled": False}}),
+    (
+        "friction off (truth and estimate)",
+        {"robot": {"friction": {"enabled": False}}, "friction_estimate": {"enabled": False}},
+    ),
+    (
+        "ideal encoders + F/T",
+        {"robot": {"encoders": {"ideal": True}, "ft_sensor": {"ideal": True}}},
+    ),
+    (
+        "friction off, ideal sensors",
+        {
+            "robot": {
+                "friction": {"enabled": False},
+                "encoders": {"ideal": True},
+                "ft_sensor": {"ideal": True},
+            },
+            "friction_estimate": {"enabled": False},
+        },
+    ),
     ("loggers at 5 ms", {"logging": {"period": 5e-3}}),
     ("safety check at 10 ms", {"safety": {"check_period": 1e-2}}),
-    ("plant step 1e-3 (sensors, inner loop 1 kHz)",
-     {"robot": {"plant": {"time_step": 1e-3}, "encoders": {"period": 1e-3},
-                "ft_sensor": {"period": 1e-3}},
-      "controller": {"multirate_osc": {"inner_period": 1e-3}}}),
+    (
+        "plant step 1e-3 (sensors, inner loop 1 kHz)",
+        {
+            "robot": {
+                "plant": {"time_step": 1e-3},
+                "encoders": {"period": 1e-3},
+                "ft_sensor": {"period": 1e-3},
+            },
+            "controller": {"multirate_osc": {"inner_period": 1e-3}},
+        },
+    ),
 )
 
 
@@ -664,8 +783,10 @@ def Ablation(opts: Options, log) -> list[dict]:
             row.update(r)
         except Exception as e:
             row["error"] = _Err(e)
-        log(f"ablation {label:45s} RTF {row.get('real_time_factor', float('nan')):.2f} "
-            f"(CPU {row.get('cpu_real_time_factor', float('nan')):.2f}) {row.get('error', '')}")
+        log(
+            f"ablation {label:45s} RTF {row.get('real_time_factor', float('nan')):.2f} "
+            f"(CPU {row.get('cpu_real_time_factor', float('nan')):.2f}) {row.get('error', '')}"
+        )
         out.append(row)
     base = out[0].get("cpu_s", _Nan()) / out[0].get("simulated_s", 1.0)
     for row in out:
@@ -695,40 +816,70 @@ class SweepCell:
     def Overrides(self) -> dict:
         h = self.plant_step or min(DEFAULT_PLANT_STEP, self.Fastest())
         sensor = self.sensor_period or min(DEFAULT_SENSOR_PERIOD, self.Fastest())
-        robot = {"plant": {"time_step": h}, "encoders": {"period": sensor},
-                 "ft_sensor": {"period": sensor}}
+        robot = {
+            "plant": {"time_step": h},
+            "encoders": {"period": sensor},
+            "ft_sensor": {"period": sensor},
+        }
         if self.controller == "osc":
             controller = {"osc": {"period": 1.0 / self.outer_hz}}
             if self.paper_gains:
-                controller["osc"]["gains"] = {"kp_motion": [4000.0] * 6,
-                                              "kd_motion": [120.0] * 6}
+                controller["osc"]["gains"] = {"kp_motion": [4000.0] * 6, "kd_motion": [120.0] * 6}
         else:
-            controller = {"multirate_osc": {"outer_period": 1.0 / self.outer_hz,
-                                            "inner_period": 1.0 / self.inner_hz}}
+            controller = {
+                "multirate_osc": {
+                    "outer_period": 1.0 / self.outer_hz,
+                    "inner_period": 1.0 / self.inner_hz,
+                }
+            }
         return {"robot": robot, "controller": controller}
 
 
 def SweepCells(quick: bool) -> list[SweepCell]:
     if quick:
-        return [SweepCell("osc", 1000.0, None), SweepCell("osc", 2000.0, None),
-                SweepCell("multirate_osc", 500.0, 2000.0),
-                SweepCell("multirate_osc", 1000.0, 2000.0)]
+        return [
+            SweepCell("osc", 1000.0, None),
+            SweepCell("osc", 2000.0, None),
+            SweepCell("multirate_osc", 500.0, 2000.0),
+            SweepCell("multirate_osc", 1000.0, 2000.0),
+        ]
     cells = [SweepCell("osc", hz, None) for hz in (500.0, 1000.0, 2000.0, 4000.0, 8000.0)]
-    cells += [SweepCell("multirate_osc", outer, inner)
-              for inner in (2000.0, 4000.0) for outer in (250.0, 500.0, 1000.0)]
-    cells.append(SweepCell("osc", 8000.0, None, plant_step=1.25e-4,
-                           sensor_period=DEFAULT_SENSOR_PERIOD,
-                           note="control: 8 kHz OSC, sensors at 2 kHz"))
-    cells.append(SweepCell("multirate_osc", 500.0, 2000.0, plant_step=1.25e-4,
-                           sensor_period=DEFAULT_SENSOR_PERIOD,
-                           note="control: the 8 kHz cell's plant step"))
-    cells += [SweepCell("osc", hz, None, paper_gains=True,
-                        note="paper gains K_mp 4000, K_md 120") for hz in (1000.0, 8000.0)]
+    cells += [
+        SweepCell("multirate_osc", outer, inner)
+        for inner in (2000.0, 4000.0)
+        for outer in (250.0, 500.0, 1000.0)
+    ]
+    cells.append(
+        SweepCell(
+            "osc",
+            8000.0,
+            None,
+            plant_step=1.25e-4,
+            sensor_period=DEFAULT_SENSOR_PERIOD,
+            note="control: 8 kHz OSC, sensors at 2 kHz",
+        )
+    )
+    cells.append(
+        SweepCell(
+            "multirate_osc",
+            500.0,
+            2000.0,
+            plant_step=1.25e-4,
+            sensor_period=DEFAULT_SENSOR_PERIOD,
+            note="control: the 8 kHz cell's plant step",
+        )
+    )
+    cells += [
+        SweepCell("osc", hz, None, paper_gains=True, note="paper gains K_mp 4000, K_md 120")
+        for hz in (1000.0, 8000.0)
+    ]
     return cells
 
 
-SWEEP_SCENARIOS = {"osc": ("conventional", "conventional_1N"),
-                   "multirate_osc": ("multirate", "multirate_1N")}
+SWEEP_SCENARIOS = {
+    "osc": ("conventional", "conventional_1N"),
+    "multirate_osc": ("multirate", "multirate_1N"),
+}
 
 
 def RateSweep(opts: Options, log) -> list[dict]:
@@ -737,14 +888,20 @@ def RateSweep(opts: Options, log) -> list[dict]:
     out = []
     for cell in SweepCells(opts.quick):
         overrides = cell.Overrides()
-        row = {"controller": cell.controller, "outer_hz": cell.outer_hz,
-               "inner_hz": cell.inner_hz,
-               "plant_step_s": overrides["robot"]["plant"]["time_step"],
-               "sensor_period_s": overrides["robot"]["encoders"]["period"],
-               "note": cell.note, "paper_gains": cell.paper_gains,
-               "fig4_position_rms_mm": _Nan(), "fig4_position_max_mm": _Nan(),
-               "fig7_force_std_N": _Nan(), "fig7_contact_loss_fraction": _Nan(),
-               "real_time_factor": _Nan()}
+        row = {
+            "controller": cell.controller,
+            "outer_hz": cell.outer_hz,
+            "inner_hz": cell.inner_hz,
+            "plant_step_s": overrides["robot"]["plant"]["time_step"],
+            "sensor_period_s": overrides["robot"]["encoders"]["period"],
+            "note": cell.note,
+            "paper_gains": cell.paper_gains,
+            "fig4_position_rms_mm": _Nan(),
+            "fig4_position_max_mm": _Nan(),
+            "fig7_force_std_N": _Nan(),
+            "fig7_contact_loss_fraction": _Nan(),
+            "real_time_factor": _Nan(),
+        }
         fig4, fig7 = SWEEP_SCENARIOS[cell.controller]
         sim_total, wall_total, cpu_total = 0.0, 0.0, 0.0
         for stem, name, duration, key in (
@@ -777,9 +934,11 @@ def RateSweep(opts: Options, log) -> list[dict]:
             row["real_time_factor"] = sim_total / wall_total
             # CPU of the whole Run (build and metrics included): a lower bound.
             row["cpu_real_time_factor"] = sim_total / cpu_total
-        log(f"sweep {cell.controller:13s} {cell.outer_hz:6.0f}/{cell.inner_hz or 0:5.0f} Hz "
+        log(
+            f"sweep {cell.controller:13s} {cell.outer_hz:6.0f}/{cell.inner_hz or 0:5.0f} Hz "
             f"h={row['plant_step_s']:.3g}: fig4 rms {row['fig4_position_rms_mm']:.3f} mm, "
-            f"fig7 std {row['fig7_force_std_N']:.3f} N, RTF {row['real_time_factor']:.2f}")
+            f"fig7 std {row['fig7_force_std_N']:.3f} N, RTF {row['real_time_factor']:.2f}"
+        )
         out.append(row)
     return out
 
@@ -826,8 +985,10 @@ def Profile(opts: Options, log) -> dict:
         profiler.disable()
         wall = time.perf_counter() - t0
         stats = pstats.Stats(profiler)
-        top = [{"function": f"{Path(f).name}:{line}({fn})", "self_s": tt, "calls": nc}
-               for (f, line, fn), (cc, nc, tt, ct, callers) in stats.stats.items()]
+        top = [
+            {"function": f"{Path(f).name}:{line}({fn})", "self_s": tt, "calls": nc}
+            for (f, line, fn), (cc, nc, tt, ct, callers) in stats.stats.items()
+        ]
         top.sort(key=lambda r: -r["self_s"])
         top = top[:30]
         buf = io.StringIO()
@@ -836,9 +997,14 @@ def Profile(opts: Options, log) -> dict:
     for row in top:
         row["share"] = row["self_s"] / wall
     log(f"profile ({tool}): {opts.profile_duration} s simulated in {wall:.1f} s")
-    return {"tool": tool, "scenario": "fig4_line/multirate",
-            "simulated_s": opts.profile_duration, "wall_s": wall, "top_self": top,
-            "text": text}
+    return {
+        "tool": tool,
+        "scenario": "fig4_line/multirate",
+        "simulated_s": opts.profile_duration,
+        "wall_s": wall,
+        "top_self": top,
+        "text": text,
+    }
 
 
 DRAKE_SELF = "Drake C++ inside Simulator.AdvanceTo (plant, SAP, dispatch)"
@@ -860,8 +1026,10 @@ def _PyinstrumentTop(session, caller: str) -> tuple[list[dict], str]:
         key = (root.function, root.file_path_short or "", root.line_no or 0)
         totals[key] = root.total_self_time
         Walk(root)
-    top = [{"function": (DRAKE_SELF if fn == caller else f"{Path(f).name}:{line}({fn})"),
-            "self_s": s} for (fn, f, line), s in totals.items()]
+    top = [
+        {"function": (DRAKE_SELF if fn == caller else f"{Path(f).name}:{line}({fn})"), "self_s": s}
+        for (fn, f, line), s in totals.items()
+    ]
     top.sort(key=lambda r: -r["self_s"])
     from pyinstrument.renderers import ConsoleRenderer
 
@@ -875,9 +1043,13 @@ def _PyinstrumentTop(session, caller: str) -> tuple[list[dict], str]:
 
 def _Find(cells, controller, outer, inner, h=None, sensor=None):
     for c in cells:
-        if (c["controller"] == controller and c["outer_hz"] == outer and c["inner_hz"] == inner
-                and (h is None or abs(c["plant_step_s"] - h) < 1e-12)
-                and (sensor is None or abs(c["sensor_period_s"] - sensor) < 1e-12)):
+        if (
+            c["controller"] == controller
+            and c["outer_hz"] == outer
+            and c["inner_hz"] == inner
+            and (h is None or abs(c["plant_step_s"] - h) < 1e-12)
+            and (sensor is None or abs(c["sensor_period_s"] - sensor) < 1e-12)
+        ):
             return c
     return None
 
@@ -894,18 +1066,25 @@ def Conclusions(data: dict) -> dict:
         m = d.get("in_diagram", {}).get("median", _Nan())
         iso = d.get("isolated", {}).get("median", _Nan())
         out["targets"][f"{name}_tick_us"] = {
-            "target": target, "in_diagram_median": m, "isolated_median": iso,
+            "target": target,
+            "in_diagram_median": m,
+            "isolated_median": iso,
             "met": bool(_Finite(m) and m <= target),
-            "met_isolated": bool(_Finite(iso) and iso <= target)}
+            "met_isolated": bool(_Finite(iso) and iso <= target),
+        }
     rtf = data.get("real_time_factor", {})
-    below = sorted(k for k, v in rtf.items() if not (_Finite(v.get("median"))
-                                                     and v["median"] >= RTF_TARGET))
+    below = sorted(
+        k for k, v in rtf.items() if not (_Finite(v.get("median")) and v["median"] >= RTF_TARGET)
+    )
     meds = [v["median"] for v in rtf.values() if _Finite(v.get("median"))]
     out["targets"]["real_time_factor"] = {
-        "target": RTF_TARGET, "met": bool(rtf) and not below,
+        "target": RTF_TARGET,
+        "met": bool(rtf) and not below,
         "min_median": min(meds) if meds else _Nan(),
         "max_median": max(meds) if meds else _Nan(),
-        "experiments_below": len(below), "experiments": len(rtf)}
+        "experiments_below": len(below),
+        "experiments": len(rtf),
+    }
     cells = data.get("rate_sweep", [])
     scenario_gains = [c for c in cells if not c.get("paper_gains")]
     conv8 = _Find(scenario_gains, "osc", 8000.0, None, sensor=1.25e-4)
@@ -930,13 +1109,17 @@ def Conclusions(data: dict) -> dict:
         v["fig7_contact_loss"] = [a, b]
         v["reaches"] = bool(
             all(_Finite(r) and r <= REACH_TOLERANCE for k, r in v.items() if k.endswith("ratio"))
-            and _Finite(a) and _Finite(b) and a <= b + 0.01)
+            and _Finite(a)
+            and _Finite(b)
+            and a <= b + 0.01
+        )
         verdicts[label] = v
     out["rate_sweep"] = verdicts
     out["rate_sweep"]["criterion"] = (
         f"the 8 kHz conventional OSC 'reaches' the 500 Hz multi-rate OSC when its Fig 4 RMS "
         f"and its Fig 7 force std are at most {REACH_TOLERANCE:.2f}× the multi-rate's and it "
-        f"loses contact at most 1 % more of the regulation window")
+        f"loses contact at most 1 % more of the regulation window"
+    )
     return out
 
 
@@ -947,13 +1130,23 @@ def _F(x, fmt="{:.1f}") -> str:
 def Markdown(data: dict) -> str:
     m = data.get("machine", {})
     L = ["# Benchmark: speed of the PA10 simulation", ""]
-    mode = "quick (structure check, not representative)" if data["settings"]["quick"] \
-        else "full"
-    L += [f"Run: **{mode}**, {m.get('date', '')}. Command: `python scripts/benchmark.py"
-          f"{' --quick' if data['settings']['quick'] else ''}`.", ""]
+    mode = "quick (structure check, not representative)" if data["settings"]["quick"] else "full"
+    L += [
+        f"Run: **{mode}**, {m.get('date', '')}. Command: `python scripts/benchmark.py"
+        f"{' --quick' if data['settings']['quick'] else ''}`.",
+        "",
+    ]
     L += ["## Machine", "", "| | |", "|---|---|"]
-    for k in ("cpu", "cores", "python", "drake", "numpy", "platform", "load_average_start",
-              "load_average_end"):
+    for k in (
+        "cpu",
+        "cores",
+        "python",
+        "drake",
+        "numpy",
+        "platform",
+        "load_average_start",
+        "load_average_end",
+    ):
         if k in m:
             v = m[k]
             if isinstance(v, list):
@@ -961,10 +1154,16 @@ def Markdown(data: dict) -> str:
             L.append(f"| {k} | {v} |")
     code = data.get("code", {})
     if code:
-        L.append(f"| code measured | {code['package']}, {code['files']} files, sha256 "
-                 f"{code['sha256']}…, newest {code['newest_file']} |")
-    L += ["", "Timings are wall-clock on a shared 2-core machine with other simulations "
-          "running: medians are meaningful to ~±20 %, p99 and real-time factors less so.", ""]
+        L.append(
+            f"| code measured | {code['package']}, {code['files']} files, sha256 "
+            f"{code['sha256']}…, newest {code['newest_file']} |"
+        )
+    L += [
+        "",
+        "Timings are wall-clock on a shared 2-core machine with other simulations "
+        "running: medians are meaningful to ~±20 %, p99 and real-time factors less so.",
+        "",
+    ]
 
     c = data.get("conclusions", {})
     t = c.get("targets", {})
@@ -973,150 +1172,207 @@ def Markdown(data: dict) -> str:
         for name in TICK_TARGETS_US:
             d = t.get(f"{name}_tick_us")
             if d:
-                L.append(f"| {name} tick ≤ {d['target']:.0f} µs | in diagram "
-                         f"{_F(d['in_diagram_median'])} µs, isolated "
-                         f"{_F(d['isolated_median'])} µs | "
-                         f"{'yes' if d['met'] else 'no'} |")
+                L.append(
+                    f"| {name} tick ≤ {d['target']:.0f} µs | in diagram "
+                    f"{_F(d['in_diagram_median'])} µs, isolated "
+                    f"{_F(d['isolated_median'])} µs | "
+                    f"{'yes' if d['met'] else 'no'} |"
+                )
         r = t.get("real_time_factor")
         if r:
-            L.append(f"| every paper experiment RTF ≥ {r['target']:.0f} | medians "
-                     f"{_F(r['min_median'], '{:.2f}')} … {_F(r['max_median'], '{:.2f}')}; "
-                     f"{r['experiments_below']} of {r['experiments']} below | "
-                     f"{'yes' if r['met'] else 'no'} |")
+            L.append(
+                f"| every paper experiment RTF ≥ {r['target']:.0f} | medians "
+                f"{_F(r['min_median'], '{:.2f}')} … {_F(r['max_median'], '{:.2f}')}; "
+                f"{r['experiments_below']} of {r['experiments']} below | "
+                f"{'yes' if r['met'] else 'no'} |"
+            )
         L.append("")
 
     rtf = data.get("real_time_factor", {})
     if rtf:
-        L += ["## Real-time factor (simulated s / wall s)", "",
-              f"{data['settings']['rtf_runs']} run(s) each of min(scenario duration, "
-              f"{data['settings']['rtf_cap']:g} s); build excluded.", "",
-              "'CPU' = simulated s / process CPU s: what the machine would give were it not "
-              "shared.", "",
-              "| experiment | controller | plant step [s] | simulated [s] | median | min | "
-              "max | CPU median | runs | status |", "|---|---|---|---|---|---|---|---|---|---|"]
+        L += [
+            "## Real-time factor (simulated s / wall s)",
+            "",
+            f"{data['settings']['rtf_runs']} run(s) each of min(scenario duration, "
+            f"{data['settings']['rtf_cap']:g} s); build excluded.",
+            "",
+            "'CPU' = simulated s / process CPU s: what the machine would give were it not shared.",
+            "",
+            "| experiment | controller | plant step [s] | simulated [s] | median | min | "
+            "max | CPU median | runs | status |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
         for label, e in rtf.items():
             status = ", ".join(sorted(set(e.get("status", [])))) or e.get("error", "")
-            L.append(f"| {label} | {e.get('controller', '')} | {e.get('plant_step_s', '')} | "
-                     f"{_F(e.get('duration_s'), '{:g}')} | {_F(e.get('median'), '{:.2f}')} | "
-                     f"{_F(e.get('min'), '{:.2f}')} | {_F(e.get('max'), '{:.2f}')} | "
-                     f"{_F(e.get('cpu_median'), '{:.2f}')} | {e.get('runs', 0)} | {status} |")
+            L.append(
+                f"| {label} | {e.get('controller', '')} | {e.get('plant_step_s', '')} | "
+                f"{_F(e.get('duration_s'), '{:g}')} | {_F(e.get('median'), '{:.2f}')} | "
+                f"{_F(e.get('min'), '{:.2f}')} | {_F(e.get('max'), '{:.2f}')} | "
+                f"{_F(e.get('cpu_median'), '{:.2f}')} | {e.get('runs', 0)} | {status} |"
+            )
         L.append("")
 
-    for key, title in (("tick_us", "Tick cost per update [µs]"),
-                       ("tick_us_contact", "Tick cost in Fig 7 contact [µs]")):
+    for key, title in (
+        ("tick_us", "Tick cost per update [µs]"),
+        ("tick_us_contact", "Tick cost in Fig 7 contact [µs]"),
+    ):
         tick = data.get(key, {})
         if not tick:
             continue
-        L += [f"## {title}", "",
-              "In diagram: wall time, inclusive of the Python outputs the update's port "
-              "evaluations trigger (self = exclusive; CPU = thread CPU time). Isolated: "
-              "fixed inputs from the end of the in-diagram run, hot caches; 'dispatch' adds "
-              "Drake's event dispatch and SetTime; 'cold' flushes the caches (32 MB "
-              "rewritten) before each call, as the running diagram does.", "",
-              "| system | scenario | in-diagram median | p99 | self | CPU | n | "
-              "isolated median | p99 | with dispatch | cold | target |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        L += [
+            f"## {title}",
+            "",
+            "In diagram: wall time, inclusive of the Python outputs the update's port "
+            "evaluations trigger (self = exclusive; CPU = thread CPU time). Isolated: "
+            "fixed inputs from the end of the in-diagram run, hot caches; 'dispatch' adds "
+            "Drake's event dispatch and SetTime; 'cold' flushes the caches (32 MB "
+            "rewritten) before each call, as the running diagram does.",
+            "",
+            "| system | scenario | in-diagram median | p99 | self | CPU | n | "
+            "isolated median | p99 | with dispatch | cold | target |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
         for name, e in tick.items():
             d, i = e.get("in_diagram", {}), e.get("isolated", {})
             target = TICK_TARGETS_US.get(name)
-            L.append(f"| {name} | {e.get('scenario', e.get('error', ''))} | "
-                     f"{_F(d.get('median'))} | {_F(d.get('p99'))} | "
-                     f"{_F(d.get('self_median'))} | {_F(d.get('cpu_median'))} | "
-                     f"{d.get('n', 0)} | {_F(i.get('median'))} | "
-                     f"{_F(i.get('p99'))} | {_F(i.get('with_dispatch_median'))} | "
-                     f"{_F(i.get('cold_median'))} | {'≤ %.0f' % target if target else ''} |")
+            L.append(
+                f"| {name} | {e.get('scenario', e.get('error', ''))} | "
+                f"{_F(d.get('median'))} | {_F(d.get('p99'))} | "
+                f"{_F(d.get('self_median'))} | {_F(d.get('cpu_median'))} | "
+                f"{d.get('n', 0)} | {_F(i.get('median'))} | "
+                f"{_F(i.get('p99'))} | {_F(i.get('with_dispatch_median'))} | "
+                f"{_F(i.get('cold_median'))} | {'≤ %.0f' % target if target else ''} |"
+            )
         L.append("")
     if data.get("tick_us", {}).get("reference"):
-        L += ["`reference` is one output calc of the task reference source; a controller "
-              "tick evaluates six of them (`task_frame` is cached).", ""]
+        L += [
+            "`reference` is one output calc of the task reference source; a controller "
+            "tick evaluates six of them (`task_frame` is cached).",
+            "",
+        ]
 
     floor = data.get("floor_us", {})
     if floor:
-        L += ["## Floor: bare calls a tick cannot avoid [µs]", "",
-              "Drake calls 'cold' (right after SetPositions/SetVelocities: kinematics "
-              "recomputed); 'warm' with position and velocity kinematics already cached.", "",
-              "| call | median | p99 | warm median |", "|---|---|---|---|"]
+        L += [
+            "## Floor: bare calls a tick cannot avoid [µs]",
+            "",
+            "Drake calls 'cold' (right after SetPositions/SetVelocities: kinematics "
+            "recomputed); 'warm' with position and velocity kinematics already cached.",
+            "",
+            "| call | median | p99 | warm median |",
+            "|---|---|---|---|",
+        ]
         for name, e in floor.items():
-            L.append(f"| {name} | {_F(e.get('median'), '{:.2f}')} | "
-                     f"{_F(e.get('p99'), '{:.2f}')} | {_F(e.get('warm_median'), '{:.2f}')} |")
+            L.append(
+                f"| {name} | {_F(e.get('median'), '{:.2f}')} | "
+                f"{_F(e.get('p99'), '{:.2f}')} | {_F(e.get('warm_median'), '{:.2f}')} |"
+            )
         L.append("")
 
     cells = data.get("rate_sweep", [])
     if cells:
-        L += ["## Rate sweep (default truth)", "",
-              "Fig 4: tool-tip position error over the whole run; Fig 7: force along x over "
-              "the regulation window (contact + ramp + settle → end); a small std with a "
-              "large contact-loss fraction means the tool was mostly off the wall. Plant step "
-              "and sensor periods = min(5e-4 s, fastest controller period) unless noted.", "",
-              "| controller | outer [Hz] | inner [Hz] | plant step [s] | sensors [s] | "
-              "Fig 4 RMS [mm] | Fig 4 max [mm] | Fig 7 std [N] | Fig 7 contact loss | "
-              "RTF | CPU RTF | note |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        L += [
+            "## Rate sweep (default truth)",
+            "",
+            "Fig 4: tool-tip position error over the whole run; Fig 7: force along x over "
+            "the regulation window (contact + ramp + settle → end); a small std with a "
+            "large contact-loss fraction means the tool was mostly off the wall. Plant step "
+            "and sensor periods = min(5e-4 s, fastest controller period) unless noted.",
+            "",
+            "| controller | outer [Hz] | inner [Hz] | plant step [s] | sensors [s] | "
+            "Fig 4 RMS [mm] | Fig 4 max [mm] | Fig 7 std [N] | Fig 7 contact loss | "
+            "RTF | CPU RTF | note |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
         for r in cells:
             status = [r.get(f"{k}_status") for k in ("fig4", "fig7")]
             bad = [s for s in status if s and s != "ok"]
             note = r.get("note", "") + (f" ({', '.join(bad)})" if bad else "")
-            L.append(f"| {r['controller']} | {r['outer_hz']:g} | "
-                     f"{'' if r['inner_hz'] is None else format(r['inner_hz'], 'g')} | "
-                     f"{r['plant_step_s']:g} | {r['sensor_period_s']:g} | "
-                     f"{_F(r['fig4_position_rms_mm'], '{:.3f}')} | "
-                     f"{_F(r['fig4_position_max_mm'], '{:.3f}')} | "
-                     f"{_F(r['fig7_force_std_N'], '{:.3f}')} | "
-                     f"{_F(r['fig7_contact_loss_fraction'], '{:.3f}')} | "
-                     f"{_F(r['real_time_factor'], '{:.2f}')} | "
-                     f"{_F(r.get('cpu_real_time_factor'), '{:.2f}')} | {note} |")
+            L.append(
+                f"| {r['controller']} | {r['outer_hz']:g} | "
+                f"{'' if r['inner_hz'] is None else format(r['inner_hz'], 'g')} | "
+                f"{r['plant_step_s']:g} | {r['sensor_period_s']:g} | "
+                f"{_F(r['fig4_position_rms_mm'], '{:.3f}')} | "
+                f"{_F(r['fig4_position_max_mm'], '{:.3f}')} | "
+                f"{_F(r['fig7_force_std_N'], '{:.3f}')} | "
+                f"{_F(r['fig7_contact_loss_fraction'], '{:.3f}')} | "
+                f"{_F(r['real_time_factor'], '{:.2f}')} | "
+                f"{_F(r.get('cpu_real_time_factor'), '{:.2f}')} | {note} |"
+            )
         L.append("")
         rs = c.get("rate_sweep", {})
         if rs:
-            L += ["**Does the conventional OSC at 8 kHz reach the multi-rate OSC at 500 Hz "
-                  "outer?** " + rs.get("criterion", "") + ".", ""]
+            L += [
+                "**Does the conventional OSC at 8 kHz reach the multi-rate OSC at 500 Hz "
+                "outer?** " + rs.get("criterion", "") + ".",
+                "",
+            ]
             for label, v in rs.items():
                 if not isinstance(v, dict):
                     continue
                 loss = v.get("fig7_contact_loss", [None, None])
-                L.append(f"- {label}: Fig 4 RMS ratio "
-                         f"{_F(v.get('fig4_position_rms_mm_ratio'), '{:.2f}')}, Fig 7 std "
-                         f"ratio {_F(v.get('fig7_force_std_N_ratio'), '{:.2f}')}, contact "
-                         f"loss {_F(loss[0], '{:.2f}')} vs {_F(loss[1], '{:.2f}')} → "
-                         f"**{'reaches' if v['reaches'] else 'does not reach'}**")
+                L.append(
+                    f"- {label}: Fig 4 RMS ratio "
+                    f"{_F(v.get('fig4_position_rms_mm_ratio'), '{:.2f}')}, Fig 7 std "
+                    f"ratio {_F(v.get('fig7_force_std_N_ratio'), '{:.2f}')}, contact "
+                    f"loss {_F(loss[0], '{:.2f}')} vs {_F(loss[1], '{:.2f}')} → "
+                    f"**{'reaches' if v['reaches'] else 'does not reach'}**"
+                )
             L.append("")
 
     abl = data.get("ablation", [])
     if abl:
-        L += ["## Ablation: the multi-rate Fig 4 run with one part removed", "",
-              f"{data['settings']['ablation_duration']:g} s simulated each; 'saved' = CPU µs "
-              "per simulated ms below the default.", "",
-              "| variant | RTF | CPU RTF | CPU µs / sim ms saved | status |",
-              "|---|---|---|---|---|"]
+        L += [
+            "## Ablation: the multi-rate Fig 4 run with one part removed",
+            "",
+            f"{data['settings']['ablation_duration']:g} s simulated each; 'saved' = CPU µs "
+            "per simulated ms below the default.",
+            "",
+            "| variant | RTF | CPU RTF | CPU µs / sim ms saved | status |",
+            "|---|---|---|---|---|",
+        ]
         for r in abl:
-            L.append(f"| {r['variant']} | {_F(r.get('real_time_factor'), '{:.2f}')} | "
-                     f"{_F(r.get('cpu_real_time_factor'), '{:.2f}')} | "
-                     f"{_F(r.get('cpu_us_per_sim_ms_saved'), '{:.0f}')} | "
-                     f"{r.get('status', r.get('error', ''))} |")
+            L.append(
+                f"| {r['variant']} | {_F(r.get('real_time_factor'), '{:.2f}')} | "
+                f"{_F(r.get('cpu_real_time_factor'), '{:.2f}')} | "
+                f"{_F(r.get('cpu_us_per_sim_ms_saved'), '{:.0f}')} | "
+                f"{r.get('status', r.get('error', ''))} |"
+            )
         L.append("")
 
     acc = data.get("profile", {}).get("accounting", {})
     if acc:
-        L += ["## Where the time goes: one multi-rate Fig 4 run", "",
-              f"Instrumented run of {acc['simulated_s']:.2f} simulated s: "
-              f"{acc['wall_us_per_sim_ms']:.0f} µs of wall time and "
-              f"{acc['cpu_us_per_sim_ms']:.0f} µs of CPU time per simulated ms (the rest of "
-              f"the wall time the process was descheduled). Of the CPU time, "
-              f"{acc['python_us_per_sim_ms']:.0f} µs is in the project's Python methods "
-              f"(exclusive CPU times, below) and {acc['rest_us_per_sim_ms']:.0f} µs "
-              f"elsewhere ({acc['rest_note']}; "
-              f"{acc['instrumented_calls_per_s']:.0f} instrumented calls per simulated s).",
-              "", "| method | calls / s | median [µs] | µs per simulated ms | share of CPU |",
-              "|---|---|---|---|---|"]
+        L += [
+            "## Where the time goes: one multi-rate Fig 4 run",
+            "",
+            f"Instrumented run of {acc['simulated_s']:.2f} simulated s: "
+            f"{acc['wall_us_per_sim_ms']:.0f} µs of wall time and "
+            f"{acc['cpu_us_per_sim_ms']:.0f} µs of CPU time per simulated ms (the rest of "
+            f"the wall time the process was descheduled). Of the CPU time, "
+            f"{acc['python_us_per_sim_ms']:.0f} µs is in the project's Python methods "
+            f"(exclusive CPU times, below) and {acc['rest_us_per_sim_ms']:.0f} µs "
+            f"elsewhere ({acc['rest_note']}; "
+            f"{acc['instrumented_calls_per_s']:.0f} instrumented calls per simulated s).",
+            "",
+            "| method | calls / s | median [µs] | µs per simulated ms | share of CPU |",
+            "|---|---|---|---|---|",
+        ]
         for r in acc["methods"][:18]:
-            L.append(f"| {r['method']} | {r['calls_per_s']:.0f} | {r['median_us']:.1f} | "
-                     f"{r['us_per_sim_ms']:.1f} | {100 * r['share_of_cpu']:.1f} % |")
+            L.append(
+                f"| {r['method']} | {r['calls_per_s']:.0f} | {r['median_us']:.1f} | "
+                f"{r['us_per_sim_ms']:.1f} | {100 * r['share_of_cpu']:.1f} % |"
+            )
         L.append("")
     prof = data.get("profile", {})
     if prof.get("top_self"):
-        L += [f"Sampling profile ({prof['tool']}, {prof['simulated_s']:g} s simulated in "
-              f"{prof['wall_s']:.1f} s wall; the profiler's per-call hook inflates small "
-              "Python calls, so read shares, not µs): top self times", "",
-              "| function | self [s] | share |", "|---|---|---|"]
+        L += [
+            f"Sampling profile ({prof['tool']}, {prof['simulated_s']:g} s simulated in "
+            f"{prof['wall_s']:.1f} s wall; the profiler's per-call hook inflates small "
+            "Python calls, so read shares, not µs): top self times",
+            "",
+            "| function | self [s] | share |",
+            "|---|---|---|",
+        ]
         for r in prof["top_self"][:15]:
             L.append(f"| `{r['function']}` | {r['self_s']:.3f} | {100 * r['share']:.1f} % |")
         L.append("")
@@ -1129,8 +1385,13 @@ def Markdown(data: dict) -> str:
 SECTIONS = ("floor", "ticks", "ablation", "rtf", "sweep", "profile")
 
 
-def run(*, quick: bool = False, out_dir: str | Path | None = None,
-        sections: tuple[str, ...] = SECTIONS, verbose: bool = True) -> dict:
+def run(
+    *,
+    quick: bool = False,
+    out_dir: str | Path | None = None,
+    sections: tuple[str, ...] = SECTIONS,
+    verbose: bool = True,
+) -> dict:
     """Runs the benchmark sections and returns the data (and writes it when out_dir)."""
 
     def log(msg: str) -> None:
@@ -1140,13 +1401,23 @@ def run(*, quick: bool = False, out_dir: str | Path | None = None,
     opts = MakeOptions(quick)
     t_start = time.perf_counter()
     frozen = FreezeScenarios()
-    data = {"machine": MachineInfo(), "code": CodeState(), "settings": asdict(opts),
-            "real_time_factor": {}, "tick_us": {}, "tick_us_contact": {}, "floor_us": {},
-            "rate_sweep": [], "profile": {}}
+    data = {
+        "machine": MachineInfo(),
+        "code": CodeState(),
+        "settings": asdict(opts),
+        "real_time_factor": {},
+        "tick_us": {},
+        "tick_us_contact": {},
+        "floor_us": {},
+        "rate_sweep": [],
+        "profile": {},
+    }
     data["settings"]["sections"] = list(sections)
-    data["instrument"] = {"clock": "time.perf_counter_ns (wall)",
-                          "isolated": "EvalUniquePeriodicDiscreteUpdate on a standalone "
-                                      "context, time toggled by 1 ns per call"}
+    data["instrument"] = {
+        "clock": "time.perf_counter_ns (wall)",
+        "isolated": "EvalUniquePeriodicDiscreteUpdate on a standalone "
+        "context, time toggled by 1 ns per call",
+    }
     timings = {}
     if "floor" in sections:
         t0 = time.perf_counter()
@@ -1192,26 +1463,39 @@ def run(*, quick: bool = False, out_dir: str | Path | None = None,
             (out / "profile.txt").write_text(text)
         (out / "benchmark.json").write_text(json.dumps(Jsonable(data), indent=2))
         (out / "benchmarks.md").write_text(Markdown(data))
-        log(f"wrote {out / 'benchmark.json'} and {out / 'benchmarks.md'} "
-            f"({data['settings']['total_wall_s']:.0f} s)")
+        log(
+            f"wrote {out / 'benchmark.json'} and {out / 'benchmarks.md'} "
+            f"({data['settings']['total_wall_s']:.0f} s)"
+        )
     return data
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true",
-                        help="one short run per item: checks the structure, not the speed")
-    parser.add_argument("--out", default=str(REPO / "results" / "benchmark"),
-                        help="folder for benchmark.json and benchmarks.md")
-    parser.add_argument("--sections", default=",".join(SECTIONS),
-                        help=f"comma-separated subset of {','.join(SECTIONS)}")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="one short run per item: checks the structure, not the speed",
+    )
+    parser.add_argument(
+        "--out",
+        default=str(REPO / "results" / "benchmark"),
+        help="folder for benchmark.json and benchmarks.md",
+    )
+    parser.add_argument(
+        "--sections",
+        default=",".join(SECTIONS),
+        help=f"comma-separated subset of {','.join(SECTIONS)}",
+    )
     args = parser.parse_args(argv)
     sections = tuple(s.strip() for s in args.sections.split(",") if s.strip())
     unknown = [s for s in sections if s not in SECTIONS]
     if unknown:
-        print(f"error: --sections: unknown {unknown}; choose from {list(SECTIONS)}",
-              file=sys.stderr)
+        print(
+            f"error: --sections: unknown {unknown}; choose from {list(SECTIONS)}", file=sys.stderr
+        )
         return 2
     run(quick=args.quick, out_dir=args.out, sections=sections)
     return 0

@@ -13,17 +13,46 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-SYSTEMS = ("outer_osc", "inner_loop", "conventional_osc", "friction", "encoders",
-           "ft_sensor", "reference", "computed_torque", "joint_pid")
-FLOOR = ("CalcMassMatrix", "CalcBiasTerm", "CalcGravityGeneralizedForces",
-         "CalcJacobianSpatialVelocity", "CalcBiasSpatialAcceleration",
-         "SetPositions+SetVelocities", "np.linalg.cholesky 7x7", "two np.linalg.solve",
-         "opspace.OpspaceTerms")
-CELL_FIELDS = ("controller", "outer_hz", "inner_hz", "fig4_position_rms_mm",
-               "fig4_position_max_mm", "fig7_force_std_N", "fig7_contact_loss_fraction",
-               "real_time_factor")
-EXPERIMENT_FILES = ("fig3c_joint_tracking", "fig4_line", "fig5_star", "fig6_null_space",
-                    "fig7_force", "fig9_contour")
+SYSTEMS = (
+    "outer_osc",
+    "inner_loop",
+    "conventional_osc",
+    "friction",
+    "encoders",
+    "ft_sensor",
+    "reference",
+    "computed_torque",
+    "joint_pid",
+)
+FLOOR = (
+    "CalcMassMatrix",
+    "CalcBiasTerm",
+    "CalcGravityGeneralizedForces",
+    "CalcJacobianSpatialVelocity",
+    "CalcBiasSpatialAcceleration",
+    "SetPositions+SetVelocities",
+    "np.linalg.cholesky 7x7",
+    "two np.linalg.solve",
+    "opspace.OpspaceTerms",
+)
+CELL_FIELDS = (
+    "controller",
+    "outer_hz",
+    "inner_hz",
+    "fig4_position_rms_mm",
+    "fig4_position_max_mm",
+    "fig7_force_std_N",
+    "fig7_contact_loss_fraction",
+    "real_time_factor",
+)
+EXPERIMENT_FILES = (
+    "fig3c_joint_tracking",
+    "fig4_line",
+    "fig5_star",
+    "fig6_null_space",
+    "fig7_force",
+    "fig9_contour",
+)
 
 
 def _Positive(x) -> bool:
@@ -35,7 +64,10 @@ def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("benchmark")
     proc = subprocess.run(
         [sys.executable, str(REPO / "scripts" / "benchmark.py"), "--quick", "--out", str(out)],
-        capture_output=True, text=True, timeout=170, cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=170,
+        cwd=REPO,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     return json.loads((out / "benchmark.json").read_text()), out

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -11,6 +13,9 @@ class SensorFault(RuntimeError):
 
 def CheckFinite(name: str, x: np.ndarray, t: float) -> None:
     """Raises SensorFault naming the port, the entry and the time if x has NaN/Inf."""
+    # Fast path: a sum is finite only if every entry is (NaN and ±Inf propagate).
+    if math.isfinite(x.sum()):
+        return
     if not np.isfinite(x).all():
         i = int(np.flatnonzero(~np.isfinite(x))[0])
         raise SensorFault(f"non-finite value {x[i]} in '{name}'[{i}] at t = {t:.4f} s")
@@ -22,6 +27,7 @@ def SaturationAntiWindup(
 ) -> np.ndarray:
     """Conditional integration + clamp: ∫⁺ = clamp(∫ + e·dt, ±limit), except on joints whose
     torque is saturated and whose error would drive it further into saturation."""
-    saturated = (np.abs(tau) >= tau_max) & (np.sign(error) == np.sign(tau))
+    # sign(e) = sign(τ) ≠ 0 ⇔ e·τ > 0 (where e = 0 the step is 0 either way)
+    saturated = (np.abs(tau) >= tau_max) & (error * tau > 0.0)
     step = np.where(saturated, 0.0, error * dt)
-    return np.clip(integral + step, -limit, limit)
+    return np.minimum(np.maximum(integral + step, -limit), limit)

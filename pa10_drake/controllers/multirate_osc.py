@@ -79,6 +79,9 @@ OUTER, OUTER_SIZE = _Layout(
     ("F_used", 6), ("force_active", 1),
 )
 INNER, INNER_SIZE = _Layout(("integral", N), ("tau", N), ("t_k_seen", 1), ("active_seen", 1))
+# Hot-path views of the layouts (single entries as indices).
+_T_K, _ACTIVE = OUTER["t_k"].start, OUTER["force_active"].start
+_T_K_SEEN, _ACTIVE_SEEN = INNER["t_k_seen"].start, INNER["active_seen"].start
 
 
 def EulerStep(q: np.ndarray, v: np.ndarray, qdd: np.ndarray, dt: float):
@@ -171,6 +174,7 @@ class InnerVelocityLoop(LeafSystem):
         self._fric_arrays = FrictionEstimateArrays(friction_estimate)
         self._model = model
         self._tau_max = model.effort_limit
+        self._tau_min = -model.effort_limit
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_port = self.DeclareVectorInputPort(name="outer_reference", size=OUTER_SIZE)
@@ -195,7 +199,7 @@ class InnerVelocityLoop(LeafSystem):
         CheckFinite("measured_state", x, t)
         s = context.get_discrete_state(self._state).get_value()
         v = x[N:]
-        t_k = r[OUTER["t_k"]][0]
+        t_k = r[_T_K]
         if t_k < 0.0:
             # Before the first outer sample (the instant t = 0): hold the arm, τ = Ĉ + Ĝ.
             _, C, g = self._model.JointDynamics(x[:N], v)
@@ -208,12 +212,12 @@ class InnerVelocityLoop(LeafSystem):
         v_d = r[OUTER["v"]] + qdd * tau_k
         e = v_d - v
         integral = s[INNER["integral"]]
-        active = r[OUTER["force_active"]][0] > 0.5
-        if self._reset_each_outer and t_k != s[INNER["t_k_seen"]][0]:
+        active = r[_ACTIVE] > 0.5
+        if self._reset_each_outer and t_k != s[_T_K_SEEN]:
             integral = np.zeros(N)
         e_int = e
         if self._improved and active:
-            if s[INNER["active_seen"]][0] < 0.5:
+            if s[_ACTIVE_SEEN] < 0.5:
                 integral = np.zeros(N)  # contact engagement: start the integral afresh
             # Split e along the force directions: e_f = P_f e (P_f = J̄ Ω̄ J), e_m = e − e_f;
             # P on e_m + s·e_f, I on e_m only (the outer force PI owns the force axes).
@@ -232,12 +236,12 @@ class InnerVelocityLoop(LeafSystem):
         tau_f = ViscousCoulomb(v_d if self._fric_at_reference else v, *self._fric_arrays)
         # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
         tau = A @ u + r[OUTER["Cg"]] + tau_f + J.T @ F_s
-        tau = np.clip(tau, -self._tau_max, self._tau_max)
+        tau = np.minimum(np.maximum(tau, self._tau_min), self._tau_max)
         out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         out[INNER["integral"]] = integral
         out[INNER["tau"]] = tau
-        out[INNER["t_k_seen"]] = t_k
-        out[INNER["active_seen"]] = 1.0 if active else 0.0
+        out[_T_K_SEEN] = t_k
+        out[_ACTIVE_SEEN] = 1.0 if active else 0.0
 
 
 def MakeMultirateOsc(config: MultirateOscConfig, model: IdentifiedModel,

@@ -101,7 +101,7 @@ class OperationalSpaceController(LeafSystem):
         tau = tick.tau
         if self._use_friction:
             tau = tau + ViscousCoulomb(v, *self._fric_arrays)
-        tau = np.clip(tau, -self._tau_max, self._tau_max)
+        tau = np.minimum(np.maximum(tau, -self._tau_max), self._tau_max)
         out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         out[:6] = tick.integral
         out[6:12] = F_s

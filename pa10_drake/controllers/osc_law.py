@@ -126,7 +126,7 @@ class OscLaw:
                                          ref.acceleration_desired, self._Kp, self._Kd)
         # Selection Ω, Ω̄ in world from the task-frame flags
         Omega, Omega_bar = self.Selection(ref.force_selection, ref.task_frame)
-        force_active = bool(np.any(ref.force_selection > 0.5))
+        force_active = bool((ref.force_selection > 0.5).any())
         F_s = F_sensor if self._feedforward or force_active else np.zeros(6)
         if force_active:
             # u_force = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ   (12)
