@@ -1,1 +1,4 @@
-"""pa10_drake: Drake simulation and control of the Mitsubishi PA10-7C (Vuong & Ang multi-rate OSC)."""
+"""pa10_drake: Drake simulation and control of the Mitsubishi PA10-7C.
+
+Reproduces the multi-rate operational space controller of Vuong & Ang.
+"""

@@ -21,11 +21,11 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput
 
 from pa10_drake.controllers.computed_torque import ComputedTorque
 from pa10_drake.controllers.joint_pid import JointPid
-from pa10_drake.model import IdentifiedModel, ArmJoints
+from pa10_drake.model import ArmJoints, IdentifiedModel
 from pa10_drake.references import JointTrajectorySource, MakeJointTrajectory
 from pa10_drake.robot import MakeRobot
 from pa10_drake.safety import SafetyMonitor

@@ -549,7 +549,8 @@ def AddJointFrictionActuators(
         # friction actuator must carry the motor's rotor inertia and gear ratio.
         motors = [
             plant.get_joint_actuator(a) for a in plant.GetJointActuatorIndices()
-            if a != actuator.index() and plant.get_joint_actuator(a).joint().index() == joint.index()
+            if a != actuator.index()
+            and plant.get_joint_actuator(a).joint().index() == joint.index()
         ]
         if motors:
             actuator.set_default_rotor_inertia(motors[0].default_rotor_inertia())
@@ -658,7 +659,9 @@ class FrictionEstimateConfig:
     enabled: bool = True  # [-] False: the estimate is zero
     # Defaults: the virtual identification (scripts/identify_friction.py, full run at the
     # Fig 4 start pose; diagrams/fragments/friction_estimate_identified.yaml), not the truth.
-    coulomb: list[float] = dataclasses.field(default_factory=lambda: list(IDENTIFIED_COULOMB))  # [N·m] F̂c
+    coulomb: list[float] = dataclasses.field(  # [N·m] F̂c
+        default_factory=lambda: list(IDENTIFIED_COULOMB)
+    )
     viscous: list[float] = dataclasses.field(
         default_factory=lambda: list(IDENTIFIED_VISCOUS)
     )  # [N·m·s/rad] σ̂2

@@ -131,7 +131,9 @@ class IdentifiedModel:
         if cfg.rotor_inertia_scale != 1.0:
             for a in self.plant.GetJointActuatorIndices(self.instance):
                 act = self.plant.get_joint_actuator(a)
-                act.SetRotorInertia(self.context, act.default_rotor_inertia() * cfg.rotor_inertia_scale)
+                act.SetRotorInertia(
+                    self.context, act.default_rotor_inertia() * cfg.rotor_inertia_scale
+                )
 
     def SetState(self, q: np.ndarray, v: np.ndarray) -> None:
         self.plant.SetPositions(self.context, self.instance, q)

@@ -18,8 +18,8 @@ logging:
 
 With `drive.elastic` the motor torque drives a two-mass harmonic-drive model
 (`elastic_drive.py`) whose transmission torque acts on the links, and the encoders read the
-motor side. Inside: a discrete MultibodyPlant (SAP family solver, time step from the scenario) with the
-PA10 welded to the world and a box wall welded at the scenario's pose; the drive stage
+motor side. Inside: a discrete MultibodyPlant (SAP family solver, time step from the scenario)
+with the PA10 welded to the world and a box wall welded at the scenario's pose; the drive stage
 (`drive.py`); the joint-friction element (`friction.py`): implicit presliding/Coulomb part
 through PD-only friction actuators, viscous part as joint damping, bristle update as a
 LeafSystem; encoders and the F/T sensor (`sensors.py`).
@@ -29,14 +29,13 @@ LeafSystem; encoders and the F/T sensor (`sensors.py`).
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import Box, ProximityProperties, Rgba
+from pydrake.geometry import AddContactMaterial, Box, ProximityProperties
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
     CoulombFriction,
     MultibodyPlantConfig,
 )
-from pydrake.geometry import AddContactMaterial
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Multiplexer, PassThrough
 

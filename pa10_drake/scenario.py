@@ -74,7 +74,8 @@ class SafetyConfig:
 
 @dataclass
 class LoggingConfig:
-    period: float = 2e-3  # [s] sample period of every logger (500 Hz resolves the ≤ 50 Hz force dynamics)
+    # [s] sample period of every logger (500 Hz resolves the ≤ 50 Hz force dynamics)
+    period: float = 2e-3
     meshcat_fps: float = 32.0  # [1/s] visualisation / recording rate
 
     def __post_init__(self):

@@ -148,7 +148,8 @@ def Run(
         while station.safety.stop is None and t < duration - 1e-12:
             t = min(duration, t + chunk)
             sim_status = simulator.AdvanceTo(t)
-            if station.safety.stop is not None or sim_status.reason() != sim_status.reason().kReachedBoundaryTime:
+            reached = sim_status.reason() == sim_status.reason().kReachedBoundaryTime
+            if station.safety.stop is not None or not reached:
                 break
             if progress and duration > 2.0:
                 elapsed = time.perf_counter() - wall0

@@ -20,7 +20,7 @@ from pa10_drake.controllers.multirate_osc import (
     MakeMultirateOsc,
     ModelAcceleration,
 )
-from pa10_drake.controllers.osc_config import MultirateOscConfig, OscConfig, OscGains
+from pa10_drake.controllers.osc_config import MultirateOscConfig, OscGains
 from pa10_drake.controllers.osc_law import OscLaw, RotationToQuaternion, TaskReferences
 from pa10_drake.friction import FrictionEstimateConfig
 from pa10_drake.model import IdentifiedModel, IdentifiedModelConfig, ParsePa10

@@ -31,3 +31,22 @@ def SaturationAntiWindup(
     saturated = (np.abs(tau) >= tau_max) & (error * tau > 0.0)
     step = np.where(saturated, 0.0, error * dt)
     return np.minimum(np.maximum(integral + step, -limit), limit)
+
+
+def DeclareSampledTorque(system, *, size: int, tau: slice, period: float, update,
+                         state_port_name: str = "controller_state"):
+    """One rate, one event, one state: declares the discrete state (``size`` entries), its
+    periodic update at ``period``, the state output port, and the held torque output
+    `actuation` = state[tau]. Returns the discrete-state index."""
+    state = system.DeclareDiscreteState(size)
+    system.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0, update=update)
+    system.DeclareStateOutputPort(state_port_name, state)
+
+    def CalcActuation(context, output):
+        output.SetFromVector(context.get_discrete_state(state).get_value()[tau])
+
+    system.DeclareVectorOutputPort(
+        name="actuation", size=tau.stop - tau.start, calc=CalcActuation,
+        prerequisites_of_calc={system.xd_ticket()},
+    )
+    return state

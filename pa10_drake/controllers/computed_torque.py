@@ -26,7 +26,11 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from pa10_drake.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
-from pa10_drake.controllers.common import CheckFinite, SaturationAntiWindup
+from pa10_drake.controllers.common import (
+    CheckFinite,
+    DeclareSampledTorque,
+    SaturationAntiWindup,
+)
 from pa10_drake.friction import FrictionEstimateArrays, FrictionEstimateConfig, ViscousCoulomb
 from pa10_drake.model import IdentifiedModel
 
@@ -77,18 +81,9 @@ class ComputedTorque(LeafSystem):
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._xd_port = self.DeclareVectorInputPort(name="desired_state", size=2 * N)
         self._a_port = self.DeclareVectorInputPort(name="desired_acceleration", size=N)
-        self._state = self.DeclareDiscreteState(2 * N)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self._T, offset_sec=0.0, update=self._Update
-        )
-        self.DeclareStateOutputPort("controller_state", self._state)
-        self.DeclareVectorOutputPort(
-            name="actuation", size=N, calc=self._CalcActuation,
-            prerequisites_of_calc={self.xd_ticket()},
-        )
-
-    def _CalcActuation(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[N:])
+        # Discrete state [∫e (7); τ (7)], torque held between samples
+        self._state = DeclareSampledTorque(self, size=2 * N, tau=slice(N, 2 * N),
+                                           period=self._T, update=self._Update)
 
     # u = q̈_d + K_d ė + K_p e + K_i ∫e;   τ = Â u + Ĉ + ĝ + τ̂_f
     def _Update(self, context, discrete_state):

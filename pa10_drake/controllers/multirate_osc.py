@@ -53,7 +53,11 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 
-from pa10_drake.controllers.common import CheckFinite, SaturationAntiWindup
+from pa10_drake.controllers.common import (
+    CheckFinite,
+    DeclareSampledTorque,
+    SaturationAntiWindup,
+)
 from pa10_drake.controllers.osc import DeclareTaskReferencePorts, ReadTaskReferences
 from pa10_drake.controllers.osc_config import MultirateOscConfig
 from pa10_drake.controllers.osc_law import OscLaw
@@ -178,18 +182,9 @@ class InnerVelocityLoop(LeafSystem):
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_port = self.DeclareVectorInputPort(name="outer_reference", size=OUTER_SIZE)
-        self._state = self.DeclareDiscreteState(INNER_SIZE)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self._dt, offset_sec=0.0, update=self._Update
-        )
-        self.DeclareStateOutputPort("inner_state", self._state)
-        self.DeclareVectorOutputPort(
-            name="actuation", size=N, calc=self._CalcActuation,
-            prerequisites_of_calc={self.xd_ticket()},
-        )
-
-    def _CalcActuation(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[INNER["tau"]])
+        self._state = DeclareSampledTorque(self, size=INNER_SIZE, tau=INNER["tau"],
+                                           period=self._dt, update=self._Update,
+                                           state_port_name="inner_state")
 
     # u = q̈_d + K_P e + K_I ∫e (19);  τ = Â u + Ĉ + Ĝ + τ̂_f + Jᵀ F_s (18)
     def _Update(self, context, discrete_state):

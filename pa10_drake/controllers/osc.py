@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from pa10_drake.controllers.common import CheckFinite
+from pa10_drake.controllers.common import CheckFinite, DeclareSampledTorque
 from pa10_drake.controllers.osc_config import OscConfig
 from pa10_drake.controllers.osc_law import OscLaw, TaskReferences
 from pa10_drake.friction import FrictionEstimateArrays, FrictionEstimateConfig, ViscousCoulomb
@@ -74,18 +74,8 @@ class OperationalSpaceController(LeafSystem):
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
         # Discrete state [∫ (6); F_s filtered (6); τ (7)]
-        self._state = self.DeclareDiscreteState(12 + N)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self._T, offset_sec=0.0, update=self._Update
-        )
-        self.DeclareStateOutputPort("controller_state", self._state)
-        self.DeclareVectorOutputPort(
-            name="actuation", size=N, calc=self._CalcActuation,
-            prerequisites_of_calc={self.xd_ticket()},
-        )
-
-    def _CalcActuation(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[12:])
+        self._state = DeclareSampledTorque(self, size=12 + N, tau=slice(12, 12 + N),
+                                           period=self._T, update=self._Update)
 
     # τ_k = clamp(Jᵀ F + N (τ_null + ĝ) + τ̂_f(ṽ))   (16), F from (8–12)
     def _Update(self, context, discrete_state):
