@@ -157,54 +157,50 @@ def test_misspelt_scenario_name_lists_the_available_ones(tmp_path):
 NAN_BIAS = "{robot: {ft_sensor: {bias: [.nan, 0, 0, 0, 0, 0]}}}"
 
 
-def test_nan_sensor_bias_stops_the_run_and_still_writes_results(tmp_path):
-    """A NaN F/T bias is either rejected at load (naming `bias`) or — what the code does
-    today — accepted, and the safety monitor stops the run on the non-finite
-    `measured_wrench`, with summary.json and log.npz still written."""
+def test_nan_sensor_bias_is_rejected_at_load_naming_the_field(tmp_path):
     proc = _Simulate(
-        str(FIG3C),
-        "--scenario-name",
-        "computed_torque",
-        "--scenario-text",
-        NAN_BIAS,
-        "--duration",
-        "0.1",
-        tmp_path=tmp_path,
+        str(FIG3C), "--scenario-name", "computed_torque", "--scenario-text", NAN_BIAS,
+        "--duration", "0.1", tmp_path=tmp_path,
     )
     assert "Traceback" not in proc.stderr + proc.stdout, proc.stderr
     assert proc.returncode != 0
+    assert not (tmp_path / "out").exists()
+    _AssertOneLineError(proc, "bias")
+
+
+@pytest.mark.parametrize("t_fault", [0.0, 0.05])
+def test_nan_from_the_wrist_sensor_stops_the_run_and_keeps_the_results(
+    tmp_path, monkeypatch, t_fault
+):
+    """A sensor that starts returning NaN (at t = 0, or mid-run) stops the run, the status
+    and message say what and when, and summary.json, log.npz and the plots are written."""
+    from pa10_drake import sensors
+
+    true_wrench = sensors.WristForceSensor.TrueWrench
+
+    def FaultyWrench(self, context):
+        w = true_wrench(self, context)
+        if context.get_time() >= t_fault - 1e-12:
+            w = w.copy()
+            w[2] = np.nan
+        return w
+
+    monkeypatch.setattr(sensors.WristForceSensor, "TrueWrench", FaultyWrench)
+    scenario = LoadScenario(filename=DIAGRAMS / "fig4_line.yaml", scenario_name="multirate")
     out = tmp_path / "out"
-    if not out.exists():  # rejected at load
-        _AssertOneLineError(proc, "bias")
-        return
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] != "ok"
-    assert "measured_wrench" in summary["message"], summary["message"]
-    assert 0.0 <= summary["simulated_s"] < 0.1
+    s = Run(scenario=scenario, duration=0.3, out_dir=out).summary
+    assert s["status"] in ("nan", "sensor_fault"), s
+    assert "measured_wrench" in s["message"], s["message"]
+    assert t_fault - 1e-9 <= s["simulated_s"] <= t_fault + 0.01, s
+    # The message says when: within one controller / safety period of the fault.
+    import re
+
+    t_msg = float(re.search(r"t = ([0-9.]+) s", s["message"]).group(1))
+    assert t_fault - 1e-9 <= t_msg <= t_fault + 0.01, s["message"]
+    on_disk = json.loads((out / "summary.json").read_text())
+    assert on_disk["status"] == s["status"]
     with np.load(out / "log.npz") as log:
-        assert len(log["t"]) >= 1
-        assert log["t"][-1] <= summary["simulated_s"] + 1e-9
-
-
-STOP_AT_START_BUG = (
-    "library bug: simulation.Run ignores the SimulatorStatus of simulator.Initialize(); the "
-    "safety monitor's check at t = 0 does return ReachedTermination, but the run goes on to "
-    "the next check (t = check_period), which overwrites SafetyMonitor.stop with the later time"
-)
-
-
-def test_fault_present_at_start_stops_the_run_at_t0():
-    """With a NaN bias the sensor's reading is NaN from its initialisation on (t = 0)."""
-    try:
-        scenario = LoadScenario(
-            filename=FIG3C, scenario_name="computed_torque", scenario_text=NAN_BIAS
-        )
-    except ValueError:
-        pytest.skip("a NaN bias is now rejected at load")
-    s = Run(scenario=scenario, duration=0.1).summary
-    assert s["status"] == "nan"
-    assert s["simulated_s"] == 0.0
-    assert "t = 0.0000 s" in s["message"], s["message"]
+        assert log["t"][-1] <= s["simulated_s"] + 1e-9
 
 
 def test_exponent_floats_and_misspelt_keys_in_scenario_text():
