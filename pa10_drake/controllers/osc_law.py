@@ -93,6 +93,7 @@ class OscLaw:
             damping=max(gains.singular_damping, 1e-12),
         )
         self._selection_key = None
+        self._zero6 = np.zeros(6)
         self._Omega = np.eye(6)
         self._Omega_bar = np.zeros((6, 6))
 
@@ -127,7 +128,6 @@ class OscLaw:
         # Selection Ω, Ω̄ in world from the task-frame flags
         Omega, Omega_bar = self.Selection(ref.force_selection, ref.task_frame)
         force_active = bool((ref.force_selection > 0.5).any())
-        F_s = F_sensor if self._feedforward or force_active else np.zeros(6)
         if force_active:
             # u_force = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ   (12)
             F_err = Omega_bar @ (ref.force_desired - F_sensor)
@@ -142,7 +142,7 @@ class OscLaw:
             u_force = np.zeros(6)
         # F = Λ̂ Ω u_motion + μ̂ + p̂ + Λ̂ Ω̄ u_force + F_s   (8–10)
         F = opspace.HybridForce(terms, Omega, Omega_bar, u_motion, u_force,
-                                F_s if self._feedforward else np.zeros(6))
+                                F_sensor if self._feedforward else self._zero6)
         # τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)   (14–15)
         tau_null = opspace.NullSpaceTorque(q, v, ref.null_posture[:N], ref.null_posture[N:],
                                            self._KnP, self._KnD)
