@@ -168,11 +168,11 @@ class IdentifiedModel:
     def JointDynamics(self, q: np.ndarray, v: np.ndarray):
         """(A, C, g) only: the cheaper subset a joint-space controller needs."""
         self.SetState(q, v)
-        ctx = self.plant
+        plant, ctx = self.plant, self.context
         return (
-            ctx.CalcMassMatrix(self.context),
-            ctx.CalcBiasTerm(self.context),
-            -ctx.CalcGravityGeneralizedForces(self.context),
+            plant.CalcMassMatrix(ctx),
+            plant.CalcBiasTerm(ctx),
+            -plant.CalcGravityGeneralizedForces(ctx),
         )
 
     def ToolTipPose(self, q: np.ndarray) -> RigidTransform:
