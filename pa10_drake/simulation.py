@@ -213,17 +213,23 @@ def _Jsonable(x):
     return x
 
 
-def _RunComplianceDevice(scenario: Scenario, meshcat, out_dir, label: str, duration: float):
-    """The Fig 9 baseline: same wall compliance and the same force-sensor model as the PA10."""
+def ComplianceDeviceConfigFor(scenario: Scenario):
+    """The Fig 9 baseline's config with the scenario's wall compliance and force-sensor model
+    (the same as the PA10's)."""
     from dataclasses import replace
-
-    from pa10_drake.compliance_device import RunComplianceDevice
 
     cfg = scenario.compliance_device
     w = scenario.robot.wall
-    cfg = replace(cfg, wall=replace(cfg.wall, stiffness=w.stiffness, dissipation=w.dissipation,
-                                    friction=w.friction),
-                  load_cell=scenario.robot.ft_sensor)
+    return replace(cfg, wall=replace(cfg.wall, stiffness=w.stiffness, dissipation=w.dissipation,
+                                     friction=w.friction),
+                   load_cell=scenario.robot.ft_sensor)
+
+
+def _RunComplianceDevice(scenario: Scenario, meshcat, out_dir, label: str, duration: float):
+    """The Fig 9 baseline: same wall compliance and the same force-sensor model as the PA10."""
+    from pa10_drake.compliance_device import RunComplianceDevice
+
+    cfg = ComplianceDeviceConfigFor(scenario)
     if meshcat is not None:
         meshcat.Delete()
         meshcat.DeleteRecording()

@@ -31,7 +31,9 @@ def run(*, files: list[Path], out_dir: Path) -> tuple[list[Path], list[str]]:
     Returns:
         The written files, and one error line per scenario that could not be drawn.
     """
+    from pa10_drake.compliance_device import MakeComplianceDeviceDiagram
     from pa10_drake.diagram import MakeDiagram
+    from pa10_drake.simulation import ComplianceDeviceConfigFor
     from pa10_drake.scenario import LoadScenario, ScenarioNames
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -49,9 +51,12 @@ def run(*, files: list[Path], out_dir: Path) -> tuple[list[Path], list[str]]:
             except ConfigError as e:
                 errors.append(str(e))
                 continue
-            station = MakeDiagram(scenario)
+            if scenario.controller.name == "compliance_device":  # its own plant (Fig 9)
+                diagram, _ = MakeComplianceDeviceDiagram(ComplianceDeviceConfigFor(scenario))
+            else:
+                diagram = MakeDiagram(scenario).diagram
             dot_path = out_dir / f"{path.stem}_{name}.dot"
-            dot_path.write_text(station.diagram.GetGraphvizString(max_depth=2))
+            dot_path.write_text(diagram.GetGraphvizString(max_depth=2))
             written.append(dot_path)
             if dot is not None:
                 svg_path = dot_path.with_suffix(".svg")
