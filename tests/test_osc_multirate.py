@@ -261,3 +261,22 @@ def test_inner_integral_does_not_wind_up_under_saturation():
     # Integrated once (the first tick, before the torque saturated), then frozen: ∫ = e δt.
     assert integrals[0] == pytest.approx(20.0 * cfg.inner_period)
     assert max(integrals) == pytest.approx(integrals[0])
+
+
+def test_unstable_sampled_gains_are_refused_naming_the_field():
+    from pa10_drake.scenario import CheckSampledPd, CheckSampledPi
+
+    # Stable: the paper's outer gains at 500 Hz (K_p T² + 2 K_d T = 0.016 + 0.48 < 4).
+    CheckSampledPd("f", [4000.0], [120.0], 2e-3)
+    # Unstable: K_p T² + 2 K_d T = 1e6·4e-6 + 0.48 = 4.48 ≥ 4.
+    with pytest.raises(ValueError, match=r"f\[0\].*unstable"):
+        CheckSampledPd("f", [1e6], [120.0], 2e-3)
+    # Inner PI: the defaults pass; K_P δt = 2.5 fails (|1 − 2.5 + K_I δt²| ≥ 1 for small K_I).
+    cfg = MultirateOscConfig()
+    CheckSampledPi("g", cfg.inner_kp, cfg.inner_ki, cfg.inner_period)
+    with pytest.raises(ValueError, match=r"g\[0\].*unstable"):
+        CheckSampledPi("g", [5000.0], [1e4], 5e-4)
+    with pytest.raises(ValueError, match="multirate_osc.inner_kp/inner_ki"):
+        LoadScenario(filename=FIG4, scenario_name="multirate",
+                     scenario_text="{controller: {multirate_osc: {inner_kp: "
+                                   "[5000, 200, 300, 300, 400, 400, 400]}}}")

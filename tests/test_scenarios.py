@@ -119,8 +119,12 @@ def _AssertOneLineError(proc, *words):
         ("{robot: {plant: {time_step: abc}}}", "time_step"),  # string for a float
         ("{controller: {computed_torque: {period: -0.001}}}", "period"),  # negative period
         ("{controller: {computed_torque: {period: 0.0007}}}", "period"),  # not a multiple of h
+        # K_d·T = 3 ≥ 2: the sampled PD loop is unstable (Jury), named and explained
+        ("{controller: {computed_torque: {kd: [6000, 120, 120, 120, 120, 120, 120]}}}",
+         "computed_torque.kp/kd[0]"),
     ],
-    ids=["unknown_key", "wrong_type", "string_for_float", "negative_period", "not_a_multiple"],
+    ids=["unknown_key", "wrong_type", "string_for_float", "negative_period", "not_a_multiple",
+         "unstable_gain"],
 )
 def test_bad_scenario_text_gives_one_line_error(text, field, tmp_path):
     proc = _Simulate(
