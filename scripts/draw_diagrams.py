@@ -33,8 +33,8 @@ def run(*, files: list[Path], out_dir: Path) -> tuple[list[Path], list[str]]:
     """
     from pa10_drake.compliance_device import MakeComplianceDeviceDiagram
     from pa10_drake.diagram import MakeDiagram
-    from pa10_drake.simulation import ComplianceDeviceConfigFor
     from pa10_drake.scenario import LoadScenario, ScenarioNames
+    from pa10_drake.simulation import ComplianceDeviceConfigFor
 
     out_dir.mkdir(parents=True, exist_ok=True)
     dot = shutil.which("dot")
