@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
 from pydrake.geometry import (
     Cylinder,
     MeshcatVisualizer,
@@ -111,8 +112,6 @@ class TargetFrameVisualizer(LeafSystem):
 
     def _Publish(self, context):
         x = self._port.Eval(context)
-        from pydrake.common.eigen_geometry import Quaternion
-
         q = x[3:7] / np.linalg.norm(x[3:7])
         X = RigidTransform(Quaternion(q), x[:3])
         self._meshcat.SetTransform("target", X, context.get_time())

@@ -104,6 +104,7 @@ class IdentifiedModel:
         self.context = self.plant.CreateDefaultContext()
         self._tip = self.plant.GetFrameByName("tool_tip")
         self._world = self.plant.world_frame()
+        self._zero3 = np.zeros(3)
         self._joints = ArmJoints(self.plant, self.instance)
         self.effort_limit = np.array(
             [
@@ -146,12 +147,9 @@ class IdentifiedModel:
         A = plant.CalcMassMatrix(ctx)
         C = plant.CalcBiasTerm(ctx)
         g = -plant.CalcGravityGeneralizedForces(ctx)
-        J_wv = plant.CalcJacobianSpatialVelocity(
-            ctx, JacobianWrtVariable.kV, self._tip, np.zeros(3), self._world, self._world
-        )
-        J = J_wv[_LINEAR_FIRST]
+        J = self._TipJacobian()
         Ab = plant.CalcBiasSpatialAcceleration(
-            ctx, JacobianWrtVariable.kV, self._tip, np.zeros(3), self._world, self._world
+            ctx, JacobianWrtVariable.kV, self._tip, self._zero3, self._world, self._world
         )
         Jdot_v = Ab.get_coeffs()[_LINEAR_FIRST]
         X = self._tip.CalcPoseInWorld(ctx)
@@ -181,7 +179,11 @@ class IdentifiedModel:
 
     def TipJacobian(self, q: np.ndarray) -> np.ndarray:
         self.plant.SetPositions(self.context, self.instance, q)
+        return self._TipJacobian()
+
+    def _TipJacobian(self) -> np.ndarray:
+        """J = [J_v; J_ω] at the tool tip, world, at the context's positions."""
         J_wv = self.plant.CalcJacobianSpatialVelocity(
-            self.context, JacobianWrtVariable.kV, self._tip, np.zeros(3), self._world, self._world
+            self.context, JacobianWrtVariable.kV, self._tip, self._zero3, self._world, self._world
         )
-        return np.vstack([J_wv[3:], J_wv[:3]])
+        return J_wv[_LINEAR_FIRST]  # Drake's [ω; v] rows → [v; ω]

@@ -189,16 +189,21 @@ def Run(
         meshcat.StopRecording()
         meshcat.PublishRecording()
     if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(out / "log.npz", **logs)
-        summary["plots"] = WritePlots(out, label, station, logs)
-        if meshcat is not None:
-            (out / "replay.html").write_text(meshcat.StaticHtml())
-            summary["replay"] = "replay.html"
-        (out / "summary.json").write_text(json.dumps(_Jsonable(summary), indent=2))
-        result.out_dir = out
+        _WriteResults(result, Path(out_dir), meshcat,
+                      lambda out: WritePlots(out, label, station, logs))
     return result
+
+
+def _WriteResults(result: Result, out: Path, meshcat, write_plots) -> None:
+    """log.npz, the plots (`write_plots(out)` → file names), replay.html and summary.json."""
+    out.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(out / "log.npz", **result.logs)
+    result.summary["plots"] = write_plots(out)
+    if meshcat is not None:
+        (out / "replay.html").write_text(meshcat.StaticHtml())
+        result.summary["replay"] = "replay.html"
+    (out / "summary.json").write_text(json.dumps(_Jsonable(result.summary), indent=2))
+    result.out_dir = out
 
 
 def _Jsonable(x):
@@ -253,20 +258,14 @@ def _RunComplianceDevice(scenario: Scenario, meshcat, out_dir, label: str, durat
         "contact_time_s": out.get("contact_time"),
     }
     result = Result(summary=summary, logs=logs)
-    if out_dir is not None:
-        path = Path(out_dir)
-        path.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path / "log.npz", **logs)
-        t = logs["t"]
-        pad = np.zeros((len(t), 3))
-        plots.PlotForce(path / "force.png", t, np.hstack([logs["force_desired"], pad]),
+
+    def WriteForcePlot(out: Path) -> list[str]:
+        pad = np.zeros((len(logs["t"]), 3))  # the device logs forces only: [f; 0]
+        plots.PlotForce(out / "force.png", logs["t"], np.hstack([logs["force_desired"], pad]),
                         np.hstack([logs["contact_force"], pad]),
-                        np.hstack([logs["measured_force"], pad]),
-                        f"{label}: contact force")
-        summary["plots"] = ["force.png"]
-        if meshcat is not None:
-            (path / "replay.html").write_text(meshcat.StaticHtml())
-            summary["replay"] = "replay.html"
-        (path / "summary.json").write_text(json.dumps(_Jsonable(summary), indent=2))
-        result.out_dir = path
+                        np.hstack([logs["measured_force"], pad]), f"{label}: contact force")
+        return ["force.png"]
+
+    if out_dir is not None:
+        _WriteResults(result, Path(out_dir), meshcat, WriteForcePlot)
     return result

@@ -94,6 +94,8 @@ class OscLaw:
         )
         self._selection_key = None
         self._zero6 = np.zeros(6)
+        self._zero7 = np.zeros(N)
+        self._zero6.flags.writeable = self._zero7.flags.writeable = False  # shared constants
         self._Omega = np.eye(6)
         self._Omega_bar = np.zeros((6, 6))
 
@@ -138,8 +140,7 @@ class OscLaw:
             u_force = opspace.ForceCommand(ref.force_desired, F_sensor, integral, xdot,
                                            self._KFP, self._KFI, self._KFV)
         else:
-            integral = np.zeros(6)
-            u_force = np.zeros(6)
+            integral = u_force = self._zero6  # read-only below; copied into the state
         # F = Λ̂ Ω u_motion + μ̂ + p̂ + Λ̂ Ω̄ u_force + F_s   (8–10)
         F = opspace.HybridForce(terms, Omega, Omega_bar, u_motion, u_force,
                                 F_sensor if self._feedforward else self._zero6)
@@ -147,5 +148,5 @@ class OscLaw:
         tau_null = opspace.NullSpaceTorque(q, v, ref.null_posture[:N], ref.null_posture[N:],
                                            self._KnP, self._KnD)
         # τ_OSC = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ)   (13)
-        tau = opspace.JointTorque(mq.J, F, terms.N, tau_null, np.zeros(N), g=mq.g)
+        tau = opspace.JointTorque(mq.J, F, terms.N, tau_null, self._zero7, g=mq.g)
         return OscTick(tau, integral, mq, terms, Omega_bar, force_active)
