@@ -14,6 +14,12 @@ Inner loop, every δt (the first term of (19) is the desired *acceleration*, the
     u     = q̈_desired + K_P e + K_I ∫ e dt                                (19)
     τ_JSC = Â u + Ĉ + Ĝ + τ̂_Fric + Jᵀ F_sensor                           (18)
 
+Flexible drives (docs/multirate.md, "Flexible drives"): the inner feedback can be the
+motor-collocated PI in torque units instead of Â (K_P e + K_I ∫e), and the feed-forward
+acceleration low-passed (`FeedforwardLowPass`):
+
+    τ_JSC = Â q̈_ff + D e + D_I ∫e dt + Ĉ + Ĝ + s_f τ̂_Fric + Jᵀ F_sensor        (18')
+
 Force axes (docs/multirate.md): P_f = J̄ Ω̄ J maps a joint velocity to the part of it that
 moves the tip along the force-controlled directions; the inner error there is scaled,
 e_P = e − (1 − s) P_f e and e_I = e − (1 − s_I) P_f e, so the outer force PI owns those
@@ -69,3 +75,19 @@ def InnerTorque(A: np.ndarray, u: np.ndarray, bias: np.ndarray, tau_friction: np
                 sensor_torque: np.ndarray) -> np.ndarray:
     """τ_JSC = Â u + Ĉ + Ĝ + τ̂_Fric + Jᵀ F_sensor   (18); `sensor_torque` is Jᵀ F_sensor."""
     return A @ u + bias + tau_friction + sensor_torque
+
+
+def CollocatedInnerTorque(A: np.ndarray, qdd_ff: np.ndarray, e: np.ndarray,
+                          integral: np.ndarray, D: np.ndarray, D_I: np.ndarray,
+                          bias: np.ndarray, tau_friction: np.ndarray,
+                          sensor_torque: np.ndarray) -> np.ndarray:
+    """τ_JSC = Â q̈_ff + D e + D_I ∫e + Ĉ + Ĝ + τ̂_Fric + Jᵀ F_sensor   (18'): the feedback
+    per joint on its own motor, gains in torque units (not scaled by Â, whose link inertia
+    the motor does not feel above the drive's resonance)."""
+    return A @ qdd_ff + D * e + D_I * integral + bias + tau_friction + sensor_torque
+
+
+def FeedforwardLowPass(previous: np.ndarray, qdd: np.ndarray, alpha: float) -> np.ndarray:
+    """q̈_ff⁺ = α q̈_ff + (1 − α) q̈ (α = 0: no filter): the outer loop's held acceleration,
+    a staircase at 1/Δt, smoothed before it excites the drives' modes."""
+    return alpha * previous + (1.0 - alpha) * qdd

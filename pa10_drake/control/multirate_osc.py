@@ -61,9 +61,19 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 
-from pa10_drake.common.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.common.config_check import (
+    CheckChoice,
+    CheckLength,
+    CheckNonNegative,
+    CheckPositive,
+    CheckRange,
+    ConfigError,
+)
 from pa10_drake.common.filters import LowPassCoefficient
+from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator
 from pa10_drake.control.multirate_law import (
+    CollocatedInnerTorque,
+    FeedforwardLowPass,
     ForceAxisProjector,
     InnerAcceleration,
     InnerTorque,
@@ -79,6 +89,7 @@ from pa10_drake.control.sampled import (
     EvalFinite,
     SaturationAntiWindup,
 )
+from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
 from pa10_drake.model.friction_estimate import (
     FrictionEstimateArrays,
     FrictionEstimateConfig,
@@ -121,6 +132,18 @@ class MultirateOsc:
     force_axis_inner_scale: float = 1.0  # [-] inner K_P scale along force directions
     force_axis_integral_scale: float = 0.0  # [-] inner K_I scale along force directions
 
+    # Flexible drives (docs/multirate.md, "Flexible drives"). Collocated inner PI in torque
+    # units, (18'): null keeps the paper's Â (K_P e + K_I ∫e); lists replace it by
+    # D e + D_I ∫e on each joint's own motor (K_P, K_I then unused).
+    collocated_kd: Optional[list[float]] = None  # D [N·m·s/rad]
+    collocated_ki: Optional[list[float]] = None  # D_I [N·m/rad]
+    feedforward_cutoff_hz: float = 0.0  # [Hz] low-pass on q̈_desired in (18)/(19) (0: none)
+    # [-] share of the friction estimate τ̂_fric applied in (18) (< 1 keeps an over-estimate,
+    # e.g. identified cold, from becoming a relay that drives a limit cycle)
+    friction_compensation_scale: float = 1.0
+    # the outer loop on the link-side estimate q̂ = θ − τ̂_s⁻¹(ĝ + Jᵀ F_s) (drive_estimate:)
+    deflection_compensation: bool = False
+
     # [s] from the controller's sample to its torque acting on the motors (compute time and
     # bus). None: one plant step, the sensors' sample-and-hold (0 with ideal encoders on a
     # rigid truth). Otherwise at least that, a multiple of the plant step.
@@ -147,6 +170,16 @@ class MultirateOsc:
                          self.force_axis_inner_scale)
         CheckNonNegative("", "force_axis_integral_scale",
                          self.force_axis_integral_scale)
+        if (self.collocated_kd is None) != (self.collocated_ki is None):
+            raise ConfigError("collocated_kd/collocated_ki: give both (the collocated inner "
+                              "PI) or neither (the paper's Â-scaled K_P, K_I)")
+        for name in ("collocated_kd", "collocated_ki"):
+            if getattr(self, name) is not None:
+                CheckLength("", name, getattr(self, name), N)
+                CheckNonNegative("", name, getattr(self, name))
+        CheckNonNegative("", "feedforward_cutoff_hz", self.feedforward_cutoff_hz)
+        CheckRange("", "friction_compensation_scale", self.friction_compensation_scale,
+                   0.0, 1.0)
 
 
 class OuterSample(NamedTuple):
@@ -282,7 +315,15 @@ class InnerVelocityLoop(LeafSystem):
         self._improved = config.improved_force_path
         self._scale = config.force_axis_inner_scale
         self._scale_i = config.force_axis_integral_scale
-        self._fric_arrays = FrictionEstimateArrays(friction_estimate)
+        Fc, sigma2, width = FrictionEstimateArrays(friction_estimate)
+        s_f = config.friction_compensation_scale
+        self._fric_arrays = (s_f * Fc, s_f * sigma2, width)
+        self._collocated = config.collocated_kd is not None
+        if self._collocated:
+            self._D = np.asarray(config.collocated_kd, float)
+            self._D_I = np.asarray(config.collocated_ki, float)
+        self._beta = (LowPassCoefficient(config.feedforward_cutoff_hz, config.inner_period)
+                      if config.feedforward_cutoff_hz > 0 else 0.0)
         self._model = model
         self._tau_max = model.effort_limit
         self._tau_min = -model.effort_limit
@@ -291,6 +332,7 @@ class InnerVelocityLoop(LeafSystem):
         self._sample_port = self.DeclareAbstractInputPort(
             "outer_sample", AbstractValue.Make(EmptyOuterSample()))
         self._integral = self.DeclareDiscreteState(N)
+        self._qdd_ff = self.DeclareDiscreteState(N)  # q̈_ff, the low-passed feed-forward
         self._tau = self.DeclareDiscreteState(N)
         self._seen = self.DeclareDiscreteState(2)  # [t_k; force active] of the last tick
         self.DeclarePeriodicDiscreteUpdateEvent(
@@ -327,14 +369,23 @@ class InnerVelocityLoop(LeafSystem):
         tau_prev = context.get_discrete_state(self._tau).get_value()
         integral = SaturationAntiWindup(integral, e_int, self._dt, tau_prev, self._tau_max,
                                         self._ilim)
-        # u = q̈_d + K_P (q̇_d − q̇) + K_I ∫(q̇_d − q̇) dt   (19)
-        u = InnerAcceleration(r.qdd, e, integral, self._KP, self._KI)
+        # q̈_ff⁺ = β q̈_ff + (1 − β) q̈ (β = 0: the held q̈ itself)
+        qdd_ff = FeedforwardLowPass(context.get_discrete_state(self._qdd_ff).get_value(),
+                                    r.qdd, self._beta) if self._beta else r.qdd
         # Jᵀ F_s: held, filtered outer value (improved) or the raw sensor at δt (paper)
         sensor_torque = r.sensor_torque if self._improved else \
             r.J.T @ self._F_port.Eval(context)
         tau_f = ViscousCoulomb(v_d if self._fric_at_reference else v, *self._fric_arrays)
-        # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
-        tau = InnerTorque(r.A, u, r.bias, tau_f, sensor_torque)
+        if self._collocated:
+            # τ = Â q̈_ff + D e + D_I ∫e + Ĉ + Ĝ + s_f τ̂_fric + Jᵀ F_s   (18')
+            tau = CollocatedInnerTorque(r.A, qdd_ff, e, integral, self._D, self._D_I, r.bias,
+                                        tau_f, sensor_torque)
+        else:
+            # u = q̈_ff + K_P (q̇_d − q̇) + K_I ∫(q̇_d − q̇) dt   (19)
+            u = InnerAcceleration(qdd_ff, e, integral, self._KP, self._KI)
+            # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
+            tau = InnerTorque(r.A, u, r.bias, tau_f, sensor_torque)
+        discrete_state.set_value(self._qdd_ff, qdd_ff)
         discrete_state.set_value(self._tau, np.minimum(np.maximum(tau, self._tau_min),
                                                        self._tau_max))
         discrete_state.set_value(self._integral, integral)
@@ -342,16 +393,28 @@ class InnerVelocityLoop(LeafSystem):
 
 
 def MakeMultirateOsc(config: MultirateOsc, model: IdentifiedModel,
-                     friction_estimate: FrictionEstimateConfig) -> Diagram:
-    """The outer and inner loops as one controller Diagram with the conventional ports."""
+                     friction_estimate: FrictionEstimateConfig,
+                     drive_estimate: DriveStiffnessEstimateConfig | None = None) -> Diagram:
+    """The outer and inner loops as one controller Diagram with the conventional ports;
+    with `deflection_compensation` the outer loop reads the `LinkStateEstimator`'s q̂ (the
+    inner loop keeps the motors' own velocity)."""
     builder = DiagramBuilder()
     outer = builder.AddNamedSystem("outer_osc", OuterOsc(config, model))
     inner = builder.AddNamedSystem("inner_loop",
                                    InnerVelocityLoop(config, model, friction_estimate))
     builder.Connect(outer.GetOutputPort("outer_sample"), inner.GetInputPort("outer_sample"))
     for name in ("measured_state", "measured_wrench"):
-        builder.ExportInput(outer.GetInputPort(name), name)
-        builder.ConnectInput(name, inner.GetInputPort(name))
+        builder.ExportInput(inner.GetInputPort(name), name)
+    builder.ConnectInput("measured_wrench", outer.GetInputPort("measured_wrench"))
+    if config.deflection_compensation:
+        estimator = builder.AddNamedSystem("link_estimate", LinkStateEstimator(
+            IdentifiedModelLike(model), drive_estimate or DriveStiffnessEstimateConfig()))
+        builder.ConnectInput("measured_state", estimator.GetInputPort("measured_state"))
+        builder.ConnectInput("measured_wrench", estimator.GetInputPort("measured_wrench"))
+        builder.Connect(estimator.GetOutputPort("link_state"),
+                        outer.GetInputPort("measured_state"))
+    else:
+        builder.ConnectInput("measured_state", outer.GetInputPort("measured_state"))
     for i in range(outer.num_input_ports()):
         port = outer.get_input_port(i)
         if port.get_name() not in ("measured_state", "measured_wrench"):

@@ -33,7 +33,7 @@ from typing import ClassVar, Optional
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from pa10_drake.common.config_check import CheckNonNegative, CheckPositive
+from pa10_drake.common.config_check import CheckNonNegative, CheckPositive, CheckRange
 from pa10_drake.common.filters import LowPassCoefficient
 from pa10_drake.control.osc_gains import OscGains
 from pa10_drake.control.osc_law import OscLaw, TaskReferences
@@ -60,6 +60,12 @@ class Osc:
     gains: OscGains = field(default_factory=OscGains)
     friction_compensation: bool = True  # eq (16) τ̂_friction at the measured velocity
     sensor_cutoff_hz: float = 0.0  # [Hz] low-pass on F_sensor before use (0: none)
+    # Flexible drives (docs/multirate.md, "Flexible drives"; the same care as the multi-rate
+    # OSC): the share of τ̂_friction applied, a low-pass on the measured velocity the law's
+    # damping uses (0: none), and the law on the link-side estimate q̂ (drive_estimate:).
+    friction_compensation_scale: float = 1.0  # [-]
+    velocity_cutoff_hz: float = 0.0  # [Hz]
+    deflection_compensation: bool = False
 
     # [s] from the controller's sample to its torque acting on the motors (compute time and
     # bus). None: one plant step, the sensors' sample-and-hold (0 with ideal encoders on a
@@ -73,6 +79,9 @@ class Osc:
             CheckNonNegative("", "latency", self.latency)
         CheckPositive("", "period", self.period)
         CheckNonNegative("", "sensor_cutoff_hz", self.sensor_cutoff_hz)
+        CheckRange("", "friction_compensation_scale", self.friction_compensation_scale,
+                   0.0, 1.0)
+        CheckNonNegative("", "velocity_cutoff_hz", self.velocity_cutoff_hz)
 
 
 
@@ -94,16 +103,20 @@ class OperationalSpaceController(LeafSystem):
         super().__init__()
         self._T = config.period
         self._law = OscLaw(config.gains, model, config.period)
-        self._fric_arrays = FrictionEstimateArrays(friction_estimate)
+        Fc, sigma2, width = FrictionEstimateArrays(friction_estimate)
+        s_f = config.friction_compensation_scale
+        self._fric_arrays = (s_f * Fc, s_f * sigma2, width)
         self._use_friction = config.friction_compensation and friction_estimate.enabled
         self._tau_max = model.effort_limit
         self._alpha = (LowPassCoefficient(config.sensor_cutoff_hz, config.period)
                        if config.sensor_cutoff_hz > 0 else 0.0)
+        self._alpha_v = (LowPassCoefficient(config.velocity_cutoff_hz, config.period)
+                         if config.velocity_cutoff_hz > 0 else 0.0)
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
-        # Discrete state [∫ (6); F_s filtered (6); τ (7)]
-        self._state = DeclareSampledTorque(self, size=12 + N, tau=slice(12, 12 + N),
+        # Discrete state [∫ (6); F_s filtered (6); τ (7); ṽ filtered (7)]
+        self._state = DeclareSampledTorque(self, size=12 + 2 * N, tau=slice(12, 12 + N),
                                            period=self._T, update=self._Update)
 
     # τ_k = clamp(Jᵀ F + N (τ_null + ĝ) + τ̂_f(ṽ))   (16), F from (8–12)
@@ -113,7 +126,10 @@ class OperationalSpaceController(LeafSystem):
         s = context.get_discrete_state(self._state).get_value()
         F_s = self._alpha * s[6:12] + (1.0 - self._alpha) * F_raw
         q, v = x[:N], x[N:]
-        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), s[:6])
+        # the law's velocity, optionally low-passed: v_f⁺ = α_v v_f + (1 − α_v) ṽ
+        v_law = self._alpha_v * s[12 + N:] + (1.0 - self._alpha_v) * v if self._alpha_v else v
+        tick = self._law.Tick(q, v_law, F_s, ReadTaskReferences(self._ref_ports, context),
+                              s[:6])
         tau = tick.tau
         if self._use_friction:
             tau = tau + ViscousCoulomb(v, *self._fric_arrays)
@@ -121,4 +137,36 @@ class OperationalSpaceController(LeafSystem):
         out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         out[:6] = tick.integral
         out[6:12] = F_s
-        out[12:] = tau
+        out[12:12 + N] = tau
+        out[12 + N:] = v_law
+
+
+def MakeOsc(config: Osc, model: IdentifiedModel, friction_estimate: FrictionEstimateConfig,
+            drive_estimate=None):
+    """The conventional OSC system; with `deflection_compensation` a Diagram of it behind a
+    `LinkStateEstimator` (q̂ instead of θ̃), with the same port names."""
+    controller = OperationalSpaceController(config, model, friction_estimate)
+    if not config.deflection_compensation:
+        return controller
+    from pydrake.systems.framework import DiagramBuilder
+
+    from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator
+    from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
+
+    builder = DiagramBuilder()
+    osc = builder.AddNamedSystem("osc", controller)
+    estimator = builder.AddNamedSystem("link_estimate", LinkStateEstimator(
+        IdentifiedModelLike(model), drive_estimate or DriveStiffnessEstimateConfig()))
+    builder.ExportInput(estimator.GetInputPort("measured_state"), "measured_state")
+    builder.ExportInput(osc.GetInputPort("measured_wrench"), "measured_wrench")
+    builder.ConnectInput("measured_wrench", estimator.GetInputPort("measured_wrench"))
+    builder.Connect(estimator.GetOutputPort("link_state"), osc.GetInputPort("measured_state"))
+    for i in range(osc.num_input_ports()):
+        port = osc.get_input_port(i)
+        if port.get_name() not in ("measured_state", "measured_wrench"):
+            builder.ExportInput(port, port.get_name())
+    for i in range(osc.num_output_ports()):
+        builder.ExportOutput(osc.get_output_port(i), osc.get_output_port(i).get_name())
+    diagram = builder.Build()
+    diagram.set_name("osc")
+    return diagram

@@ -29,7 +29,7 @@ from pa10_drake.common.pa10 import ArmJoints
 from pa10_drake.control.computed_torque import ComputedTorque, ComputedTorqueController
 from pa10_drake.control.joint_pid import JointPid, JointPidController
 from pa10_drake.control.multirate_osc import MakeMultirateOsc, MultirateOsc
-from pa10_drake.control.osc import OperationalSpaceController, Osc
+from pa10_drake.control.osc import MakeOsc, Osc
 from pa10_drake.experiments.safety import SafetyMonitor
 from pa10_drake.experiments.scenario import (
     JOINT_CONTROLLERS,
@@ -69,9 +69,9 @@ def MakeController(scenario: Scenario, model: IdentifiedModel):
     if isinstance(c, ComputedTorque):
         return ComputedTorqueController(c, model, scenario.friction_estimate)
     if isinstance(c, Osc):
-        return OperationalSpaceController(c, model, scenario.friction_estimate)
+        return MakeOsc(c, model, scenario.friction_estimate, scenario.drive_estimate)
     if isinstance(c, MultirateOsc):
-        return MakeMultirateOsc(c, model, scenario.friction_estimate)
+        return MakeMultirateOsc(c, model, scenario.friction_estimate, scenario.drive_estimate)
     raise ConfigError(f"controller: !{type(c).__name__} is not a PA10 controller")
 
 

@@ -359,7 +359,7 @@ EXPERIMENT_FIELDS = (
 )
 
 
-TRUTH_SECTIONS = ("robot", "identified_model", "friction_estimate")
+TRUTH_SECTIONS = ("robot", "identified_model", "friction_estimate", "drive_estimate")
 
 
 def TruthDifferences(reference: Mapping, other: Mapping) -> list[str]:

@@ -40,6 +40,7 @@ from pa10_drake.experiments.scenario_files import (
     ScenarioNamesIn,
 )
 from pa10_drake.hardware.config import HardwareConfig
+from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
 from pa10_drake.model.friction_estimate import FrictionEstimateConfig
 from pa10_drake.model.identified_model import IdentifiedModelConfig
 from pa10_drake.references.joint import JointReferenceConfig
@@ -119,6 +120,9 @@ class Scenario:
     robot: RobotConfig = field(default_factory=RobotConfig)
     identified_model: IdentifiedModelConfig = field(default_factory=IdentifiedModelConfig)
     friction_estimate: FrictionEstimateConfig = field(default_factory=FrictionEstimateConfig)
+    # the identified drive stiffness (the controllers' link-side estimate)
+    drive_estimate: DriveStiffnessEstimateConfig = field(
+        default_factory=DriveStiffnessEstimateConfig)
     controller: ControllerConfig = field(default_factory=ComputedTorque)
     joint_reference: JointReferenceConfig = field(default_factory=JointReferenceConfig)
     task_reference: TaskReferenceConfig = field(default_factory=TaskReferenceConfig)

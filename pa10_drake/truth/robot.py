@@ -47,6 +47,7 @@ from pydrake.multibody.plant import (
 )
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
+    Adder,
     ConstantVectorSource,
     DiscreteTimeDelay,
     LinearSystem,
@@ -147,12 +148,16 @@ def LinkInertia(q_list) -> np.ndarray:
     return out
 
 
-def MakeRobot(config: RobotConfig, command_delay_steps: int = 0):
+def MakeRobot(config: RobotConfig, command_delay_steps: int = 0,
+              external_torque: bool = False):
     """Builds the robot Diagram (module docstring). Returns (diagram, plant, instance).
 
     Args:
         config: the truth.
         command_delay_steps: plant steps the torque command waits before the amplifier.
+        external_torque: also export an input `external_torque` (7, [N·m]): torques an
+            experiment applies to the links from outside (weights on a lever), added to the
+            plant's applied generalized force.
     """
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(config.plant, builder)
@@ -190,8 +195,15 @@ def MakeRobot(config: RobotConfig, command_delay_steps: int = 0):
             command_delay_steps=command_delay_steps))
         builder.ExportInput(units.GetInputPort("actuation"), "actuation")
         builder.Connect(state_port, units.GetInputPort("link_state"))
-        builder.Connect(units.GetOutputPort("generalized_force"),
-                        plant.get_applied_generalized_force_input_port())
+        if external_torque:
+            adder = builder.AddNamedSystem("external_torque_sum", Adder(2, N_JOINTS))
+            builder.Connect(units.GetOutputPort("generalized_force"), adder.get_input_port(0))
+            builder.ExportInput(adder.get_input_port(1), "external_torque")
+            builder.Connect(adder.get_output_port(),
+                            plant.get_applied_generalized_force_input_port())
+        else:
+            builder.Connect(units.GetOutputPort("generalized_force"),
+                            plant.get_applied_generalized_force_input_port())
         zeros = builder.AddNamedSystem("motor_actuation_zero",
                                        ConstantVectorSource(np.zeros(n_act)))
         builder.Connect(zeros.get_output_port(), plant.get_actuation_input_port(instance))
@@ -215,6 +227,9 @@ def MakeRobot(config: RobotConfig, command_delay_steps: int = 0):
             builder.Connect(drive_out, lag.get_input_port())
             drive_out = lag.get_output_port()
         builder.ExportInput(drive_in, "actuation")
+        if external_torque:
+            builder.ExportInput(plant.get_applied_generalized_force_input_port(),
+                                "external_torque")
         passthrough = builder.AddNamedSystem("applied_torque", PassThrough(N_JOINTS))
         builder.Connect(drive_out, passthrough.get_input_port())
         applied = transmission = passthrough.get_output_port()
