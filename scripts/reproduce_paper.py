@@ -2,6 +2,7 @@
 """Reproduces every experiment of the paper's Section III and writes a claims report.
 
     python scripts/reproduce_paper.py                    # the reference study (~7 min, 2 cores)
+    python scripts/reproduce_paper.py --truth rigid      # the same on the rigid truth
     python scripts/reproduce_paper.py --quick --out tmp  # shortened runs (a few minutes)
     python scripts/reproduce_paper.py --docs             # + docs/reproduction.md, docs/images/
     python scripts/reproduce_paper.py --report-only --out DIR [--docs]   # no simulation
@@ -13,10 +14,11 @@ Fig 7 (1 N and 10 N, both controllers), Fig 9 (20 N while moving: multi-rate, co
 and the 1-DOF compliance device), and two sanity rows (Fig 4 with an exact model, no
 friction and ideal sensors, both OSCs).
 
-The conventional OSC uses the gains of `diagrams/conventional_gains.yaml` (written by
-`scripts/tune_conventional.py`, copied there by the lead) when that file exists, or the file
-given by `--gains`, else the scenario defaults; the report says which. The multi-rate OSC
-keeps the paper's K_mp = 4000, K_md = 120.
+`--truth default` (the default) runs the scenario files as they are: the flexible-drive
+truth and the gains tuned for it by scripts/tune.py (diagrams/fragments/tuned_gains.yaml).
+`--truth rigid` runs the same experiments on the rigid truth
+(diagrams/fragments/truth_rigid.yaml) with the gains tuned on it
+(diagrams/fragments/gains_rigid.yaml); its default --out is results/reproduction_rigid.
 
 Motion metrics are taken over the motion (from `task_reference.start_delay` to the end, via
 `metrics.motion_start`); the whole-run max, with the start-up transient, is kept as evidence.
@@ -41,8 +43,8 @@ from pa10_drake.common.jsonable import Jsonable  # noqa: E402
 from pa10_drake.experiments import report  # noqa: E402
 from pa10_drake.experiments.paper_figures import LoadLogs, MakeFigures  # noqa: E402
 from pa10_drake.experiments.reproduction import (  # noqa: E402
-    DEFAULT_OUT,
-    GAINS_FILE,
+    TRUTHS,
+    DefaultOut,
     LogEvidence,
     RunStudy,
     WriteDocs,
@@ -54,10 +56,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="shortened runs (for the test)")
-    parser.add_argument("--out", default=str(DEFAULT_OUT), help="results folder")
-    parser.add_argument("--gains", default=str(GAINS_FILE),
-                        help="conventional gains YAML (scenario_text mapping); default "
-                             "diagrams/conventional_gains.yaml if it exists")
+    parser.add_argument("--truth", default="default", choices=TRUTHS,
+                        help="the study's truth and its gains (default: the scenario files')")
+    parser.add_argument("--out", default=None,
+                        help="results folder (default results/reproduction, or "
+                             "results/reproduction_<truth>)")
     parser.add_argument("--only", nargs="*", default=(),
                         help="run only experiments whose key contains one of these strings")
     parser.add_argument("--docs", action="store_true",
@@ -66,7 +69,7 @@ def main(argv=None) -> int:
                         help="rebuild claims.json / report.md from OUT/study.json, no runs")
     parser.add_argument("--no-meshcat", action="store_true", help="skip the replays")
     args = parser.parse_args(argv)
-    out = Path(args.out).resolve()
+    out = Path(args.out).resolve() if args.out else DefaultOut(args.truth)
     if args.report_only:
         study = json.loads((out / "study.json").read_text())
         logs = LoadLogs(out)
@@ -80,8 +83,8 @@ def main(argv=None) -> int:
             from pydrake.geometry import Meshcat, MeshcatParams
 
             meshcat = Meshcat(MeshcatParams(port=0))  # one, reused by every run (replays)
-        study = RunStudy(quick=args.quick, out=out, meshcat=meshcat, gains_file=Path(args.gains),
-                    only=tuple(args.only))
+        study = RunStudy(quick=args.quick, out=out, meshcat=meshcat, truth=args.truth,
+                         only=tuple(args.only))
     claims = WriteOutputs(out, study)
     if args.docs:
         print(f"wrote {WriteDocs(out, study)}")

@@ -122,7 +122,8 @@ class MultirateOsc:
     # "interpolate" (q̇_d(t) = q̇ + q̈ (t − t_k)). Measured (default truth): hold gives Fig 4
     # RMS 0.071 mm vs 0.093, Fig 6 ratio 1.23 vs 1.9, Fig 7 1 N std 0.030 N vs 0.040.
     reference_mode: str = "hold"
-    # τ̂_f of eq (18) evaluated at the "reference" joint velocity or the "measured" one.
+    # τ̂_f of eq (18) evaluated at the "reference" joint velocity q̇_desired, the "measured"
+    # one, or the "trajectory"'s q̇_traj = J̄ Ω ẋ_d (motion axes; control/sampled.py)
     friction_velocity: str = "reference"
     # ∫(q̇_d − q̇) across outer periods: "carry" (paper) or "reset" at each outer sample.
     integral_policy: str = "carry"
@@ -195,13 +196,14 @@ class OuterSample(NamedTuple):
     J: np.ndarray  # tool-tip Jacobian (6×7), for the plain paper law's raw Jᵀ F_s
     P_f: np.ndarray  # J̄ Ω̄ J (7×7), zero without force control
     force_active: bool  # a task direction is force controlled
+    v_traj: np.ndarray  # q̇_traj = J̄ Ω ẋ_d, the trajectory's joint velocity [rad/s] (7)
 
 
 def EmptyOuterSample() -> OuterSample:
     """What the outer loop holds before its first sample."""
     zero = np.zeros(N)
     return OuterSample(False, 0.0, zero, zero, np.eye(N), zero, zero, np.zeros((6, N)),
-                       np.zeros((N, N)), False)
+                       np.zeros((N, N)), False, zero)
 
 
 class OuterOsc(LeafSystem):
@@ -227,7 +229,8 @@ class OuterOsc(LeafSystem):
         for name, size in (("sample_velocity", N), ("model_acceleration", N),
                            ("mass_matrix", N * N), ("bias_torque", N), ("sensor_torque", N),
                            ("jacobian", 6 * N), ("force_axis_projector", N * N),
-                           ("sample_time", 1), ("force_active", 1), ("sampled", 1)):
+                           ("sample_time", 1), ("force_active", 1), ("sampled", 1),
+                           ("trajectory_velocity", N)):
             self._g[name] = self.DeclareDiscreteState(size)
             self.DeclareStateOutputPort(name, self._g[name])
         self._integral = self.DeclareDiscreteState(6)  # ∫(F_d − F_s) of eq (12)
@@ -253,6 +256,7 @@ class OuterOsc(LeafSystem):
             sensor_torque=Value("sensor_torque"), J=Value("jacobian").reshape(6, N),
             P_f=Value("force_axis_projector").reshape(N, N),
             force_active=Value("force_active")[0] > 0.5,
+            v_traj=Value("trajectory_velocity"),
         )
 
     def _CalcSample(self, context, output):
@@ -268,7 +272,8 @@ class OuterOsc(LeafSystem):
         F_s = self._alpha * F_prev + (1.0 - self._alpha) * F_raw
         q, v = x[:N], x[N:]
         integral = context.get_discrete_state(self._integral).get_value()
-        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), integral)
+        refs = ReadTaskReferences(self._ref_ports, context)
+        tick = self._law.Tick(q, v, F_s, refs, integral)
         mq = tick.model
         bias = mq.C + mq.g
         # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
@@ -287,6 +292,9 @@ class OuterOsc(LeafSystem):
             g["force_axis_projector"],
             ForceAxisProjector(tick.terms.J_bar, tick.Omega_bar, mq.J).ravel()
             if tick.force_active else self._zero49)
+        # q̇_traj = J̄ (I − Ω̄) ẋ_d: the trajectory's joint velocity along the motion axes
+        discrete_state.set_value(g["trajectory_velocity"], tick.terms.J_bar @ (
+            refs.velocity_desired - tick.Omega_bar @ refs.velocity_desired))
         discrete_state.set_value(g["sample_time"], [t])
         discrete_state.set_value(g["force_active"], [1.0 if tick.force_active else 0.0])
         discrete_state.set_value(g["sampled"], [1.0])
@@ -310,7 +318,7 @@ class InnerVelocityLoop(LeafSystem):
         self._KI = np.asarray(config.inner_ki, float)
         self._ilim = np.asarray(config.inner_integral_limit, float)
         self._interpolate = config.reference_mode == "interpolate"
-        self._fric_at_reference = config.friction_velocity == "reference"
+        self._fric_velocity = config.friction_velocity
         self._reset_each_outer = config.integral_policy == "reset"
         self._improved = config.improved_force_path
         self._scale = config.force_axis_inner_scale
@@ -375,7 +383,8 @@ class InnerVelocityLoop(LeafSystem):
         # Jᵀ F_s: held, filtered outer value (improved) or the raw sensor at δt (paper)
         sensor_torque = r.sensor_torque if self._improved else \
             r.J.T @ self._F_port.Eval(context)
-        tau_f = ViscousCoulomb(v_d if self._fric_at_reference else v, *self._fric_arrays)
+        v_f = {"reference": v_d, "measured": v, "trajectory": r.v_traj}[self._fric_velocity]
+        tau_f = ViscousCoulomb(v_f, *self._fric_arrays)
         if self._collocated:
             # τ = Â q̈_ff + D e + D_I ∫e + Ĉ + Ĝ + s_f τ̂_fric + Jᵀ F_s   (18')
             tau = CollocatedInnerTorque(r.A, qdd_ff, e, integral, self._D, self._D_I, r.bias,

@@ -33,7 +33,12 @@ from typing import ClassVar, Optional
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from pa10_drake.common.config_check import CheckNonNegative, CheckPositive, CheckRange
+from pa10_drake.common.config_check import (
+    CheckChoice,
+    CheckNonNegative,
+    CheckPositive,
+    CheckRange,
+)
 from pa10_drake.common.filters import LowPassCoefficient
 from pa10_drake.control.osc_gains import OscGains
 from pa10_drake.control.osc_law import OscLaw, TaskReferences
@@ -64,6 +69,8 @@ class Osc:
     # OSC): the share of τ̂_friction applied, a low-pass on the measured velocity the law's
     # damping uses (0: none), and the law on the link-side estimate q̂ (drive_estimate:).
     friction_compensation_scale: float = 1.0  # [-]
+    # where τ̂_friction is evaluated: "measured" ṽ (eq 16) or "trajectory" q̇ = J̄ Ω ẋ_d
+    friction_velocity: str = "measured"
     velocity_cutoff_hz: float = 0.0  # [Hz]
     deflection_compensation: bool = False
 
@@ -82,6 +89,7 @@ class Osc:
         CheckRange("", "friction_compensation_scale", self.friction_compensation_scale,
                    0.0, 1.0)
         CheckNonNegative("", "velocity_cutoff_hz", self.velocity_cutoff_hz)
+        CheckChoice("", "friction_velocity", self.friction_velocity, ["measured", "trajectory"])
 
 
 
@@ -107,6 +115,7 @@ class OperationalSpaceController(LeafSystem):
         s_f = config.friction_compensation_scale
         self._fric_arrays = (s_f * Fc, s_f * sigma2, width)
         self._use_friction = config.friction_compensation and friction_estimate.enabled
+        self._fric_trajectory = config.friction_velocity == "trajectory"
         self._tau_max = model.effort_limit
         self._alpha = (LowPassCoefficient(config.sensor_cutoff_hz, config.period)
                        if config.sensor_cutoff_hz > 0 else 0.0)
@@ -128,11 +137,14 @@ class OperationalSpaceController(LeafSystem):
         q, v = x[:N], x[N:]
         # the law's velocity, optionally low-passed: v_f⁺ = α_v v_f + (1 − α_v) ṽ
         v_law = self._alpha_v * s[12 + N:] + (1.0 - self._alpha_v) * v if self._alpha_v else v
-        tick = self._law.Tick(q, v_law, F_s, ReadTaskReferences(self._ref_ports, context),
-                              s[:6])
+        refs = ReadTaskReferences(self._ref_ports, context)
+        tick = self._law.Tick(q, v_law, F_s, refs, s[:6])
         tau = tick.tau
         if self._use_friction:
-            tau = tau + ViscousCoulomb(v, *self._fric_arrays)
+            # τ̂_f at ṽ (eq 16), or at q̇_traj = J̄ (I − Ω̄) ẋ_d
+            v_f = v if not self._fric_trajectory else tick.terms.J_bar @ (
+                refs.velocity_desired - tick.Omega_bar @ refs.velocity_desired)
+            tau = tau + ViscousCoulomb(v_f, *self._fric_arrays)
         tau = np.minimum(np.maximum(tau, -self._tau_max), self._tau_max)
         out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         out[:6] = tick.integral

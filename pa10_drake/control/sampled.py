@@ -8,7 +8,11 @@ import numpy as np
 
 # Where a controller evaluates its friction estimate τ̂_f: at the joint velocity it commands
 # ("reference": q̇_d, free of encoder noise) or at the measured one ("measured": ṽ).
-FRICTION_VELOCITIES = ("reference", "measured")
+# The joint velocity the friction feed-forward τ̂_f is evaluated at: the inner loop's
+# reference q̇_desired, the measured ṽ, or the trajectory's own q̇_traj = J̄ Ω ẋ_d (motion
+# directions only: zero while the arm holds or regulates a force, so encoder noise never
+# toggles the estimate's sign there)
+FRICTION_VELOCITIES = ("reference", "measured", "trajectory")
 
 
 class SensorFault(RuntimeError):

@@ -8,10 +8,12 @@ Fig 7 (1 N and 10 N, both controllers), Fig 9 (20 N while moving: multi-rate, co
 and the 1-DOF compliance device), and two sanity rows (Fig 4 with an exact model, no
 friction and ideal sensors, both OSCs).
 
-The conventional OSC uses the gains of `diagrams/conventional_gains.yaml` (written by
-`scripts/tune_conventional.py`, copied there by the lead) when that file exists, or the file
-given by `--gains`, else the scenario defaults; the report says which. The multi-rate OSC
-keeps the paper's K_mp = 4000, K_md = 120.
+Two studies (`truth`): "default" runs the scenario files as they are — the default
+(flexible-drive) truth and the gains `scripts/tune.py` found for it
+(`diagrams/fragments/tuned_gains.yaml`, inherited by the scenario files' controller blocks);
+"rigid" runs the same experiments on the rigid truth (`fragments/truth_rigid.yaml`) with
+the gains the first round tuned on it (`fragments/gains_rigid.yaml`). The sanity rows keep
+their ideal truth in both, with the study's gains. Every claim records its `truth`.
 
 Motion metrics are taken over the motion (from `task_reference.start_delay` to the end, via
 `metrics.motion_start`); the whole-run max, with the start-up transient, is kept as evidence.
@@ -26,13 +28,11 @@ from __future__ import annotations
 
 import datetime
 import json
-import math
 import time
 import traceback
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from pa10_drake.common.jsonable import Jsonable
 from pa10_drake.common.pa10 import REPO_DIR as REPO
@@ -45,10 +45,17 @@ from pa10_drake.experiments.scenario_files import DeepMerge
 DIAGRAMS = REPO / "diagrams"
 
 
-GAINS_FILE = DIAGRAMS / "conventional_gains.yaml"
+TRUTHS = ("default", "rigid")
+RIGID_TRUTH = DIAGRAMS / "fragments" / "truth_rigid.yaml"
+RIGID_GAINS = DIAGRAMS / "fragments" / "gains_rigid.yaml"
+TUNED_GAINS = DIAGRAMS / "fragments" / "tuned_gains.yaml"
 
 
 DEFAULT_OUT = REPO / "results" / "reproduction"
+
+
+def DefaultOut(truth: str) -> Path:
+    return DEFAULT_OUT if truth == "default" else REPO / "results" / f"reproduction_{truth}"
 
 
 DOCS = REPO / "docs"
@@ -60,15 +67,10 @@ DOC_IMAGE_MAX_BYTES = 150_000
 TRUTH_REFERENCE = ("fig4_line", "conventional")  # the scenario whose truth is described
 
 
-
-
-
-
-
 def _GainsSentence(kp_motion, kd_motion, period) -> str:
     def Six(v, unit: str) -> str:
         if isinstance(v, list) and v and all(x == v[0] for x in v):
-            return f"{v[0]:g} {unit} (all {len(v)} axes)"
+            return f"{v[0]:.4g} {unit} (all {len(v)} axes)"
         return f"{v} {unit}" if v is not None else "the scenario default"
 
     period_text = "the scenario default" if period is None else f"{period * 1e3:g} ms"
@@ -76,46 +78,53 @@ def _GainsSentence(kp_motion, kd_motion, period) -> str:
             f"{period_text}")
 
 
-def LoadGains(path: Path | None) -> tuple[dict | None, str]:
-    """The conventional-gains mapping and a sentence saying where it came from."""
-    if path is None or not path.exists():
-        from pa10_drake.experiments.scenario import LoadScenario
+def GainsText(truth: str) -> str:
+    """Which gains the study's controllers run, in words."""
+    from pa10_drake.experiments.scenario import LoadScenario
 
-        osc = LoadScenario(filename=DIAGRAMS / "fig4_line.yaml",
-                           scenario_name="conventional").controller
-        return None, (
-            "Conventional OSC gains: the scenario files' own — fig4_line [conventional]: "
-            f"{_GainsSentence(osc.gains.kp_motion, osc.gains.kd_motion, osc.period)} "
-            f"(`{_Rel(path)}` does not exist; `scripts/tune_conventional.py` writes one).")
-    data = yaml.safe_load(path.read_text())
-    if not isinstance(data, dict):
-        raise SystemExit(f"error: {path} must hold a YAML mapping usable as scenario_text")
-    osc = data.get("controller", {})
-    gains = osc.get("gains", {})
-    text = (f"Conventional OSC gains: from `{_Rel(path)}` — "
-            f"{_GainsSentence(gains.get('kp_motion'), gains.get('kd_motion'), osc.get('period'))}"
-            " (applied to every `controller: !Osc` run; the multi-rate OSC keeps "
-            "K_mp = 4000, K_md = 120).")
-    tuning = path.parent / "tuning.json"
-    if tuning.exists():
-        t = json.loads(tuning.read_text())
-        cells, w = t.get("cells", []), t.get("winner") or {}
-        paper = [c for c in cells if c.get("kp") == 4000.0 and c.get("kd") == 120.0]
-        text += (f" They come from `{_Rel(tuning)}`: {len(cells)} runs of {t.get('scenario')} "
-                 f"({t.get('duration_s')} s each; {t.get('rule')}); "
-                 f"{sum(1 for c in cells if c.get('accepted'))} accepted; the winner's RMS "
-                 f"error is {w.get('rms_mm', math.nan):.4f} mm")
-        if paper and paper[0].get("rms_mm") is not None:
-            text += f" (the paper's 4000 / 120 at 1 ms: {paper[0]['rms_mm']:.4f} mm)"
-        text += "."
-    return data, text
+    parts = []
+    for name in ("multirate", "conventional"):
+        s = LoadScenario(filename=DIAGRAMS / "fig4_line.yaml", scenario_name=name,
+                         scenario_text=_Text(TruthOverrides(truth, name)))
+        c = s.controller
+        period = c.outer_period if hasattr(c, "outer_period") else c.period
+        parts.append(f"{name}: {_GainsSentence(c.gains.kp_motion, c.gains.kd_motion, period)}"
+                     + (", deflection compensation" if c.deflection_compensation else ""))
+    source = (f"`{_Rel(TUNED_GAINS)}` (scripts/tune.py, docs/tuning.md)" if truth == "default"
+              else f"`{_Rel(RIGID_GAINS)}` (the first round's, tuned on the rigid truth)")
+    return f"Controller gains from {source} — " + "; ".join(parts) + "."
 
 
-def OverridesFor(scenario, gains: dict | None) -> dict:
-    """scenario_text for one run: tuned gains (conventional only), the motion window."""
-    overrides: dict = {}
-    if gains is not None and scenario.controller.kind == "osc":
-        overrides = DeepMerge(overrides, gains)
+def TruthOverrides(truth: str, kind: str, sanity: bool = False) -> dict:
+    """The scenario_text mapping that puts a run of controller `kind` ("multirate",
+    "conventional" or another) on the study's truth (module docstring)."""
+    from pa10_drake.experiments.scenario_files import ReadScenarioFile
+
+    if truth == "default":
+        return {}
+    if truth != "rigid":
+        raise ValueError(f"truth: '{truth}'; valid: {', '.join(TRUTHS)}")
+    out: dict = {}
+    if not sanity:
+        rigid = ReadScenarioFile(RIGID_TRUTH)
+        out = {k: v for k, v in rigid.items() if not k.startswith("_")}
+    gains = ReadScenarioFile(RIGID_GAINS)
+    block = gains.get(f"_{kind}")
+    if block is not None:
+        out = DeepMerge(out, block)
+    return out
+
+
+def _Text(overrides: dict) -> str:
+    from pa10_drake.experiments.scenario_files import DumpYaml
+
+    return DumpYaml(overrides) if overrides else "{}"
+
+
+def OverridesFor(scenario, truth: str = "default", sanity: bool = False) -> dict:
+    """scenario_text for one run: the study's truth (and its gains), the motion window."""
+    kind = {"osc": "conventional", "multirate_osc": "multirate"}.get(scenario.controller.kind)
+    overrides: dict = TruthOverrides(truth, kind, sanity) if kind else {}
     tr = scenario.task_reference
     if scenario.controller.kind in ("osc", "multirate_osc") and not tr.force_enabled:
         overrides = DeepMerge(overrides, {"metrics": {"motion_start": float(tr.start_delay)}})
@@ -202,7 +211,7 @@ def LogEvidence(summary: dict, logs: dict) -> dict:
 
 
 def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
-                  gains: dict | None) -> tuple[dict, dict]:
+                  truth: str = "default") -> tuple[dict, dict]:
     """One scenario through `simulation.Run` (the compliance device too); returns
     (summary, logs)."""
     from pa10_drake.experiments.run import Run
@@ -218,9 +227,8 @@ def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
         return _NotRun(exp.key, f"{path.relative_to(REPO)} has no scenario `{exp.name}`{what} "
                                 f"(it has: {', '.join(names)})"), {}
     base = LoadScenario(filename=path, scenario_name=exp.name)
-    overrides = OverridesFor(base, gains)
-    text = yaml.safe_dump(overrides, default_flow_style=True, width=10_000).strip() \
-        if overrides else "{}"
+    overrides = OverridesFor(base, truth, sanity=exp.figure == "sanity")
+    text = _Text(overrides)
     scenario = LoadScenario(filename=path, scenario_name=exp.name, scenario_text=text)
     duration = min(exp.quick_duration, scenario.duration) if quick else scenario.duration
     result = Run(scenario=scenario, meshcat=meshcat, out_dir=out_dir, label=exp.key,
@@ -233,20 +241,24 @@ def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
     return summary, result.logs
 
 
-def TruthText(gains_text: str) -> tuple[str, list[str]]:
-    """The default truth in words, and any per-experiment deviation from it."""
+def TruthText(gains_text: str, truth: str = "default") -> tuple[str, list[str]]:
+    """The study's truth in words, and any per-experiment deviation from it."""
     from pa10_drake.experiments.scenario import LoadScenario, ScenarioData, ScenarioNames
 
     file, name = TRUTH_REFERENCE
-    ref = LoadScenario(filename=DIAGRAMS / f"{file}.yaml", scenario_name=name)
-    truth = report.DescribeTruth(ref)
+    ref = LoadScenario(filename=DIAGRAMS / f"{file}.yaml", scenario_name=name,
+                       scenario_text=_Text(TruthOverrides(truth, "conventional")))
+    description = report.DescribeTruth(ref)
     ideal = []
     deviations = []
     for exp in EXPERIMENTS:
         path = DIAGRAMS / f"{exp.file}.yaml"
         if not path.exists() or exp.name not in ScenarioNames(path):
             continue
-        s = LoadScenario(filename=path, scenario_name=exp.name)
+        s0 = LoadScenario(filename=path, scenario_name=exp.name)
+        kind = {"osc": "conventional", "multirate_osc": "multirate"}.get(s0.controller.kind)
+        s = LoadScenario(filename=path, scenario_name=exp.name, scenario_text=_Text(
+            TruthOverrides(truth, kind, exp.figure == "sanity") if kind else {}))
         diff = report.TruthDifferences(ScenarioData(ref), ScenarioData(s))
         if not diff:
             continue
@@ -265,13 +277,15 @@ def TruthText(gains_text: str) -> tuple[str, list[str]]:
         notes.append("The two sanity rows (only) use the paper's *ideal* case: " +
                      "; ".join(ideal) + ".")
     notes.append(gains_text)
-    return truth, notes
+    return description, notes
 
 
 def Build(study: dict) -> tuple[list[dict], str]:
     """Claims and report.md text from a study record."""
     results = {s["run"]: s for s in study["runs"]}
     claims = claims_module.MakeClaims(results)
+    for c in claims:
+        c["truth"] = study.get("truth_name", "default")
     notes = list(study["notes"]) + [
         f"Command: `{study['command']}` ({'quick' if study['quick'] else 'full'} study), "
         f"started {study['started']}, {study['wall_s'] / 60:.1f} min wall time on "
@@ -372,15 +386,18 @@ def _Rel(path: Path | None) -> str:
     return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
 
 
-def RunStudy(*, quick: bool, out: Path, meshcat=None, gains_file: Path | None = GAINS_FILE,
-        only: tuple[str, ...] = ()) -> dict:
-    """Runs the study, writes every output; returns the study record."""
+def RunStudy(*, quick: bool, out: Path, meshcat=None, truth: str = "default",
+             only: tuple[str, ...] = ()) -> dict:
+    """Runs the study on `truth` ("default" or "rigid"), writes every output; returns the
+    study record."""
     import os
 
+    if truth not in TRUTHS:
+        raise ValueError(f"truth: '{truth}'; valid: {', '.join(TRUTHS)}")
     out.mkdir(parents=True, exist_ok=True)
     started = datetime.datetime.now().isoformat(timespec="seconds")
-    gains, gains_text = LoadGains(gains_file)
-    truth, notes = TruthText(gains_text)
+    gains_text = GainsText(truth)
+    truth_text, notes = TruthText(gains_text, truth)
     summaries, logs = {}, {}
     wall0 = time.perf_counter()
     selected = [e for e in EXPERIMENTS if not only or any(o in e.key for o in only)]
@@ -389,7 +406,7 @@ def RunStudy(*, quick: bool, out: Path, meshcat=None, gains_file: Path | None = 
         t0 = time.perf_counter()
         try:
             s, lg = RunExperiment(exp, quick=quick, meshcat=meshcat, out_dir=run_dir,
-                                  gains=gains)
+                                  truth=truth)
         except Exception as e:  # one broken scenario must not hide the others' results
             s, lg = _NotRun(exp.key, f"{type(e).__name__}: {e}"), {}
             s["traceback"] = traceback.format_exc()
@@ -401,11 +418,12 @@ def RunStudy(*, quick: bool, out: Path, meshcat=None, gains_file: Path | None = 
     figures = MakeFigures(out, logs, summaries)
     study = {
         "command": "python scripts/reproduce_paper.py" + (" --quick" if quick else "")
-                   + (f" --out {out}" if out != DEFAULT_OUT else "")
-                   + (f" --gains {_Rel(gains_file)}" if gains_file != GAINS_FILE else ""),
+                   + (f" --truth {truth}" if truth != "default" else "")
+                   + (f" --out {out}" if out != DefaultOut(truth) else ""),
         "quick": quick, "started": started, "wall_s": time.perf_counter() - wall0,
-        "cpu_count": os.cpu_count(), "out": str(out), "truth": truth, "notes": notes,
-        "gains": gains, "figures": figures, "runs": list(summaries.values()),
+        "cpu_count": os.cpu_count(), "out": str(out), "truth": truth_text,
+        "truth_name": truth, "notes": notes, "gains": gains_text, "figures": figures,
+        "runs": list(summaries.values()),
     }
     (out / "study.json").write_text(json.dumps(Jsonable(study), indent=2))
     WriteOutputs(out, study)

@@ -1,0 +1,110 @@
+# One robust tuning procedure for both OSCs (scripts/tune.py, docs/tuning.md): each searches
+# its own gains with the same budget, judged on the same 16 sampled truths by the same
+# objective (Fig 4 RMS at the true tool tip over 0.1 mm + Fig 7 1 N force std over 0.05 N,
+# 90th percentile over the truths) and the same constraints.
+#   python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --write-fragment
+truths:
+  samples: 16
+  seed: 7
+  fields:
+    # identified-model mass errors ±8 % (on top of its default ones), per link
+    - {field: identified_model.mass_scale, distribution: scale_uniform, low: 0.92, high: 1.08}
+    # friction levels ±30 % per joint (Coulomb and breakaway together)
+    - {field: robot.friction.coulomb, distribution: scale_uniform, low: 0.7, high: 1.3,
+       also: [robot.friction.static]}
+    # the friction's drift phase: 0–2 h after power-on (cold to warm)
+    - {field: robot.friction.warmup.time_since_power_on, distribution: uniform, low: 0.0,
+       high: 7200.0}
+    # load dependence 0.05–0.25 (docs/truth.md)
+    - {field: robot.friction.load_coefficient, distribution: uniform, low: 0.05, high: 0.25,
+       per_entry: false}
+    # harmonic-drive stiffness ±25 % per joint, the three segments together
+    - {field: robot.drive.stiffness_k1, distribution: scale_uniform, low: 0.75, high: 1.25,
+       also: [robot.drive.stiffness_k2, robot.drive.stiffness_k3]}
+    - {field: robot.wall.stiffness, distribution: loguniform, low: 2.0e4, high: 2.0e5}
+    - {field: "robot.ft_sensor.bias[0]", distribution: normal, mean: 0.0, std: 0.03}
+    - {field: "robot.ft_sensor.bias[1]", distribution: normal, mean: 0.0, std: 0.03}
+    - {field: "robot.ft_sensor.bias[2]", distribution: normal, mean: 0.0, std: 0.03}
+objective:
+  position_metric: position_error_mm.rms
+  position_scale: 0.1  # [mm]
+  force_metric: force_error_N.std
+  force_scale: 0.05  # [N]
+  percentile: 90.0
+constraints:
+  max_saturated_fraction: 0.01
+  # [N·m/s] the worst joint's torque-rate RMS (declared: a limit-to-limit reversal of the
+  # shoulder's 158 N·m thirty times a second; the chattering runs of issue 15 reach 40 kN·m/s)
+  max_torque_rate_rms: 1.0e4
+search:
+  candidates: 40
+  stage1_truths: 6
+  finalists: 5
+  seed: 0
+  include_scenario_values: true
+controllers:
+  - name: multirate
+    scenarios:
+      - {scenario: diagrams/fig4_line.yaml#multirate}
+      - {scenario: diagrams/fig7_force.yaml#multirate_1N, duration: 5.0}
+    # the flexible-drive structure (docs/multirate.md): link-side estimate, collocated inner PI
+    fixed: "{controller: {deflection_compensation: true}}"
+    parameters:
+      - {name: kp, distribution: loguniform, low: 1000.0, high: 16000.0}
+      - {name: zeta, distribution: uniform, low: 0.5, high: 1.2}
+      - {name: inner_d, distribution: loguniform, low: 0.3, high: 2.0}
+      - {name: inner_i, distribution: uniform, low: 10.0, high: 80.0}
+      - {name: feedforward_hz, distribution: loguniform, low: 8.0, high: 60.0}
+      - {name: friction_scale, distribution: uniform, low: 0.0, high: 1.0}
+      - {name: friction_velocity, distribution: choice, choices: [reference, trajectory]}
+      - {name: force_gain, distribution: loguniform, low: 0.3, high: 3.0}
+      - {name: force_damping, distribution: uniform, low: 60.0, high: 300.0}
+      - {name: sensor_hz, distribution: loguniform, low: 5.0, high: 40.0}
+    apply:
+      - {field: controller.gains.kp_motion, rule: set, source: kp}
+      - {field: controller.gains.kd_motion, rule: damping, source: kp, ratio: zeta}
+      # D = J_m ω_v per joint (ω_v ≈ 900 / 900 / 1700 rad/s ×  inner_d; docs/multirate.md)
+      - {field: controller.collocated_kd, rule: scale, source: inner_d,
+         base: [675.0, 675.0, 191.0, 191.0, 10.0, 10.0, 6.0]}
+      - {field: controller.collocated_ki, rule: pi_ratio, source: controller.collocated_kd,
+         ratio: inner_i}
+      - {field: controller.feedforward_cutoff_hz, rule: set, source: feedforward_hz}
+      - {field: controller.friction_compensation_scale, rule: set, source: friction_scale}
+      - {field: controller.friction_velocity, rule: set, source: friction_velocity}
+      - {field: controller.gains.kp_force, rule: scale, source: force_gain,
+         base: [0.225, 0.225, 0.225, 0.225, 0.225, 0.225]}
+      - {field: controller.gains.ki_force, rule: scale, source: force_gain,
+         base: [4.5, 4.5, 4.5, 4.5, 4.5, 4.5]}
+      - {field: controller.gains.kv_force, rule: set, source: force_damping}
+      - {field: controller.sensor_cutoff_hz, rule: set, source: sensor_hz}
+  - name: conventional
+    scenarios:
+      - {scenario: diagrams/fig4_line.yaml#conventional}
+      - {scenario: diagrams/fig7_force.yaml#conventional_1N, duration: 5.0}
+    fixed: "{controller: {deflection_compensation: true}}"
+    parameters:
+      - {name: kp, distribution: loguniform, low: 1000.0, high: 64000.0}
+      - {name: zeta, distribution: uniform, low: 0.5, high: 1.2}
+      - {name: period, distribution: choice, choices: ["0.0005", "0.001"]}
+      - {name: velocity_hz, distribution: loguniform, low: 20.0, high: 500.0}
+      - {name: friction_scale, distribution: uniform, low: 0.0, high: 1.0}
+      - {name: friction_velocity, distribution: choice, choices: [measured, trajectory]}
+      - {name: force_gain, distribution: loguniform, low: 0.3, high: 3.0}
+      - {name: force_damping, distribution: uniform, low: 60.0, high: 300.0}
+      - {name: sensor_hz, distribution: loguniform, low: 5.0, high: 40.0}
+      - {name: null_gain, distribution: loguniform, low: 0.3, high: 3.0}
+    apply:
+      - {field: controller.gains.kp_motion, rule: set, source: kp}
+      - {field: controller.gains.kd_motion, rule: damping, source: kp, ratio: zeta}
+      - {field: controller.period, rule: set, source: period}
+      - {field: controller.velocity_cutoff_hz, rule: set, source: velocity_hz}
+      - {field: controller.friction_compensation_scale, rule: set, source: friction_scale}
+      - {field: controller.friction_velocity, rule: set, source: friction_velocity}
+      - {field: controller.gains.kp_force, rule: scale, source: force_gain,
+         base: [0.225, 0.225, 0.225, 0.225, 0.225, 0.225]}
+      - {field: controller.gains.ki_force, rule: scale, source: force_gain,
+         base: [4.5, 4.5, 4.5, 4.5, 4.5, 4.5]}
+      - {field: controller.gains.kv_force, rule: set, source: force_damping}
+      - {field: controller.sensor_cutoff_hz, rule: set, source: sensor_hz}
+      - {field: controller.gains.null_kp, rule: scale, source: null_gain,
+         base: [50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0]}
