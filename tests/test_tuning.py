@@ -9,8 +9,8 @@ import pytest
 
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.experiments.tuning import (
-    CandidateValues,
     Candidates,
+    CandidateValues,
     LatinHypercube,
     Problem,
     Score,
