@@ -159,3 +159,40 @@ def test_deflection_compensation_runs_both_controllers_on_link_estimates():
             scenario_text="{controller: {deflection_compensation: true}}")
         result = Run(scenario=scenario, duration=0.2)
         assert result.summary["status"] == "ok", (name, result.summary["message"])
+
+
+def test_two_mass_design_model():
+    """control/flexible_joint.py, the design model of docs/multirate.md: e^M exact on a
+    rotation; the undamped, uncontrolled joint keeps its two-mass mode on the unit circle at
+    √(K (1/J_m + 1/J_l)); the paper's Â-scaled inner law at the rigid-truth gains is unstable
+    with the shoulder outstretched, the collocated law with the feed-forward low-pass is
+    stable there over the drives' ±25 % stiffness."""
+    import math
+
+    from pa10_drake.control.flexible_joint import (
+        Design,
+        Expm,
+        Joint,
+        PlantStep,
+        SpectralRadius,
+        WorstOscillatoryDamping,
+    )
+
+    w = 3.0
+    np.testing.assert_allclose(Expm(np.array([[0.0, -w], [w, 0.0]])),
+                               [[math.cos(w), -math.sin(w)], [math.sin(w), math.cos(w)]],
+                               atol=1e-12)
+    joint = Joint(0.75, 3.23, 5.4e4, 0.0)
+    Ad, _ = PlantStep(joint, 5e-4, 0.0)
+    z = np.linalg.eigvals(Ad[:4, :4])
+    np.testing.assert_allclose(np.abs(z), 1.0, atol=1e-9)
+    omega = math.sqrt(joint.K * (1 / joint.J_m + 1 / joint.J_l))
+    assert np.max(np.abs(np.angle(z))) / 5e-4 == pytest.approx(omega, rel=1e-9)
+    outstretched = Joint(0.75, 5.7, 5.4e4, 18.0)
+    paper = Design(4000.0, 120.0, False, 200.0, 1e4)
+    assert SpectralRadius(outstretched, paper) > 1.0
+    flexible = Design(4000.0, 120.0, True, 675.0, 30400.0, feedforward_hz=20.0)
+    for s in (0.75, 1.0, 1.25):
+        j = outstretched._replace(K=outstretched.K * s)
+        assert SpectralRadius(j, flexible) < 1.0
+        assert WorstOscillatoryDamping(j, flexible) > 0.1

@@ -47,7 +47,7 @@ def test_shipped_spec_plans_for_both_controllers_with_the_same_truths():
 def test_rules_set_scale_damping_and_pi_ratio():
     spec = LoadTuneSpec(SPEC)
     mr = spec.controllers[0]
-    params = {"kp": 4000.0, "zeta": 0.5, "inner_d": 2.0, "inner_i": 10.0,
+    params = {"kp": 4000.0, "zeta": 0.5, "inner_d": 2.0, "inner_d_wrist": 1.0, "inner_i": 10.0,
               "feedforward_hz": 20.0, "friction_scale": 0.5, "friction_velocity": "trajectory",
               "force_gain": 1.0, "force_damping": 100.0, "sensor_hz": 10.0}
     v = CandidateValues(mr, params)
@@ -124,3 +124,13 @@ def test_bad_specs_are_named(tmp_path, text, words):
     path.write_text(text)
     with pytest.raises(ConfigError, match=words.replace("[", r"\[").replace("]", r"\]")):
         LoadTuneSpec(path)
+
+
+def test_scale_entries_compose_two_groups_of_one_list():
+    spec = LoadTuneSpec(SPEC)
+    mr = spec.controllers[0]
+    params = {p.name: (p.low if p.distribution != "choice" else p.choices[0])
+              for p in mr.parameters}
+    params.update(inner_d=2.0, inner_d_wrist=0.5)
+    d = CandidateValues(mr, params)["controller.collocated_kd"]
+    assert d == pytest.approx([1350.0, 1350.0, 382.0, 382.0, 5.0, 5.0, 3.0])

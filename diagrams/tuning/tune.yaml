@@ -53,6 +53,7 @@ controllers:
       - {name: kp, distribution: loguniform, low: 1000.0, high: 16000.0}
       - {name: zeta, distribution: uniform, low: 0.5, high: 1.2}
       - {name: inner_d, distribution: loguniform, low: 0.3, high: 2.0}
+      - {name: inner_d_wrist, distribution: loguniform, low: 0.2, high: 2.0}
       - {name: inner_i, distribution: uniform, low: 10.0, high: 80.0}
       - {name: feedforward_hz, distribution: loguniform, low: 8.0, high: 60.0}
       - {name: friction_scale, distribution: uniform, low: 0.0, high: 1.0}
@@ -63,9 +64,12 @@ controllers:
     apply:
       - {field: controller.gains.kp_motion, rule: set, source: kp}
       - {field: controller.gains.kd_motion, rule: damping, source: kp, ratio: zeta}
-      # D = J_m ω_v per joint (ω_v ≈ 900 / 900 / 1700 rad/s ×  inner_d; docs/multirate.md)
+      # D = J_m ω_v per joint (ω_v ≈ 900 rad/s × inner_d on joints 1–4, 1700 rad/s ×
+      # inner_d_wrist on 5–7; docs/multirate.md)
       - {field: controller.collocated_kd, rule: scale, source: inner_d,
-         base: [675.0, 675.0, 191.0, 191.0, 10.0, 10.0, 6.0]}
+         base: [675.0, 675.0, 191.0, 191.0, 10.0, 10.0, 6.0], entries: [0, 1, 2, 3]}
+      - {field: controller.collocated_kd, rule: scale, source: inner_d_wrist,
+         base: [675.0, 675.0, 191.0, 191.0, 10.0, 10.0, 6.0], entries: [4, 5, 6]}
       - {field: controller.collocated_ki, rule: pi_ratio, source: controller.collocated_kd,
          ratio: inner_i}
       - {field: controller.feedforward_cutoff_hz, rule: set, source: feedforward_hz}

@@ -96,7 +96,13 @@ def CandidateValues(ctrl: ControllerSearch, params: dict) -> dict:
         if a.rule == "set":
             values[a.field] = params[a.source]
         elif a.rule == "scale":
-            values[a.field] = [b * params[a.source] for b in a.base]
+            scaled = [b * params[a.source] for b in a.base]
+            if a.entries:
+                kept = list(values.get(a.field, a.base))
+                for i in a.entries:
+                    kept[i] = scaled[i]
+                scaled = kept
+            values[a.field] = scaled
         elif a.rule == "damping":
             kp = params[a.source]
             zeta = params[a.ratio]

@@ -24,7 +24,8 @@ for every controller (docs/tuning.md).
           - {field: controller.collocated_kd, rule: scale, source: d, base: [675.0, ...]}
 
 Rules (`APPLY_RULES`): `set` (the parameter's value, every entry of a list field), `scale`
-(base × value, entry by entry), `damping` (K_d = 2 ζ √K_p, entry by entry, ζ the `ratio`
+(base × value, entry by entry; with `entries`, only those, so two parameters can scale two
+groups of one list), `damping` (K_d = 2 ζ √K_p, entry by entry, ζ the `ratio`
 parameter), `pi_ratio` (K_I = value × K_P: the `ratio` parameter times the `source` field
 just set). A controller's search space and budget are its own; the procedure, the truths,
 the objective and the constraints are the same for all.
@@ -64,6 +65,9 @@ class ApplyRule:
     source: str = ""  # a parameter name (set, scale, damping: K_p) or a field (pi_ratio)
     ratio: str = ""  # damping: the ζ parameter; pi_ratio: the ratio parameter
     base: typing.List[float] = dataclasses.field(default_factory=list)  # scale only
+    # scale: only these entries (0-based) take base × value; the others keep what an
+    # earlier rule gave the field (else the base)
+    entries: typing.List[int] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass
@@ -210,3 +214,7 @@ def ValidateTuneSpec(spec: TuneSpec) -> None:
                 raise ConfigError(f"{aw}.ratio: '{a.ratio}' is not a parameter of {ctrl.name}")
             if a.rule == "scale" and not a.base:
                 raise ConfigError(f"{aw}.base: a scale rule needs the base values")
+            if a.entries and (a.rule != "scale"
+                              or any(not 0 <= i < len(a.base) for i in a.entries)):
+                raise ConfigError(f"{aw}.entries: {a.entries}; a scale rule's indices into "
+                                  f"its base (0…{len(a.base) - 1})")
