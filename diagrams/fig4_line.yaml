@@ -26,17 +26,13 @@ _base:
 # 0.094 mm at 16000, 0.035 mm with a 1e-4 s step).
 _ideal:
   inherit: [fragments/truth_ideal.yaml]
-# Conventional OSC gains from `python scripts/tune_conventional.py` (grid K_mp 500…256000,
-# ζ 0.7/1.0, 1 kHz/2 kHz on the Fig 4 move under the default truth; best RMS: K_mp 128000,
-# K_md 715.5 (ζ = 1), 2 kHz — results/tuning/tuning.json). Used by every conventional run.
+# Both OSCs' gains: tuned by one robust procedure over 16 sampled truths
+# (`python scripts/tune.py diagrams/tuning/tune.yaml --write-fragment`, docs/tuning.md).
+# The rigid-truth study uses fragments/gains_rigid.yaml instead (reproduce_paper.py --truth rigid).
 _conventional:
-  controller: !Osc
-    period: 0.0005
-    gains:
-      kp_motion: [128000.0, 128000.0, 128000.0, 128000.0, 128000.0, 128000.0]
-      kd_motion: [715.542, 715.542, 715.542, 715.542, 715.542, 715.542]
+  inherit: [fragments/tuned_gains.yaml#_conventional]
 _multirate:
-  controller: !MultirateOsc {}
+  inherit: [fragments/tuned_gains.yaml#_multirate]
 conventional:
   inherit: [_base, _conventional]
 conventional_ideal:

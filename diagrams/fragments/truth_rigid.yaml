@@ -3,7 +3,9 @@
 # `--scenario-text '{inherit: [diagrams/fragments/truth_rigid.yaml]}'`):
 # rigid joints (the rotors' inertia on the joints), the LuGre friction at the joints with the
 # first round's estimated levels, no load dependence, no warm-up, no amplifier lag, the
-# first round's F/T sensor, and the friction estimate identified on this truth.
+# first round's F/T sensor, and the friction estimate identified on this truth; the
+# controllers know the drives are rigid (no stiffness estimate: q̂ = θ̃).
+drive_estimate: {enabled: false}
 robot:
   drive:
     elastic: false

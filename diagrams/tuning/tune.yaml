@@ -37,7 +37,7 @@ constraints:
   # shoulder's 158 N·m thirty times a second; the chattering runs of issue 15 reach 40 kN·m/s)
   max_torque_rate_rms: 1.0e4
 search:
-  candidates: 40
+  candidates: 24  # the 180-minute session budget of issue 15 (40 took 24 min per controller in stage 1)
   stage1_truths: 6
   finalists: 5
   seed: 0

@@ -415,7 +415,8 @@ def MakeMultirateOsc(config: MultirateOsc, model: IdentifiedModel,
     for name in ("measured_state", "measured_wrench"):
         builder.ExportInput(inner.GetInputPort(name), name)
     builder.ConnectInput("measured_wrench", outer.GetInputPort("measured_wrench"))
-    if config.deflection_compensation:
+    # rigid drives known (drive_estimate.enabled false): q̂ = θ̃, no estimator
+    if config.deflection_compensation and (drive_estimate is None or drive_estimate.enabled):
         estimator = builder.AddNamedSystem("link_estimate", LinkStateEstimator(
             IdentifiedModelLike(model), drive_estimate or DriveStiffnessEstimateConfig()))
         builder.ConnectInput("measured_state", estimator.GetInputPort("measured_state"))

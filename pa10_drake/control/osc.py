@@ -158,8 +158,9 @@ def MakeOsc(config: Osc, model: IdentifiedModel, friction_estimate: FrictionEsti
     """The conventional OSC system; with `deflection_compensation` a Diagram of it behind a
     `LinkStateEstimator` (q̂ instead of θ̃), with the same port names."""
     controller = OperationalSpaceController(config, model, friction_estimate)
-    if not config.deflection_compensation:
-        return controller
+    if not config.deflection_compensation or (drive_estimate is not None
+                                              and not drive_estimate.enabled):
+        return controller  # rigid drives known (drive_estimate.enabled false): q̂ = θ̃
     from pydrake.systems.framework import DiagramBuilder
 
     from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator

@@ -199,27 +199,78 @@ def ClaimsTable(claims: Iterable[Mapping]) -> str:
     return "\n".join(rows)
 
 
+def SideBySideTable(studies: Mapping[str, list[Mapping]]) -> str:
+    """One row per claim id, for each study (name → claims) its measured value (true tip; the
+    encoders' view in brackets) and whether it holds."""
+    names = list(studies)
+    by_id = {n: {c["id"]: c for c in studies[n]} for n in names}
+    ids = list(dict.fromkeys(c["id"] for n in names for c in studies[n]))
+    rows = ["| id | fig | paper | " + " | ".join(f"{n}: measured | holds" for n in names) + " |",
+            "|---|---|---|" + "---|---|" * len(names)]
+    for i in ids:
+        first = next(by_id[n][i] for n in names if i in by_id[n])
+        cells = [f"`{i}`", first["figure"], first["paper"]]
+        for n in names:
+            c = by_id[n].get(i)
+            if c is None:
+                cells += ["—", "—"]
+                continue
+            m = "—" if c["measured"] is None else _WithUnit(c["measured"], c["unit"])
+            if c.get("measured_encoder") is not None:
+                m += f" ({_WithUnit(c['measured_encoder'], c['unit'])})"
+            cells += [m, HoldsText(c["holds"])]
+        rows.append("| " + " | ".join(_Cell(x) for x in cells) + " |")
+    return "\n".join(rows)
+
+
+def TorqueCell(s: Mapping) -> str:
+    """The `torque` block in one cell: joints 1–4 (the large drives) rate RMS range, the
+    largest sign-flip share among them, and the worst joint's saturated share."""
+    t = s.get("torque")
+    if not isinstance(t, Mapping) or not t.get("rate_rms"):
+        return "—"
+    rate = [_Finite(x) for x in t["rate_rms"][:4]]
+    flips = [_Finite(x) for x in t.get("sign_flip_fraction", [])[:4]]
+    sat = [_Finite(x) for x in t.get("saturated_fraction", [])]
+    if any(x is None for x in rate):
+        return "n/a"
+    j = max(range(len(flips)), key=lambda k: flips[k] or 0.0) if flips else 0
+    out = f"rate {min(rate) / 1e3:.2g}–{max(rate) / 1e3:.2g} kN·m/s"
+    if flips and flips[j] is not None:
+        out += f", flips {flips[j] * 100:.0f} % (j{j + 1})"
+    if sat and all(x is not None for x in sat):
+        out += f", sat {max(sat) * 100:.2g} %"
+    return out
+
+
 def RunsTable(runs: Iterable[Mapping]) -> str:
-    """One row per run: status, simulated / wall time, RTF, headline metric."""
-    rows = ["| run | controller | status | simulated [s] | wall [s] | RTF | headline |",
-            "|---|---|---|---|---|---|---|"]
+    """One row per run: status, simulated / wall time, RTF, headline metric, and the torque
+    block (`TorqueCell`: joints 1–4 torque-rate RMS, sign flips between log samples, time
+    saturated) — a gear train pays for a chattering torque, so it is part of the verdict."""
+    rows = ["| run | controller | status | simulated [s] | wall [s] | RTF | headline | torque |",
+            "|---|---|---|---|---|---|---|---|"]
     for r in runs:
         rows.append("| " + " | ".join(_Cell(x) for x in (
             f"`{r.get('run')}`", r.get("controller", ""), r.get("status", ""),
             _Fmt(r.get("simulated_s")), _Fmt(r.get("wall_s")),
-            _Fmt(r.get("real_time_factor"), 2), Headline(r))) + " |")
+            _Fmt(r.get("real_time_factor"), 2), Headline(r), TorqueCell(r))) + " |")
     return "\n".join(rows)
 
 
 def Headline(s: Mapping) -> str:
-    """The one metric that matters for a run's figure."""
+    """The one metric that matters for a run's figure (with the encoders' view of the tip
+    error beside the true tip's when the run has it)."""
     f = s.get("force_error_N")
     if isinstance(f, Mapping) and _Finite(f.get("rms")) is not None:
         return (f"force RMS err {_Fmt(f.get('rms'))} N, std {_Fmt(f.get('std'))} N, p-p "
                 f"{_Fmt(f.get('peak_to_peak'))} N, loss {_Fmt(f.get('contact_loss_fraction'))}")
     p = s.get("position_error_mm")
     if isinstance(p, Mapping) and _Finite(p.get("rms")) is not None:
-        return f"pos RMS {_Fmt(p.get('rms'))} mm, max {_Fmt(p.get('max'))} mm"
+        out = f"pos RMS {_Fmt(p.get('rms'))} mm, max {_Fmt(p.get('max'))} mm"
+        e = s.get("position_error_encoder_mm")
+        if isinstance(e, Mapping) and _Finite(e.get("rms")) is not None:
+            out += f" (encoders: {_Fmt(e.get('rms'))} / {_Fmt(e.get('max'))} mm)"
+        return out
     j = s.get("joint_error_mrad")
     if isinstance(j, Mapping) and _Finite(j.get("rms")) is not None:
         return f"joint RMS {_Fmt(j.get('rms'))} mrad, max {_Fmt(j.get('max'))} mrad"

@@ -340,17 +340,19 @@ def WriteDocs(out: Path, study: dict) -> Path:
     A block between DISCUSSION_BEGIN and DISCUSSION_END in the existing page is kept (placed
     after the claims table): the engineers' reading of the numbers.
     """
+    truth = study.get("truth_name", "default")
+    prefix = "repro_" if truth == "default" else f"repro_{truth}_"
     images = DOCS / "images"
     images.mkdir(parents=True, exist_ok=True)
     figures = {}
     for caption, name in study["figures"].items():
-        dst = images / f"repro_{name}"
+        dst = images / f"{prefix}{name}"
         if (out / name).exists():
             _SmallPng(out / name, dst)
         figures[caption] = f"images/{dst.name}"
     doc_study = dict(study, figures=figures)
     claims, text = Build(doc_study)
-    path = DOCS / "reproduction.md"
+    path = DocsPage(truth)
     old = path.read_text() if path.exists() else ""
     discussion = ""
     if DISCUSSION_BEGIN in old and DISCUSSION_END in old:
@@ -371,12 +373,29 @@ def WriteDocs(out: Path, study: dict) -> Path:
         regen += ("\n\n**Files changed after this run started** (the numbers below predate "
                   "them): " + ", ".join(f"`{c}`" for c in changed) + ".")
     regen += "\n"
+    if truth == "default":
+        other = DefaultOut("rigid") / "study.json"
+        if other.exists():
+            rigid_claims, _ = Build(json.loads(other.read_text()))
+            side = ("\n## Both truths side by side\n\nThe same claims on the rigid truth "
+                    f"(`{DefaultOut('rigid').relative_to(REPO)}`, its page "
+                    "[reproduction_rigid.md](reproduction_rigid.md)) and on the default "
+                    "flexible-drive truth (this page), each with the gains tuned on it.\n\n"
+                    + report.SideBySideTable({"default (flexible drives)": claims,
+                                              "rigid": rigid_claims}) + "\n")
+            marker = "\n## Figures"
+            rest = rest.replace(marker, side + marker, 1) if marker in rest else rest + side
     if discussion:
         marker = "\n## Figures"
         rest = rest.replace(marker, "\n" + discussion + "\n" + marker, 1) \
             if marker in rest else rest + "\n" + discussion + "\n"
     path.write_text(head + regen + rest)
     return path
+
+
+def DocsPage(truth: str) -> Path:
+    """docs/reproduction.md for the default truth, docs/reproduction_<truth>.md otherwise."""
+    return DOCS / ("reproduction.md" if truth == "default" else f"reproduction_{truth}.md")
 
 
 def _Rel(path: Path | None) -> str:
