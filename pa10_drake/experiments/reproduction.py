@@ -95,6 +95,14 @@ def GainsText(truth: str) -> str:
     return f"Controller gains from {source} — " + "; ".join(parts) + "."
 
 
+def StudyKind(controller_kind: str) -> str | None:
+    """How a run joins a study's truth: "conventional" / "multirate" (the truth and that OSC's
+    gains block), "joint" (IJC and CT: the truth only), None (the compliance device: no PA10)."""
+    if controller_kind == "compliance_device":
+        return None
+    return {"osc": "conventional", "multirate_osc": "multirate"}.get(controller_kind, "joint")
+
+
 def TruthOverrides(truth: str, kind: str, sanity: bool = False) -> dict:
     """The scenario_text mapping that puts a run of controller `kind` ("multirate",
     "conventional" or another) on the study's truth (module docstring)."""
@@ -123,7 +131,7 @@ def _Text(overrides: dict) -> str:
 
 def OverridesFor(scenario, truth: str = "default", sanity: bool = False) -> dict:
     """scenario_text for one run: the study's truth (and its gains), the motion window."""
-    kind = {"osc": "conventional", "multirate_osc": "multirate"}.get(scenario.controller.kind)
+    kind = StudyKind(scenario.controller.kind)
     overrides: dict = TruthOverrides(truth, kind, sanity) if kind else {}
     tr = scenario.task_reference
     if scenario.controller.kind in ("osc", "multirate_osc") and not tr.force_enabled:
@@ -256,7 +264,7 @@ def TruthText(gains_text: str, truth: str = "default") -> tuple[str, list[str]]:
         if not path.exists() or exp.name not in ScenarioNames(path):
             continue
         s0 = LoadScenario(filename=path, scenario_name=exp.name)
-        kind = {"osc": "conventional", "multirate_osc": "multirate"}.get(s0.controller.kind)
+        kind = StudyKind(s0.controller.kind)
         s = LoadScenario(filename=path, scenario_name=exp.name, scenario_text=_Text(
             TruthOverrides(truth, kind, exp.figure == "sanity") if kind else {}))
         diff = report.TruthDifferences(ScenarioData(ref), ScenarioData(s))
