@@ -1,11 +1,18 @@
 """The wrist F/T sensor's per-sample arithmetic compiled (numba): the weight-compensated
-weld wrench (`sensors.CompensatedToolWrench`) and the 6-entry electronics
-(`sensors.SensorElectronics.Next`). The tests check them against those two.
+weld wrench (`sensors.CompensatedToolWrench`), the 6-entry electronics
+(`sensors.SensorElectronics.Next`) and the tare, as one function per sample
+(`SensorSample`). The tests check it against the NumPy path of `sensors.WristForceSensor`.
+
+Sensor state `x` (`STATE`, written in place): the filtered raw reading y (6), the tare's
+running sum Σy (6), its sample count n (1), done (1), and the offset ȳ (6).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+# The sensor's private discrete state, in order (name, size)
+STATE = (("y", 6), ("tare_sum", 6), ("tare_count", 1), ("tare_done", 1), ("offset", 6))
 
 
 def ToolWrench(R, F_C, p_PS, p_PCm, weight):
@@ -52,10 +59,60 @@ def Electronics(x, y, bias, sigma, drift, walk, xi, res, alpha):
     return out
 
 
+def SensorSample(F_C, R, x, out, geometry, electronics, drift, xi, alpha, t, tare_until):
+    """One sample of the wrist sensor, in place on its state `x` (`STATE`) and its output
+    `out` (= `WristForceSensor._Update`'s NumPy path):
+
+        y⁺ = α y + (1 − α) Q(F_true + b + b_d + w)
+        taring (t < tare_until): Σy += y⁺, n += 1, out unchanged (zero) unless y⁺ is not finite
+        at the window's end: ȳ = Σy / n, done;  afterwards out = y⁺ − ȳ  (no tare: out = y⁺)
+
+    Args:
+        F_C: the weld reaction [n; f] in the sensor frame (all zero before the first step).
+        R: R_WS. geometry: rows p_PS, p_PCm, m g (3×3). electronics: rows bias, σ, σ_d √T,
+            resolution (4×6). drift: b_d (in place). xi: the sample's normal draws (6 or 12).
+        tare_until: the tare window's end [s], < 0 without a tare.
+    """
+    if F_C[0] == 0.0 and F_C[1] == 0.0 and F_C[2] == 0.0 and F_C[3] == 0.0 \
+            and F_C[4] == 0.0 and F_C[5] == 0.0:
+        w = np.zeros(6)  # sampled port before the plant's first step
+    else:
+        w = ToolWrench(R, F_C, geometry[0], geometry[1], geometry[2])
+    y = Electronics(w, x, electronics[0], electronics[1], drift, electronics[2], xi,
+                    electronics[3], alpha)
+    for i in range(6):
+        x[i] = y[i]
+    if tare_until < 0.0:  # no tare
+        for i in range(6):
+            out[i] = y[i]
+        return
+    if x[13] > 0.5:  # tared: subtract the offset
+        for i in range(6):
+            out[i] = y[i] - x[14 + i]
+    elif t < tare_until - 1e-12:  # taring: accumulate, read zero
+        finite = True
+        for i in range(6):
+            x[6 + i] += y[i]
+            finite = finite and np.isfinite(y[i])
+        x[12] += 1.0
+        if not finite:  # a faulty reading is never hidden by the tare
+            for i in range(6):
+                out[i] = y[i]
+    else:  # the tare window is over: offset = mean reading over it
+        n = max(x[12], 1.0)
+        for i in range(6):
+            x[14 + i] = x[6 + i] / n
+            out[i] = y[i] - x[14 + i]
+        x[13] = 1.0
+
+
 try:
     import numba
 
     CompiledToolWrench = numba.njit(cache=True)(ToolWrench)
     CompiledElectronics = numba.njit(cache=True)(Electronics)
+    ToolWrench = CompiledToolWrench  # the calls inside SensorSample are compiled too
+    Electronics = CompiledElectronics
+    CompiledSensorSample = numba.njit(cache=True)(SensorSample)
 except ImportError:  # pragma: no cover
-    CompiledToolWrench = CompiledElectronics = None
+    CompiledToolWrench = CompiledElectronics = CompiledSensorSample = None

@@ -37,7 +37,11 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pa10_drake.common.config_check import CheckFinite, CheckLength, CheckNonNegative, CheckPositive
 from pa10_drake.common.filters import LowPassCoefficient, Quantise
-from pa10_drake.truth.sensor_kernel import CompiledElectronics, CompiledToolWrench
+from pa10_drake.truth.sensor_kernel import (
+    STATE,
+    CompiledSensorSample,
+    CompiledToolWrench,
+)
 
 N_JOINTS = 7
 
@@ -284,8 +288,12 @@ class WristForceSensor(LeafSystem):
         self._p_PS = -self._p_SP  # sensor origin from the tip, in S
         self._p_PCm = self._p_SCm - self._p_SP  # assembly COM from the tip, in S
         self._electronics = SensorElectronics(config, 6)
-        self._identity = np.eye(3)
-        self._compiled = CompiledElectronics  # None: the NumPy reference path
+        self._compiled = CompiledSensorSample  # None: the NumPy reference path
+        # The compiled sample's constants: geometry rows p_PS, p_PCm, m g; electronics rows
+        # bias, σ, σ_d √T, resolution
+        e = self._electronics
+        self._geometry = np.array([self._p_PS, self._p_PCm, self._weight])
+        self._electronics_rows = np.array([e._bias, e._noise, e._walk, e._res])
 
         self._reaction_port, self._poses_port = DeclareWeldReactionInputs(self, plant)
         if config.ideal:
@@ -293,12 +301,16 @@ class WristForceSensor(LeafSystem):
                 name="measured_wrench", size=6, calc=self._CalcIdeal
             )
         else:
-            # y: the filtered raw reading; the output y − offset (zero while taring); the tare's
-            # running sum and sample count; the offset (the tare's mean, 0 without a tare).
-            self._xd = self.DeclareDiscreteState(6)
+            # The private state `sensor_kernel.STATE`: y, the filtered raw reading; the tare's
+            # running sum and sample count and whether it is done; the offset (the tare's
+            # mean, 0 without a tare). The output y − offset (zero while taring).
+            self._L = {}
+            i = 0
+            for name, size in STATE:
+                self._L[name] = slice(i, i + size)
+                i += size
+            self._x = self.DeclareDiscreteState(i)
             self._out = self.DeclareDiscreteState(6)
-            self._tare = self.DeclareDiscreteState(8)  # [Σy (6); n (1); done (1)]
-            self._offset = self.DeclareDiscreteState(6)
             self._tare_until = config.tare_duration if config.tare_at_start else -1.0
             self.DeclarePeriodicDiscreteUpdateEvent(
                 period_sec=config.period, offset_sec=0.0, update=self._Update
@@ -306,13 +318,19 @@ class WristForceSensor(LeafSystem):
             self.DeclareInitializationDiscreteUpdateEvent(update=self._Initialize)
             self.DeclareStateOutputPort("measured_wrench", self._out)
 
+    def _WeldInputs(self, context):
+        """(F_C, R_WS): the weld reaction [n; f] in the sensor frame and the sensor's
+        orientation."""
+        F_C = self._reaction_port.Eval(context)[self._weld_index].get_coeffs()
+        R_WS = self._poses_port.Eval(context)[self._sensor_body].rotation().matrix()
+        return F_C, R_WS
+
     def TrueWrench(self, context) -> np.ndarray:
         """The exact compensated wrench (no sensor effects; `CompensatedToolWrench` inlined
         with the sensor-frame offsets precomputed)."""
-        F_C = self._reaction_port.Eval(context)[self._weld_index].get_coeffs()  # [n; f] in C
+        F_C, R_WS = self._WeldInputs(context)
         if not F_C.any():  # sampled port before the plant's first step: all zeros
             return np.zeros(6)  # (a weld carrying the tool is never exactly zero afterwards)
-        R_WS = self._poses_port.Eval(context)[self._sensor_body].rotation().matrix()
         if self._compiled is not None:
             return CompiledToolWrench(R_WS, F_C, self._p_PS, self._p_PCm, self._weight)
         # f = R f_pc + m g;  n = R n_pc + (p_Co − p_P) × R f_pc + (p_Cm − p_P) × m g
@@ -329,46 +347,42 @@ class WristForceSensor(LeafSystem):
     def _Initialize(self, context, discrete_state):
         self._electronics.Reset()  # same noise on every run
         y0 = self._electronics.Initial(self.TrueWrench(context))
-        discrete_state.set_value(self._xd, y0)
+        x = np.zeros(discrete_state.get_vector(self._x).size())
+        x[self._L["y"]] = y0
+        discrete_state.set_value(self._x, x)
         taring = self._tare_until > 0.0
         discrete_state.set_value(self._out, np.zeros(6) if taring else y0)
-        discrete_state.set_value(self._tare, np.zeros(8))
-        discrete_state.set_value(self._offset, np.zeros(6))
-
-    def _Reading(self, context) -> np.ndarray:
-        """The next raw reading y⁺ (the electronics compiled when numba is installed: the
-        same arithmetic and random stream as `SensorElectronics.Next`)."""
-        y = context.get_discrete_state(self._xd).get_value()
-        e = self._electronics
-        if self._compiled is None:
-            return e.Next(y, self.TrueWrench(context))
-        xi = e._rng.standard_normal(12 if e._drifting else 6)
-        return CompiledElectronics(self.TrueWrench(context), y, e._bias, e._noise, e._drift,
-                                   e._walk, xi, e._res, e._alpha)
 
     # y⁺ = α y + (1 − α) · Q(F_true + b + w),  w ~ N(0, σ²);  output y⁺ − ȳ_tare
     def _Update(self, context, discrete_state):
-        y = self._Reading(context)
-        discrete_state.set_value(self._xd, y)
-        if self._tare_until < 0.0:  # no tare
-            discrete_state.set_value(self._out, y)
+        e = self._electronics
+        # the state on entry holds the current values (Drake's update buffer); updated in place
+        x = discrete_state.get_mutable_value(self._x)
+        out = discrete_state.get_mutable_value(self._out)
+        if self._compiled is not None:
+            F_C, R_WS = self._WeldInputs(context)
+            xi = e._rng.standard_normal(12 if e._drifting else 6)
+            self._compiled(F_C, R_WS, x, out, self._geometry, self._electronics_rows,
+                           e._drift, xi, e._alpha, context.get_time(), self._tare_until)
             return
-        tare = context.get_discrete_state(self._tare).get_value()
-        if tare[7] > 0.5:  # tared: subtract the offset
-            discrete_state.set_value(
-                self._out, y - context.get_discrete_state(self._offset).get_value())
+        # The NumPy reference path (the same sample, step by step)
+        L = self._L
+        y = e.Next(x[L["y"]], self.TrueWrench(context))
+        x[L["y"]] = y
+        if self._tare_until < 0.0:  # no tare
+            out[:] = y
+        elif x[L["tare_done"]][0] > 0.5:  # tared: subtract the offset
+            out[:] = y - x[L["offset"]]
         elif context.get_time() < self._tare_until - 1e-12:  # taring: accumulate, read zero
-            tare = tare.copy()
-            tare[:6] += y
-            tare[6] += 1.0
-            discrete_state.set_value(self._tare, tare)
+            x[L["tare_sum"]] += y
+            x[L["tare_count"]] += 1.0
             if not np.isfinite(y).all():  # a faulty reading is never hidden by the tare
-                discrete_state.set_value(self._out, y)
+                out[:] = y
         else:  # the tare window is over: offset = mean reading over it
-            offset = tare[:6] / max(tare[6], 1.0)
-            discrete_state.set_value(self._offset, offset)
-            discrete_state.set_value(self._tare, np.concatenate([tare[:7], [1.0]]))
-            discrete_state.set_value(self._out, y - offset)
+            offset = x[L["tare_sum"]] / max(x[L["tare_count"]][0], 1.0)
+            x[L["offset"]] = offset
+            x[L["tare_done"]] = 1.0
+            out[:] = y - offset
 
 
 class ContactWrench(LeafSystem):
