@@ -497,13 +497,20 @@ def test_compiled_kernel_equals_the_numpy_step(case):
                        implicit_stiffness=np.array([0, 0, 0, 0, 0, 0, 5.7e3]),
                        command_delay_steps=2 if case == "delay2" else 0)
     rng = np.random.default_rng(5)
-    size = units.CreateDefaultContext().get_discrete_state(0).size()
+    context = units.CreateDefaultContext()
+    private, measured, _ = units.state_groups()
+    size = context.get_discrete_state(private).size()
     s_numpy = s_kernel = rng.normal(scale=1e-3, size=size)
-    s_numpy[11 * N] = s_kernel[11 * N] = 0.0  # the encoder count
+    s_numpy[8 * N] = s_kernel[8 * N] = 0.0  # the encoder count
+    m_numpy = m_kernel = rng.normal(scale=1e-3, size=2 * N)
     for k in range(400):
         cmd = rng.normal(scale=30.0, size=N) * (k % 50 < 25)  # slides and sticks
         link = np.r_[rng.normal(scale=1e-3, size=N), rng.normal(scale=0.3, size=N)]
         t = k * h
-        s_numpy = units.StepOnce(s_numpy, cmd, link, t + h, compiled=False)
-        s_kernel = units.StepOnce(s_kernel, cmd, link, t + h, compiled=True)
+        s_numpy, m_numpy, f_numpy = units.StepOnce(s_numpy, m_numpy, cmd, link, t + h,
+                                                   compiled=False)
+        s_kernel, m_kernel, f_kernel = units.StepOnce(s_kernel, m_kernel, cmd, link, t + h,
+                                                      compiled=True)
         np.testing.assert_allclose(s_kernel, s_numpy, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(m_kernel, m_numpy, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(f_kernel, f_numpy, rtol=1e-9, atol=1e-12)

@@ -207,13 +207,16 @@ class DriveUnits(LeafSystem):
             if not encoders.ideal else 0.0
         self._L, size = _Layout(
             ("theta", N), ("theta_dot", N), ("w", N), ("w_dot", N), ("tau_a", N),
-            ("tau_out", N), ("tau_t", N), ("spring", N), ("enc_q", N), ("enc_v", N),
-            ("enc_prev", N),
+            ("tau_t", N), ("spring", N), ("enc_prev", N),
             ("enc_count", 1), ("delay", N * max(self._delay, 1)),
         )
         self._cmd_port = self.DeclareVectorInputPort(name="actuation", size=N)
         self._link_port = self.DeclareVectorInputPort(name="link_state", size=2 * N)
+        # Three groups (`drive_kernel`'s docstring): the private state, the encoders' reading
+        # and τ_out — the two the diagram reads at every step are state output ports.
         self._state = self.DeclareDiscreteState(size)
+        self._measured = self.DeclareDiscreteState(2 * N)
+        self._tau_out = self.DeclareDiscreteState(N)
         # An unrestricted initialization: Drake applies those before the discrete ones, so a
         # controller initialising from `measured_state` sees the drives already in place.
         self.DeclareInitializationUnrestrictedUpdateEvent(update=self._Initialize)
@@ -232,8 +235,8 @@ class DriveUnits(LeafSystem):
             self.DeclareVectorOutputPort(name=name, size=N * len(parts), calc=Calc,
                                          prerequisites_of_calc=ticket)
 
-        Output("generalized_force", ("tau_out",))
-        Output("measured_state", ("theta", "theta_dot") if encoders.ideal else ("enc_q", "enc_v"))
+        self.DeclareStateOutputPort("generalized_force", self._tau_out)
+        self.DeclareStateOutputPort("measured_state", self._measured)
         Output("motor_state", ("theta", "theta_dot"))
         Output("applied_torque", ("tau_a",))
         Output("transmission_torque", ("tau_t",))
@@ -241,6 +244,16 @@ class DriveUnits(LeafSystem):
     def joint_damping(self) -> np.ndarray:
         """D = d + h k_ref: the joint damping the plant must carry (module docstring)."""
         return self._D.copy()
+
+    def state_groups(self) -> tuple[int, int, int]:
+        """The discrete-state groups (private state, encoders' reading, τ_out)."""
+        return self._state, self._measured, self._tau_out
+
+    def _Reading(self, theta, theta_dot, enc_v):
+        """The encoders' reading [θ̃; ṽ] of motors at θ (θ̇ with ideal encoders)."""
+        if self._enc_ideal:
+            return np.concatenate([theta, theta_dot])
+        return np.concatenate([self._Quantise(theta), enc_v])
 
     def SetMotorState(self, context, theta, theta_dot) -> None:
         """Puts the motors at θ, θ̇ (link units) in this system's `context` (after the
@@ -254,12 +267,14 @@ class DriveUnits(LeafSystem):
         spring = SpringTorque(theta - link[:N], self._curve)
         x[L["spring"]] = spring
         x[L["tau_t"]] = spring + self._d * (theta_dot - link[N:])
-        x[L["tau_out"]] = spring + self._D * theta_dot
         x[L["w"]], x[L["w_dot"]] = self._Anchor(theta, theta_dot, np.zeros(N), x[L["tau_t"]],
                                                 context.get_time())
-        enc = self._Quantise(theta)
-        x[L["enc_q"]], x[L["enc_prev"]] = enc, enc
+        x[L["enc_prev"]] = self._Quantise(theta)
         state.SetFromVector(x)
+        measured = context.get_mutable_discrete_state(self._measured)
+        measured.SetFromVector(self._Reading(theta, theta_dot, measured.get_value()[N:]))
+        context.get_mutable_discrete_state(self._tau_out).SetFromVector(
+            spring + self._D * theta_dot)
 
     def _Quantise(self, theta):
         return np.rint(theta / self._res) * self._res if self._res > 0 else theta.copy()
@@ -276,13 +291,13 @@ class DriveUnits(LeafSystem):
         x[L["theta"]], x[L["theta_dot"]] = theta, v
         x[L["tau_a"]] = tau0
         x[L["tau_t"]] = x[L["spring"]] = tau0
-        x[L["tau_out"]] = tau0 + self._D * v
         x[L["w"]], x[L["w_dot"]] = self._Anchor(theta, v, np.zeros(N), tau0, 0.0)
-        enc = self._Quantise(theta)
-        x[L["enc_q"]], x[L["enc_prev"]] = enc, enc
+        x[L["enc_prev"]] = self._Quantise(theta)
         x[L["delay"]] = np.tile(tau0, max(self._delay, 1))
         x[L["enc_count"]] = self._enc_every - 1  # the first update (t = 0) samples
         discrete_state.set_value(self._state, x)
+        discrete_state.set_value(self._measured, self._Reading(theta, v, np.zeros(N)))
+        discrete_state.set_value(self._tau_out, tau0 + self._D * v)
 
     def _Anchor(self, theta, theta_dot, z, tau_t, t):
         if not self._friction_on:
@@ -291,15 +306,17 @@ class DriveUnits(LeafSystem):
         return LuGreAnchorStep(theta, theta_dot, z, g, self._sigma0, self._h)
 
     def _Update(self, context, discrete_state):
-        s = context.get_discrete_state(self._state).get_value()
         link = self._link_port.Eval(context)
         cmd = self._cmd_port.Eval(context)
         t_next = context.get_time() + self._h
+        # Drake hands the update the current values: the step writes them in place
+        x = discrete_state.get_mutable_value(self._state)
+        measured = discrete_state.get_mutable_value(self._measured)
+        tau_out = discrete_state.get_mutable_value(self._tau_out)
         if self._kernel is not None:
-            x = self._kernel(s, cmd, link, t_next, *self._kernel_args)
+            self._kernel(x, measured, tau_out, cmd, link, t_next, *self._kernel_args)
         else:
-            x = self._StepNumPy(s, cmd, link, t_next)
-        discrete_state.set_value(self._state, x)
+            x[:], measured[:], tau_out[:] = self._StepNumPy(x, measured, cmd, link, t_next)
 
     def use_compiled_step(self, enabled: bool) -> None:
         """Chooses the compiled kernel (`drive_kernel`, the default when numba is installed)
@@ -307,12 +324,15 @@ class DriveUnits(LeafSystem):
         self._kernel = CompiledDriveStep if (enabled and CompiledDriveStep is not None) \
             else None
 
-    def StepOnce(self, s, cmd, link, t_next, compiled: bool) -> np.ndarray:
-        """The new state from state `s`, command and link state at time t_next − h."""
-        s, cmd, link = (np.asarray(a, float) for a in (s, cmd, link))
+    def StepOnce(self, s, measured, cmd, link, t_next, compiled: bool):
+        """(private state, encoders' reading, τ_out) after one step from state `s` and reading
+        `measured`, with the command and link state at time t_next − h."""
+        s, measured, cmd, link = (np.array(a, float) for a in (s, measured, cmd, link))
         if compiled:
-            return CompiledDriveStep(s, cmd, link, t_next, *self._kernel_args)
-        return self._StepNumPy(s, cmd, link, t_next)
+            tau_out = np.zeros(N)
+            CompiledDriveStep(s, measured, tau_out, cmd, link, t_next, *self._kernel_args)
+            return s, measured, tau_out
+        return self._StepNumPy(s, measured, cmd, link, t_next)
 
     def _KernelArgs(self):
         fp, c = self._fp, self._curve
@@ -340,11 +360,13 @@ class DriveUnits(LeafSystem):
                 np.ascontiguousarray(fp.ripple_frequency.reshape(H)),
                 np.ascontiguousarray(fp.ripple_phase.reshape(H, N)))
 
-    def _StepNumPy(self, s, cmd, link, t_next):
-        """The reference step (module docstring), vectorised over the joints."""
+    def _StepNumPy(self, s, measured, cmd, link, t_next):
+        """The reference step (module docstring), vectorised over the joints: returns the new
+        (private state, encoders' reading, τ_out)."""
         L = self._L
         h = self._h
         x = s.copy()
+        meas = measured.copy()
         q, v = link[:N], link[N:]
         # Command delay line (the controller's latency beyond the sample-and-hold)
         if self._delay:
@@ -367,7 +389,7 @@ class DriveUnits(LeafSystem):
         # next step and of the next motor step; τ_t for the logs and the load dependence
         spring = SpringTorque(theta_n - q, self._curve)
         x[L["spring"]] = spring
-        x[L["tau_out"]] = spring + self._D * theta_dot_n
+        tau_out = spring + self._D * theta_dot_n
         tau_t = spring + self._d * (theta_dot_n - v)
         x[L["tau_t"]] = tau_t
         x[L["tau_a"]] = tau_a
@@ -375,16 +397,18 @@ class DriveUnits(LeafSystem):
         # Bristle: z⁺ = θ⁺ − w, then the anchor for the next step
         x[L["w"]], x[L["w_dot"]] = self._Anchor(theta_n, theta_dot_n, theta_n - w, tau_t,
                                                 t_next)
-        # Encoders on the motors, every `enc_every` steps
-        if not self._enc_ideal:
+        # Encoders on the motors, every `enc_every` steps (ideal: θ⁺, θ̇⁺ themselves)
+        if self._enc_ideal:
+            meas = np.concatenate([theta_n, theta_dot_n])
+        else:
             count = s[L["enc_count"]][0] + 1.0
             if count >= self._enc_every:
                 count = 0.0
                 enc = self._Quantise(theta_n)
-                prev = s[L["enc_q"]]
-                x[L["enc_v"]] = self._alpha * s[L["enc_v"]] + (1.0 - self._alpha) * (
+                prev = measured[:N]
+                meas[N:] = self._alpha * measured[N:] + (1.0 - self._alpha) * (
                     enc - prev) / self._enc_T
                 x[L["enc_prev"]] = prev
-                x[L["enc_q"]] = enc
+                meas[:N] = enc
             x[L["enc_count"]] = count
-        return x
+        return x, meas, tau_out
