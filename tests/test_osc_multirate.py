@@ -5,11 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from pa10_drake.common.rotations import RotationToQuaternion
 from pa10_drake.control import opspace
@@ -242,8 +241,7 @@ def test_inner_loop_alone_tracks_a_constant_velocity_through_friction():
     builder = DiagramBuilder()
     r = builder.AddSystem(robot)
     inner = builder.AddSystem(InnerVelocityLoop(cfg, model, FrictionEstimateConfig()))
-    outer = builder.AddSystem(ConstantValueSource(AbstractValue.Make(
-        _OuterSample(model, Q0, v_ref))))
+    outer = builder.AddSystem(ConstantVectorSource(_OuterSample(model, Q0, v_ref).ToVector()))
     builder.Connect(outer.get_output_port(), inner.GetInputPort("outer_sample"))
     builder.Connect(r.GetOutputPort("measured_state"), inner.GetInputPort("measured_state"))
     builder.Connect(r.GetOutputPort("measured_wrench"), inner.GetInputPort("measured_wrench"))
@@ -270,7 +268,7 @@ def test_inner_integral_does_not_wind_up_under_saturation():
     # Ask joint 1 for 20 rad/s from rest: the torque saturates at its 158 N·m limit.
     v_ref = np.zeros(N)
     v_ref[0] = 20.0
-    dut.GetInputPort("outer_sample").FixValue(ctx, _OuterSample(model, Q0, v_ref))
+    dut.GetInputPort("outer_sample").FixValue(ctx, _OuterSample(model, Q0, v_ref).ToVector())
     dut.GetInputPort("measured_state").FixValue(ctx, np.concatenate([Q0, np.zeros(N)]))
     dut.GetInputPort("measured_wrench").FixValue(ctx, np.zeros(6))
     integrals = []

@@ -58,8 +58,8 @@ from dataclasses import dataclass, field
 from typing import ClassVar, NamedTuple, Optional
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
 
 from pa10_drake.common.config_check import (
     CheckChoice,
@@ -71,6 +71,7 @@ from pa10_drake.common.config_check import (
 )
 from pa10_drake.common.filters import LowPassCoefficient
 from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator
+from pa10_drake.control.multirate_kernel import CompiledInnerTick
 from pa10_drake.control.multirate_law import (
     CollocatedInnerTorque,
     FeedforwardLowPass,
@@ -81,11 +82,18 @@ from pa10_drake.control.multirate_law import (
     ModelVelocity,
     SplitForceAxes,
 )
-from pa10_drake.control.osc import DeclareTaskReferencePorts, ReadTaskReferences
+from pa10_drake.control.osc import (
+    REFERENCE_PORTS,
+    DeclareTaskReferencePorts,
+    RaiseTickError,
+    ReadTaskReferences,
+)
 from pa10_drake.control.osc_gains import OscGains
+from pa10_drake.control.osc_kernel import CompiledOuterTick
 from pa10_drake.control.osc_law import OscLaw
 from pa10_drake.control.sampled import (
     FRICTION_VELOCITIES,
+    CheckFinite,
     EvalFinite,
     SaturationAntiWindup,
 )
@@ -182,8 +190,14 @@ class MultirateOsc:
                    0.0, 1.0)
 
 
+# The outer loop's held sample as one vector, the inner loop's one input from it (name, size)
+SAMPLE = (("sampled", 1), ("t_k", 1), ("v", N), ("qdd", N), ("A", N * N), ("bias", N),
+          ("sensor_torque", N), ("J", 6 * N), ("P_f", N * N), ("force_active", 1))
+SAMPLE_SIZE = sum(size for _, size in SAMPLE)
+
+
 class OuterSample(NamedTuple):
-    """The outer loop's held output at t_k, as the inner loop reads it (one port)."""
+    """The outer loop's held output at t_k, as the inner loop reads it (`SAMPLE` order)."""
 
     sampled: bool  # False before the first outer sample
     t_k: float  # [s] time of the sample
@@ -196,6 +210,24 @@ class OuterSample(NamedTuple):
     P_f: np.ndarray  # J̄ Ω̄ J (7×7), zero without force control
     force_active: bool  # a task direction is force controlled
 
+    def ToVector(self) -> np.ndarray:
+        """The `SAMPLE` vector (the `outer_sample` port's value)."""
+        return np.concatenate([
+            [1.0 if self.sampled else 0.0, self.t_k], self.v, self.qdd, np.ravel(self.A),
+            self.bias, self.sensor_torque, np.ravel(self.J), np.ravel(self.P_f),
+            [1.0 if self.force_active else 0.0]])
+
+    @classmethod
+    def FromVector(cls, x: np.ndarray) -> "OuterSample":
+        """The fields of a `SAMPLE` vector (views, matrices row-major)."""
+        parts, i = [], 0
+        for _, size in SAMPLE:
+            parts.append(x[i:i + size])
+            i += size
+        sampled, t_k, v, qdd, A, bias, sensor_torque, J, P_f, active = parts
+        return cls(bool(sampled[0] > 0.5), float(t_k[0]), v, qdd, A.reshape(N, N), bias,
+                   sensor_torque, J.reshape(6, N), P_f.reshape(N, N), bool(active[0] > 0.5))
+
 
 def EmptyOuterSample() -> OuterSample:
     """What the outer loop holds before its first sample."""
@@ -207,98 +239,84 @@ def EmptyOuterSample() -> OuterSample:
 class OuterOsc(LeafSystem):
     """Outer loop at Δt: OSC torque (8–13) and model acceleration (20) (module docstring).
 
-    Discrete state, one group per held signal (each also a state output port):
-    `sample_velocity`, `model_acceleration`, `mass_matrix` (49, row-major), `bias_torque`,
-    `sensor_torque`, `jacobian` (42), `force_axis_projector` (49), `sample_time` (1),
-    `force_active` (1), `sampled` (1); private: the force integral (6), the filtered F_s (6).
+    Discrete state: the held sample `outer_sample` (`SAMPLE`: sampled, t_k, q̇, q̈, Â,
+    Ĉ + Ĝ, Jᵀ F_s, J, P_f, force active; also the output port of that name) and, private,
+    [∫(F_d − F_s) of eq (12) (6); the filtered F_s (6)]. With numba the tick is one call of
+    `osc_kernel.OuterTick`; without it, the NumPy laws.
     """
 
     def __init__(self, config: MultirateOsc, model: IdentifiedModel):
         super().__init__()
         self._dt = config.outer_period
         self._law = OscLaw(config.gains, model, config.outer_period)
+        self._model = model
         self._improved = config.improved_force_path
         self._alpha = (LowPassCoefficient(config.sensor_cutoff_hz, config.outer_period)
                        if (self._improved and config.sensor_cutoff_hz > 0) else 0.0)
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
-        self._g = {}
-        for name, size in (("sample_velocity", N), ("model_acceleration", N),
-                           ("mass_matrix", N * N), ("bias_torque", N), ("sensor_torque", N),
-                           ("jacobian", 6 * N), ("force_axis_projector", N * N),
-                           ("sample_time", 1), ("force_active", 1), ("sampled", 1)):
-            self._g[name] = self.DeclareDiscreteState(size)
-            self.DeclareStateOutputPort(name, self._g[name])
-        self._integral = self.DeclareDiscreteState(6)  # ∫(F_d − F_s) of eq (12)
-        self._F_filtered = self.DeclareDiscreteState(6)
+        self._refs = tuple(self._ref_ports[name] for name, _ in REFERENCE_PORTS)
+        self._sample = self.DeclareDiscreteState(EmptyOuterSample().ToVector())
+        self.DeclareStateOutputPort("outer_sample", self._sample)
+        self._private = self.DeclareDiscreteState(12)  # [∫(F_d − F_s) (6); F_s filtered (6)]
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._dt, offset_sec=0.0, update=self._Update
         )
-        self.DeclareAbstractOutputPort(
-            "outer_sample", alloc=lambda: AbstractValue.Make(EmptyOuterSample()),
-            calc=self._CalcSample, prerequisites_of_calc={self.xd_ticket()},
-        )
+        self._G, self._S = self._law.KernelArrays(sensor_alpha=self._alpha)
+        self.use_compiled_tick(True)
 
-    def _Sample(self, context) -> OuterSample:
-        g = self._g
-
-        def Value(name):
-            return context.get_discrete_state(g[name]).get_value()
-
-        return OuterSample(
-            sampled=Value("sampled")[0] > 0.5, t_k=float(Value("sample_time")[0]),
-            v=Value("sample_velocity"), qdd=Value("model_acceleration"),
-            A=Value("mass_matrix").reshape(N, N), bias=Value("bias_torque"),
-            sensor_torque=Value("sensor_torque"), J=Value("jacobian").reshape(6, N),
-            P_f=Value("force_axis_projector").reshape(N, N),
-            force_active=Value("force_active")[0] > 0.5,
-        )
-
-    def _CalcSample(self, context, output):
-        output.set_value(self._Sample(context))
+    def use_compiled_tick(self, enabled: bool) -> None:
+        """The compiled tick (default with numba) or the NumPy laws (the tests' reference)."""
+        self._kernel = CompiledOuterTick if enabled else None
 
     # τ_OSC from (8–13);  q̈ = Â⁻¹(τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
     def _Update(self, context, discrete_state):
+        if self._kernel is None:
+            return self._UpdateNumPy(context, discrete_state)
+        x = self._x_port.Eval(context)
+        CheckFinite("measured_state", x, context.get_time())  # before the model sees it
+        F_raw = self._F_port.Eval(context)
+        pose, velocity, acceleration, force, flags, frame, null = (
+            port.Eval(context) for port in self._refs)
+        Omega, Omega_bar = self._law.Selection(flags, frame)
+        code = self._kernel(*self._model.EvaluateRaw(x), x, F_raw, pose, velocity,
+                            acceleration, force, flags, null, Omega, Omega_bar, self._G,
+                            self._S, context.get_time(),
+                            discrete_state.get_mutable_value(self._private),
+                            discrete_state.get_mutable_value(self._sample))
+        if code:
+            RaiseTickError(code, context, x, F_raw)
+
+    def _UpdateNumPy(self, context, discrete_state):
         t = context.get_time()
         x = EvalFinite(self._x_port, context, "measured_state")
         F_raw = EvalFinite(self._F_port, context, "measured_wrench")
+        private = context.get_discrete_state(self._private).get_value()
         # Sensor low-pass (improved force path) y⁺ = α y + (1 − α) F_s
-        F_prev = context.get_discrete_state(self._F_filtered).get_value()
-        F_s = self._alpha * F_prev + (1.0 - self._alpha) * F_raw
+        F_s = self._alpha * private[6:] + (1.0 - self._alpha) * F_raw
         q, v = x[:N], x[N:]
-        integral = context.get_discrete_state(self._integral).get_value()
-        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), integral)
+        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context),
+                              private[:6])
         mq = tick.model
         bias = mq.C + mq.g
         # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
         qdd = ModelAcceleration(mq.A, tick.tau, bias, mq.J, F_s)
-        g = self._g
-        discrete_state.set_value(self._integral, tick.integral)
-        discrete_state.set_value(self._F_filtered, F_s)
-        discrete_state.set_value(g["sample_velocity"], v)
-        discrete_state.set_value(g["model_acceleration"], qdd)
-        discrete_state.set_value(g["mass_matrix"], mq.A.ravel())
-        discrete_state.set_value(g["bias_torque"], bias)
-        discrete_state.set_value(g["sensor_torque"], mq.J.T @ F_s)
-        discrete_state.set_value(g["jacobian"], mq.J.ravel())
+        discrete_state.set_value(self._private, np.concatenate([tick.integral, F_s]))
         # Joint-velocity component along the force axes P_f = J̄ Ω̄ J
-        discrete_state.set_value(
-            g["force_axis_projector"],
-            ForceAxisProjector(tick.terms.J_bar, tick.Omega_bar, mq.J).ravel()
-            if tick.force_active else self._zero49)
-        discrete_state.set_value(g["sample_time"], [t])
-        discrete_state.set_value(g["force_active"], [1.0 if tick.force_active else 0.0])
-        discrete_state.set_value(g["sampled"], [1.0])
-
-    _zero49 = np.zeros(N * N)
+        P_f = (ForceAxisProjector(tick.terms.J_bar, tick.Omega_bar, mq.J)
+               if tick.force_active else np.zeros((N, N)))
+        discrete_state.set_value(self._sample, OuterSample(
+            True, t, v, qdd, mq.A, bias, mq.J.T @ F_s, mq.J, P_f, tick.force_active,
+        ).ToVector())
 
 
 class InnerVelocityLoop(LeafSystem):
     """Inner loop at δt: joint-velocity computed-torque PI (18–19) (module docstring).
 
     Discrete state: `inner_integral` ∫e (7, a state output), the held torque (7, output
-    `actuation`), and what it last saw of the outer loop [t_k; force active] (2).
+    `actuation`), and, private, [q̈_ff (7); what it last saw of the outer loop: t_k, force
+    active (2)]. With numba the tick is one call of `multirate_kernel.InnerTick`.
     """
 
     def __init__(self, config: MultirateOsc, model: IdentifiedModel,
@@ -329,30 +347,64 @@ class InnerVelocityLoop(LeafSystem):
         self._tau_min = -model.effort_limit
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
-        self._sample_port = self.DeclareAbstractInputPort(
-            "outer_sample", AbstractValue.Make(EmptyOuterSample()))
+        self._sample_port = self.DeclareVectorInputPort(name="outer_sample", size=SAMPLE_SIZE)
         self._integral = self.DeclareDiscreteState(N)
-        self._qdd_ff = self.DeclareDiscreteState(N)  # q̈_ff, the low-passed feed-forward
         self._tau = self.DeclareDiscreteState(N)
-        self._seen = self.DeclareDiscreteState(2)  # [t_k; force active] of the last tick
+        # [q̈_ff, the low-passed feed-forward (7); t_k and force active of the last tick]
+        self._private = self.DeclareDiscreteState(N + 2)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._dt, offset_sec=0.0, update=self._Update
         )
         self.DeclareStateOutputPort("actuation", self._tau)
         self.DeclareStateOutputPort("inner_integral", self._integral)
+        zero = np.zeros(N)
+        self._P = np.array([
+            self._KP, self._KI, self._ilim, self._D if self._collocated else zero,
+            self._D_I if self._collocated else zero, self._fric_arrays[0],
+            self._fric_arrays[1], self._tau_max])
+        self._S = np.array([
+            self._dt, self._Dt, float(self._interpolate), float(self._fric_at_reference),
+            float(self._reset_each_outer), float(self._improved), self._scale, self._scale_i,
+            float(self._collocated), self._beta, self._fric_arrays[2]])
+        self._F_zero = np.zeros(6)
+        self.use_compiled_tick(True)
+
+    def use_compiled_tick(self, enabled: bool) -> None:
+        """The compiled tick (default with numba) or the NumPy laws (the tests' reference)."""
+        self._kernel = CompiledInnerTick if enabled else None
+
+    def _Hold(self, context, discrete_state, x):
+        """Before the first outer sample (the instant t = 0): hold the arm, τ = Ĉ + Ĝ."""
+        _, C, g = self._model.JointDynamics(x[:N], x[N:])
+        discrete_state.set_value(self._tau, np.clip(C + g, -self._tau_max, self._tau_max))
 
     # u = q̈_d + K_P e + K_I ∫e (19);  τ = Â u + Ĉ + Ĝ + τ̂_f + Jᵀ F_s (18)
     def _Update(self, context, discrete_state):
+        if self._kernel is None:
+            return self._UpdateNumPy(context, discrete_state)
+        x = self._x_port.Eval(context)
+        sample = self._sample_port.Eval(context)
+        if sample[0] < 0.5:
+            CheckFinite("measured_state", x, context.get_time())
+            return self._Hold(context, discrete_state, x)
+        code = self._kernel(x, sample,
+                            self._F_zero if self._improved else self._F_port.Eval(context),
+                            context.get_time(), self._P, self._S,
+                            discrete_state.get_mutable_value(self._tau),
+                            discrete_state.get_mutable_value(self._integral),
+                            discrete_state.get_mutable_value(self._private))
+        if code:
+            CheckFinite("measured_state", x, context.get_time())
+
+    def _UpdateNumPy(self, context, discrete_state):
         t = context.get_time()
         x = EvalFinite(self._x_port, context, "measured_state")
-        r = self._sample_port.Eval(context)
+        r = OuterSample.FromVector(self._sample_port.Eval(context))
         v = x[N:]
         if not r.sampled:
-            # Before the first outer sample (the instant t = 0): hold the arm, τ = Ĉ + Ĝ.
-            _, C, g = self._model.JointDynamics(x[:N], v)
-            discrete_state.set_value(self._tau, np.clip(C + g, -self._tau_max, self._tau_max))
-            return
-        seen_t_k, seen_active = context.get_discrete_state(self._seen).get_value()
+            return self._Hold(context, discrete_state, x)
+        private = context.get_discrete_state(self._private).get_value()
+        seen_t_k, seen_active = private[N:]
         # Reference velocity: the model trajectory (interpolate) or its end value (hold) (21)
         elapsed = min(t - r.t_k, self._Dt) if self._interpolate else self._Dt
         v_d = ModelVelocity(r.v, r.qdd, elapsed)
@@ -370,8 +422,7 @@ class InnerVelocityLoop(LeafSystem):
         integral = SaturationAntiWindup(integral, e_int, self._dt, tau_prev, self._tau_max,
                                         self._ilim)
         # q̈_ff⁺ = β q̈_ff + (1 − β) q̈ (β = 0: the held q̈ itself)
-        qdd_ff = FeedforwardLowPass(context.get_discrete_state(self._qdd_ff).get_value(),
-                                    r.qdd, self._beta) if self._beta else r.qdd
+        qdd_ff = FeedforwardLowPass(private[:N], r.qdd, self._beta) if self._beta else r.qdd
         # Jᵀ F_s: held, filtered outer value (improved) or the raw sensor at δt (paper)
         sensor_torque = r.sensor_torque if self._improved else \
             r.J.T @ self._F_port.Eval(context)
@@ -385,11 +436,11 @@ class InnerVelocityLoop(LeafSystem):
             u = InnerAcceleration(qdd_ff, e, integral, self._KP, self._KI)
             # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
             tau = InnerTorque(r.A, u, r.bias, tau_f, sensor_torque)
-        discrete_state.set_value(self._qdd_ff, qdd_ff)
+        discrete_state.set_value(self._private, np.concatenate(
+            [qdd_ff, [r.t_k, 1.0 if r.force_active else 0.0]]))
         discrete_state.set_value(self._tau, np.minimum(np.maximum(tau, self._tau_min),
                                                        self._tau_max))
         discrete_state.set_value(self._integral, integral)
-        discrete_state.set_value(self._seen, [r.t_k, 1.0 if r.force_active else 0.0])
 
 
 def MakeMultirateOsc(config: MultirateOsc, model: IdentifiedModel,
@@ -397,7 +448,9 @@ def MakeMultirateOsc(config: MultirateOsc, model: IdentifiedModel,
                      drive_estimate: DriveStiffnessEstimateConfig | None = None) -> Diagram:
     """The outer and inner loops as one controller Diagram with the conventional ports;
     with `deflection_compensation` the outer loop reads the `LinkStateEstimator`'s q̂ (the
-    inner loop keeps the motors' own velocity)."""
+    inner loop keeps the motors' own velocity). The sample's fields are split (a
+    Demultiplexer, evaluated only when read) for the exported `sample_velocity` and
+    `model_acceleration`."""
     builder = DiagramBuilder()
     outer = builder.AddNamedSystem("outer_osc", OuterOsc(config, model))
     inner = builder.AddNamedSystem("inner_loop",
@@ -419,10 +472,14 @@ def MakeMultirateOsc(config: MultirateOsc, model: IdentifiedModel,
         port = outer.get_input_port(i)
         if port.get_name() not in ("measured_state", "measured_wrench"):
             builder.ExportInput(port, port.get_name())
+    fields = builder.AddNamedSystem("outer_sample_fields",
+                                    Demultiplexer([size for _, size in SAMPLE]))
+    builder.Connect(outer.GetOutputPort("outer_sample"), fields.get_input_port())
     builder.ExportOutput(inner.GetOutputPort("actuation"), "actuation")
     builder.ExportOutput(outer.GetOutputPort("outer_sample"), "outer_sample")
-    for name in ("sample_velocity", "model_acceleration"):
-        builder.ExportOutput(outer.GetOutputPort(name), name)
+    names = [name for name, _ in SAMPLE]
+    for name, field_name in (("sample_velocity", "v"), ("model_acceleration", "qdd")):
+        builder.ExportOutput(fields.get_output_port(names.index(field_name)), name)
     builder.ExportOutput(inner.GetOutputPort("inner_integral"), "inner_integral")
     diagram = builder.Build()
     diagram.set_name("multirate_osc")

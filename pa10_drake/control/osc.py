@@ -35,9 +35,11 @@ from pydrake.systems.framework import LeafSystem
 
 from pa10_drake.common.config_check import CheckNonNegative, CheckPositive, CheckRange
 from pa10_drake.common.filters import LowPassCoefficient
+from pa10_drake.control import osc_kernel
 from pa10_drake.control.osc_gains import OscGains
+from pa10_drake.control.osc_kernel import CompiledConventionalTick
 from pa10_drake.control.osc_law import OscLaw, TaskReferences
-from pa10_drake.control.sampled import DeclareSampledTorque, EvalFinite
+from pa10_drake.control.sampled import CheckFinite, DeclareSampledTorque, EvalFinite
 from pa10_drake.model.friction_estimate import (
     FrictionEstimateArrays,
     FrictionEstimateConfig,
@@ -118,9 +120,43 @@ class OperationalSpaceController(LeafSystem):
         # Discrete state [∫ (6); F_s filtered (6); τ (7); ṽ filtered (7)]
         self._state = DeclareSampledTorque(self, size=12 + 2 * N, tau=slice(12, 12 + N),
                                            period=self._T, update=self._Update)
+        self._refs = tuple(self._ref_ports[name] for name, _ in REFERENCE_PORTS)
+        self._G, self._S = self._law.KernelArrays(sensor_alpha=self._alpha)
+        self._friction = (np.array([self._fric_arrays[0], self._fric_arrays[1],
+                                    np.full(N, self._fric_arrays[2])])
+                          if self._use_friction else np.zeros((0, N)))
+        self._model = model
+        self.use_compiled_tick(True)
+
+    def use_compiled_tick(self, enabled: bool) -> None:
+        """The compiled tick (`osc_kernel.ConventionalTick`, the default with numba) or the
+        NumPy laws (the tests' reference)."""
+        self._kernel = CompiledConventionalTick if enabled else None
 
     # τ_k = clamp(Jᵀ F + N (τ_null + ĝ) + τ̂_f(ṽ))   (16), F from (8–12)
     def _Update(self, context, discrete_state):
+        if self._kernel is None:
+            return self._UpdateNumPy(context, discrete_state)
+        x = self._x_port.Eval(context)
+        CheckFinite("measured_state", x, context.get_time())  # before the model sees it
+        F_raw = self._F_port.Eval(context)
+        s = discrete_state.get_mutable_value(self._state)  # the current values, in place
+        if self._alpha_v:
+            # the law's velocity, low-passed: v_f⁺ = α_v v_f + (1 − α_v) ṽ
+            v_law = self._alpha_v * s[12 + N:] + (1.0 - self._alpha_v) * x[N:]
+            x_law = np.concatenate([x[:N], v_law])
+        else:
+            v_law, x_law = x[N:], x
+        pose, velocity, acceleration, force, flags, frame, null = (
+            port.Eval(context) for port in self._refs)
+        Omega, Omega_bar = self._law.Selection(flags, frame)
+        code = self._kernel(*self._model.EvaluateRaw(x_law), x, v_law, F_raw, pose, velocity,
+                            acceleration, force, flags, null, Omega, Omega_bar, self._G,
+                            self._S, self._friction, self._tau_max, s)
+        if code:
+            RaiseTickError(code, context, x, F_raw)
+
+    def _UpdateNumPy(self, context, discrete_state):
         x = EvalFinite(self._x_port, context, "measured_state")
         F_raw = EvalFinite(self._F_port, context, "measured_wrench")
         s = context.get_discrete_state(self._state).get_value()
@@ -139,6 +175,16 @@ class OperationalSpaceController(LeafSystem):
         out[6:12] = F_s
         out[12:12 + N] = tau
         out[12 + N:] = v_law
+
+
+def RaiseTickError(code: int, context, x: np.ndarray, F_raw: np.ndarray) -> None:
+    """The NumPy path's exception for a compiled OSC tick's error code (`osc_kernel`)."""
+    t = context.get_time()
+    if code == osc_kernel.STATE_NOT_FINITE:
+        CheckFinite("measured_state", x, t)
+    if code == osc_kernel.WRENCH_NOT_FINITE:
+        CheckFinite("measured_wrench", F_raw, t)
+    raise ValueError(osc_kernel.ERRORS.get(code, f"OSC tick error {code}"))
 
 
 def MakeOsc(config: Osc, model: IdentifiedModel, friction_estimate: FrictionEstimateConfig,

@@ -22,11 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from pa10_drake.common.rotations import RotationToQuaternion
-from pa10_drake.control import opspace
+from pa10_drake.control import opspace, osc_kernel
 from pa10_drake.control.osc_gains import OscGains
 from pa10_drake.model.identified_model import IdentifiedModel, ModelQuantities
 
 N = 7
+# [s] T_leak of the force integral's LEAK policy (`opspace.ForceIntegralStep`'s default)
+LEAK_TIME_CONSTANT = 0.1
 
 
 @dataclass
@@ -83,6 +85,23 @@ class OscLaw:
         self._Omega = np.eye(6)
         self._Omega_bar = np.zeros((6, 6))
 
+    def KernelArrays(self, sensor_alpha: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(G, S): this law's gains and scalars as `osc_kernel` reads them (`GAINS`,
+        `SCALARS`); `sensor_alpha` is the caller's low-pass on F_s (0: none)."""
+        G = np.zeros((len(osc_kernel.GAINS), N))
+        for row, gains in enumerate((self._Kp, self._Kd, self._KFP, self._KFI, self._KFV,
+                                     self._I_max, self._KnP, self._KnD)):
+            size = 6 if row < 6 else N
+            G[row, :size] = np.broadcast_to(gains, (size,))
+        scalars = {
+            "dt": self._dt, "policy": osc_kernel.POLICY_CODES[self._policy.value],
+            "loss_threshold": self._loss_threshold, "feedforward": float(self._feedforward),
+            "singular_threshold": self._inertia_config.singular_threshold,
+            "damping": self._inertia_config.damping,
+            "leak_time_constant": LEAK_TIME_CONSTANT, "sensor_alpha": sensor_alpha,
+        }
+        return G, np.array([scalars[name] for name in osc_kernel.SCALARS], dtype=float)
+
     def Selection(self, flags: np.ndarray, task_frame: np.ndarray):
         """(Ω, Ω̄) in world, cached while the flags and task frame stay the same."""
         key = (flags.tobytes(), task_frame.tobytes())
@@ -120,7 +139,8 @@ class OscLaw:
             in_contact = self._always_integrate or (
                 float(np.linalg.norm(Omega_bar @ F_sensor)) > self._loss_threshold)
             integral = opspace.ForceIntegralStep(integral, F_err, self._dt, limit=self._I_max,
-                                                 in_contact=in_contact, policy=self._policy)
+                                                 in_contact=in_contact, policy=self._policy,
+                                                 leak_time_constant=LEAK_TIME_CONSTANT)
             u_force = opspace.ForceCommand(ref.force_desired, F_sensor, integral, xdot,
                                            self._KFP, self._KFI, self._KFV)
         else:

@@ -129,20 +129,30 @@ class IdentifiedModel:
         self.plant.SetPositions(self.context, self.instance, q)
         self.plant.SetVelocities(self.context, self.instance, v)
 
+    def EvaluateRaw(self, x: np.ndarray) -> tuple:
+        """Drake's own arrays at x = [q; v], each computed once (the compiled ticks'
+        input, `control/osc_kernel.py`): (Â, Ĉ = C(q, v) v, the gravity force −ĝ, the tool
+        tip's J with Drake's rows [ω; v], its bias acceleration [α; a], its pose [R | p]
+        as a 3×4 matrix)."""
+        plant, ctx = self.plant, self.context
+        plant.SetPositionsAndVelocities(ctx, self.instance, x)
+        return (
+            plant.CalcMassMatrix(ctx),
+            plant.CalcBiasTerm(ctx),
+            plant.CalcGravityGeneralizedForces(ctx),
+            plant.CalcJacobianSpatialVelocity(
+                ctx, JacobianWrtVariable.kV, self._tip, self._zero3, self._world, self._world),
+            plant.CalcBiasSpatialAcceleration(
+                ctx, JacobianWrtVariable.kV, self._tip, self._zero3, self._world, self._world
+            ).get_coeffs(),
+            self._tip.CalcPoseInWorld(ctx).GetAsMatrix34(),
+        )
+
     def Evaluate(self, q: np.ndarray, v: np.ndarray) -> ModelQuantities:
         """All model quantities at (q, v), each computed once."""
-        plant, ctx = self.plant, self.context
-        self.SetState(q, v)
-        A = plant.CalcMassMatrix(ctx)
-        C = plant.CalcBiasTerm(ctx)
-        g = -plant.CalcGravityGeneralizedForces(ctx)
-        J = self._TipJacobian()
-        Ab = plant.CalcBiasSpatialAcceleration(
-            ctx, JacobianWrtVariable.kV, self._tip, self._zero3, self._world, self._world
-        )
-        Jdot_v = Ab.get_coeffs()[_LINEAR_FIRST]
-        X = self._tip.CalcPoseInWorld(ctx)
-        return ModelQuantities(A, C, g, J, Jdot_v, X.translation(), X.rotation().matrix())
+        A, C, gravity, J_wv, Ab, X = self.EvaluateRaw(np.concatenate([q, v]))
+        return ModelQuantities(A, C, -gravity, J_wv[_LINEAR_FIRST], Ab[_LINEAR_FIRST],
+                               X[:, 3], X[:, :3])
 
     def MassMatrix(self, q: np.ndarray) -> np.ndarray:
         self.SetState(q, np.zeros(N_JOINTS))
