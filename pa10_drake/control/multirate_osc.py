@@ -265,6 +265,11 @@ class OuterOsc(LeafSystem):
         )
         self._G, self._S = self._law.KernelArrays(sensor_alpha=self._alpha)
         self.use_compiled_tick(True)
+        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
+            zero6, eye6 = np.zeros(6), np.eye(6)
+            self._kernel(*model.EvaluateRaw(np.zeros(2 * N)), np.zeros(2 * N), zero6,
+                         np.zeros(7), zero6, zero6, zero6, zero6, np.zeros(2 * N), eye6,
+                         eye6, self._G, self._S, 0.0, np.zeros(12), np.zeros(SAMPLE_SIZE))
 
     def use_compiled_tick(self, enabled: bool) -> None:
         """The compiled tick (default with numba) or the NumPy laws (the tests' reference)."""
@@ -368,6 +373,9 @@ class InnerVelocityLoop(LeafSystem):
             float(self._collocated), self._beta, self._fric_arrays[2]])
         self._F_zero = np.zeros(6)
         self.use_compiled_tick(True)
+        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
+            self._kernel(np.zeros(2 * N), EmptyOuterSample().ToVector(), self._F_zero, 0.0,
+                         self._P, self._S, np.zeros(N), np.zeros(N), np.zeros(N + 2))
 
     def use_compiled_tick(self, enabled: bool) -> None:
         """The compiled tick (default with numba) or the NumPy laws (the tests' reference)."""

@@ -127,6 +127,11 @@ class OperationalSpaceController(LeafSystem):
                           if self._use_friction else np.zeros((0, N)))
         self._model = model
         self.use_compiled_tick(True)
+        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
+            zero6, eye6, x0 = np.zeros(6), np.eye(6), np.zeros(2 * N)
+            self._kernel(*model.EvaluateRaw(x0), x0, x0[N:], zero6, np.zeros(7), zero6, zero6,
+                         zero6, zero6, x0, eye6, eye6, self._G, self._S, self._friction,
+                         self._tau_max, np.zeros(12 + 2 * N))
 
     def use_compiled_tick(self, enabled: bool) -> None:
         """The compiled tick (`osc_kernel.ConventionalTick`, the default with numba) or the

@@ -223,6 +223,9 @@ class DriveUnits(LeafSystem):
         assert tuple(self._L)[:len(KERNEL_LAYOUT)] == KERNEL_LAYOUT
         self._kernel_args = self._KernelArgs()
         self.use_compiled_step(True)
+        if self._kernel is not None:  # load the compiled step now (build time), not mid-run
+            self._kernel(np.zeros(size), np.zeros(2 * N), np.zeros(N), np.zeros(N),
+                         np.zeros(2 * N), 0.0, *self._kernel_args)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0, update=self._Update)
         L = self._L
         ticket = {self.xd_ticket()}

@@ -294,6 +294,12 @@ class WristForceSensor(LeafSystem):
         e = self._electronics
         self._geometry = np.array([self._p_PS, self._p_PCm, self._weight])
         self._electronics_rows = np.array([e._bias, e._noise, e._walk, e._res])
+        if self._compiled is not None:  # load the compiled sample now (build time)
+            R = np.asfortranarray(np.eye(3))  # Drake's rotation matrices are column-major
+            CompiledToolWrench(R, np.ones(6), self._p_PS, self._p_PCm, self._weight)
+            self._compiled(np.ones(6), R, np.zeros(sum(n for _, n in STATE)), np.zeros(6),
+                           self._geometry,
+                           self._electronics_rows, np.zeros(6), np.zeros(12), 0.5, 0.0, 1.0)
 
         self._reaction_port, self._poses_port = DeclareWeldReactionInputs(self, plant)
         if config.ideal:
