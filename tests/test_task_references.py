@@ -518,7 +518,7 @@ def test_approach_timeout_sets_approach_failed_and_stops():
     np.testing.assert_array_equal(y["force_desired"], 0.0)
     np.testing.assert_array_equal(y["velocity_desired"], 0.0)
     # Timed out at the first sample t ≥ 0.1 + 0.3; held at p₀ + u d(t_fail − 0.1)
-    t_fail = context.get_discrete_state_vector().GetAtIndex(1)
+    t_fail = dut.law().GetMyContextFromRoot(context).get_discrete_state_vector().GetAtIndex(1)
     assert 0.4 - 1e-9 <= t_fail <= 0.41 + 1e-9
     d = 0.02 * (t_fail - 0.1 - 0.1)
     np.testing.assert_allclose(y["pose_desired"][:3], P0 + [0, 0, -d], atol=1e-15)

@@ -70,6 +70,8 @@ class SafetyMonitor(LeafSystem):
             self._ports["desired_state"] = self.DeclareVectorInputPort(
                 name="desired_state", size=2 * N
             )
+        self._port_list = list(self._ports.values())
+        self._no_flag = np.zeros(1)
         self.DeclarePeriodicPublishEvent(
             period_sec=config.check_period, offset_sec=0.0, publish=self._Check
         )
@@ -85,6 +87,27 @@ class SafetyMonitor(LeafSystem):
         return EventStatus.ReachedTermination(self, self.stop.message)
 
     def _Check(self, context):
+        if CompiledChecks is None:
+            return self._CheckNumPy(context)
+        ports = self._port_list
+        values = [port.Eval(context) for port in ports]
+        if len(values) == 6:  # joint space: no approach flag
+            values.append(self._no_flag)
+        t = context.get_time()
+        # Every bound but the task-space tracking error, compiled; any crossing is then
+        # reported by the NumPy check (its message; the saturation clock is idempotent)
+        if CompiledChecks(*values, self._lo, self._hi, self._tau_max, self._saturated_since,
+                          t, self._cfg.max_saturated_time, self._cfg.max_contact_force,
+                          self._task, self._cfg.max_joint_error):
+            return self._CheckNumPy(context)
+        if self._task:
+            q = values[0][:N]
+            err = np.linalg.norm(values[5][:3] - self._tip_position(q))
+            if err > self._cfg.max_position_error:
+                return self._CheckNumPy(context)
+        return EventStatus.Succeeded()
+
+    def _CheckNumPy(self, context):
         t = context.get_time()
         values = {name: port.Eval(context) for name, port in self._ports.items()}
         for name, x in values.items():
@@ -143,6 +166,50 @@ class SafetyMonitor(LeafSystem):
                     f"safety.max_joint_error = {self._cfg.max_joint_error} rad", t
                 )
         return EventStatus.Succeeded()
+
+
+def Checks(true_state, measured_state, wrench, actuation, contact_wrench, reference, flag,
+           lo, hi, tau_max, saturated_since, t, max_saturated_time, max_contact_force,
+           task_space, max_joint_error):
+    """The monitor's bounds but the task-space tracking error (`SafetyMonitor._CheckNumPy`,
+    in its order); updates the saturation clock `saturated_since` in place. Returns the
+    number of the first bound crossed (0: none)."""
+    for x in (true_state, measured_state, wrench, actuation, contact_wrench, reference, flag):
+        for i in range(x.shape[0]):
+            if not np.isfinite(x[i]):
+                return 1
+    for j in range(N):
+        if true_state[j] < lo[j] or true_state[j] > hi[j]:
+            return 2
+    held = False
+    for j in range(N):
+        if abs(actuation[j]) >= tau_max[j] - 1e-9:
+            if np.isnan(saturated_since[j]):
+                saturated_since[j] = t
+            held = held or t - saturated_since[j] > max_saturated_time
+        else:
+            saturated_since[j] = np.nan
+    if held:
+        return 3
+    f = contact_wrench[0] ** 2 + contact_wrench[1] ** 2 + contact_wrench[2] ** 2
+    if f > max_contact_force ** 2 * (1.0 - 1e-12):  # (the NumPy check decides at the bound)
+        return 4
+    if task_space:
+        if flag[0] > 0.5:
+            return 5
+    else:
+        for j in range(N):
+            if abs(reference[j] - true_state[j]) > max_joint_error:
+                return 6
+    return 0
+
+
+try:  # compiled; without numba the monitor runs its NumPy check
+    import numba
+
+    CompiledChecks = numba.njit(cache=True)(Checks)
+except ImportError:  # pragma: no cover
+    CompiledChecks = None
 
 
 # The PA10's reach from the shoulder (the S1/S2 axes' intersection, 0.317 m above the base

@@ -18,7 +18,8 @@ q(t_i) = q₀ + Δq_i with zero velocity at both ends; held at its last knot aft
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
 from pydrake.trajectories import PiecewisePolynomial
 
 from pa10_drake.common.config_check import CheckFinite, CheckLength, ConfigError
@@ -61,8 +62,9 @@ def MakeJointTrajectory(config: JointReferenceConfig, q0: np.ndarray) -> Piecewi
     )
 
 
-class JointTrajectorySource(LeafSystem):
-    """Outputs q_d, q̇_d, q̈_d of a PiecewisePolynomial (module docstring)."""
+class JointTrajectoryLaw(LeafSystem):
+    """q_d, q̇_d, q̈_d of a PiecewisePolynomial as one vector [q_d; q̇_d; q̈_d] (21), one
+    Python calc per time; `JointTrajectorySource` splits it into its named ports."""
 
     def __init__(self, trajectory: PiecewisePolynomial):
         super().__init__()
@@ -70,15 +72,32 @@ class JointTrajectorySource(LeafSystem):
         self._qd = trajectory.derivative(1)
         self._qdd = trajectory.derivative(2)
         self._t_end = trajectory.end_time()
-        self.DeclareVectorOutputPort(name="desired_state", size=2 * N, calc=self._CalcState)
-        self.DeclareVectorOutputPort(name="desired_acceleration", size=N, calc=self._CalcAccel)
+        self._zero = np.zeros(N)
+        self.DeclareVectorOutputPort(name="joint_reference", size=3 * N, calc=self._Calc,
+                                     prerequisites_of_calc={self.time_ticket()})
 
-    def _CalcState(self, context, output):
-        t = min(context.get_time(), self._t_end)
-        moving = context.get_time() < self._t_end
-        v = self._qd.value(t)[:, 0] if moving else np.zeros(N)
-        output.SetFromVector(np.concatenate([self._q.value(t)[:, 0], v]))
+    def _Calc(self, context, output):
+        time = context.get_time()
+        t = min(time, self._t_end)
+        moving = time < self._t_end
+        value = output.get_mutable_value()
+        value[:N] = self._q.value(t)[:, 0]
+        value[N:2 * N] = self._qd.value(t)[:, 0] if moving else self._zero
+        value[2 * N:] = self._qdd.value(time)[:, 0] if moving else self._zero
 
-    def _CalcAccel(self, context, output):
-        t = context.get_time()
-        output.SetFromVector(self._qdd.value(t)[:, 0] if t < self._t_end else np.zeros(N))
+
+class JointTrajectorySource(Diagram):
+    """Outputs q_d, q̇_d, q̈_d of a PiecewisePolynomial (module docstring): the law
+    (`JointTrajectoryLaw`) and a Demultiplexer giving `desired_state` and
+    `desired_acceleration` their ports (C++; a reader costs no Python)."""
+
+    def __init__(self, trajectory: PiecewisePolynomial):
+        super().__init__()
+        builder = DiagramBuilder()
+        law = builder.AddNamedSystem("joint_reference_law", JointTrajectoryLaw(trajectory))
+        split = builder.AddNamedSystem("joint_reference_split", Demultiplexer([2 * N, N]))
+        builder.Connect(law.get_output_port(), split.get_input_port())
+        builder.ExportOutput(split.get_output_port(0), "desired_state")
+        builder.ExportOutput(split.get_output_port(1), "desired_acceleration")
+        builder.BuildInto(self)
+        self.set_name("joint_reference")

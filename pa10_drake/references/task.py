@@ -19,7 +19,15 @@ from typing import Sequence
 
 import numpy as np
 from pydrake.math import RollPitchYaw
-from pydrake.systems.framework import Context, DiscreteValues, EventStatus, LeafSystem
+from pydrake.systems.framework import (
+    Context,
+    Diagram,
+    DiagramBuilder,
+    DiscreteValues,
+    EventStatus,
+    LeafSystem,
+)
+from pydrake.systems.primitives import Demultiplexer
 
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.references.task_trajectories import (
@@ -228,62 +236,17 @@ def _LatchState(context: Context) -> np.ndarray:
     return context.get_discrete_state_vector().get_value()
 
 
-class TaskReferenceSource(LeafSystem):
-    """The single source of all task-space references of a run (Section III).
+# The outputs, in the order of the law's one vector (name, size)
+OUTPUTS = (("pose_desired", 7), ("velocity_desired", 6), ("acceleration_desired", 6),
+           ("force_desired", 6), ("force_selection", 6), ("force_active", 1),
+           ("task_frame", 9), ("null_posture", 14), ("contact_time", 1),
+           ("approach_failed", 1))
 
-    Phases (t_s = `start_delay`, u = `approach_direction`, start pose (p₀, Q₀)):
 
-    - t < t_s: hold the start pose.
-    - without approach, the main phase starts at t_m = t_s.
-    - with approach, for t ≥ t_s and until the latch: p_d = p₀ + u d(t − t_s),
-      ṗ_d = u ḋ, p̈_d = u d̈ (`ApproachDistance`, smooth start). Every `period`
-      (offset 0) the latch reads `measured_wrench` F (world, [f; m], force the tool exerts
-      on the environment); at the first sample t ≥ t_s with uᵀf ≥ `contact_threshold`
-      it stores t_c = t and f_engage = (diag(R_WT, R_WT)ᵀ F)ₐ (a = `force_axis`); the
-      main phase starts at t_m = t_c from p_c = p₀ + u d(t_c − t_s) (the approach motion
-      stops there: the velocity steps from v to the main trajectory's, zero at its start).
-      If no contact by t − t_s ≥ `approach_timeout`, it stores t_fail = t, outputs
-      `approach_failed` = 1 and holds p₀ + u d(t_fail − t_s) for ever (main phase never
-      starts, force stays inactive); the safety monitor is expected to stop the run.
-    - main phase (t ≥ t_m): p_d = p_m + Δp(t − t_m − `trajectory_delay`) with Δp the main
-      trajectory (`MakeMainTrajectory`, starting at zero), p_m = p₀ or p_c.
-      Force (if `force_enabled`): f_d = `ForceRamp`(t − t_m, f₀, `force_target`,
-      `force_ramp_time`) along task axis a, f₀ = f_engage if the approach latched and
-      `force_ramp_from_contact`, else 0; F_desired = diag(R_WT, R_WT) f_d eₐ (world);
-      `force_selection` = eₐ (task frame), `force_active` = 1.
-      Before the main phase, and always without `force_enabled`: `force_desired` = 0,
-      `force_selection` = 0, `force_active` = 0.
-    - orientation: held at Q₀ throughout (ω_d = α_d = 0).
-    - null posture: q_rest(t) = `SinusoidalRestPosture`(t − t_m, …) in the main phase; before
-      it, q_rest₀ + a sin(φ) e_j with q̇_rest = 0.
-
-    All outputs are functions of (t, discrete state) only (no direct feedthrough from
-    `measured_wrench`), so the source closes no algebraic loop. Without approach no update
-    event is declared and `measured_wrench` is never read (it may be fixed to zeros).
-
-    .. pydrake_system::
-
-        name: TaskReferenceSource
-        input_ports:
-        - measured_wrench
-        output_ports:
-        - pose_desired
-        - velocity_desired
-        - acceleration_desired
-        - force_desired
-        - force_selection
-        - force_active
-        - task_frame
-        - null_posture
-        - contact_time
-        - approach_failed
-
-    Ports: `measured_wrench` (6, [N, N·m], world); `pose_desired` (7, [p; w x y z]);
-    `velocity_desired` (6, [v; ω]); `acceleration_desired` (6, [a; α]); `force_desired`
-    (6, world [f; m]); `force_selection` (6, 0/1 in the task frame); `force_active` (1);
-    `task_frame` (9, R_WT row-major); `null_posture` (14, [q_rest; q̇_rest]);
-    `contact_time` (1, t_c or −1); `approach_failed` (1, 0/1).
-    """
+class TaskReferenceLaw(LeafSystem):
+    """The law of `TaskReferenceSource` (its docstring): every output in one vector
+    `task_reference` (`OUTPUTS` order), computed once per time and latch state; the source
+    splits it into the named ports."""
 
     def __init__(
         self,
@@ -341,26 +304,14 @@ class TaskReferenceSource(LeafSystem):
             )
 
         self._wrench_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
-        state_and_time = {self.time_ticket(), self.xd_ticket()}
-        for name, size, calc in (
-            ("pose_desired", 7, self._CalcPose),
-            ("velocity_desired", 6, self._CalcVelocity),
-            ("acceleration_desired", 6, self._CalcAcceleration),
-            ("force_desired", 6, self._CalcForce),
-            ("force_selection", 6, self._CalcSelection),
-            ("force_active", 1, self._CalcForceActive),
-            ("null_posture", 14, self._CalcNullPosture),
-            ("contact_time", 1, self._CalcContactTime),
-            ("approach_failed", 1, self._CalcApproachFailed),
-        ):
-            self.DeclareVectorOutputPort(
-                name=name, size=size, calc=calc, prerequisites_of_calc=state_and_time
-            )
+        self._slices = {}
+        i = 0
+        for name, size in OUTPUTS:
+            self._slices[name] = slice(i, i + size)
+            i += size
         self.DeclareVectorOutputPort(
-            name="task_frame",
-            size=9,
-            calc=self._CalcTaskFrame,
-            prerequisites_of_calc={self.nothing_ticket()},
+            name="task_reference", size=i, calc=self._CalcReference,
+            prerequisites_of_calc={self.time_ticket(), self.xd_ticket()},
         )
 
     # Read-only views for builders, plots and tests.
@@ -449,68 +400,143 @@ class TaskReferenceSource(LeafSystem):
         f_start = x[_F_ENGAGE] if (cfg.approach_enabled and cfg.force_ramp_from_contact) else 0.0
         return ForceRamp(t - t_m, f_start, cfg.force_target, cfg.force_ramp_time)
 
-    # --- output calcs ---------------------------------------------------------------
+    # --- the output --------------------------------------------------------------
 
-    def _CalcPose(self, context, output):
-        t = context.get_time()
-        x = _LatchState(context)
-        value = output.get_mutable_value()
-        value[:3] = self._Translation(t, x, 0)
-        value[3:] = self._orientation.orientation(t)
-
-    def _CalcVelocity(self, context, output):
-        t = context.get_time()
-        x = _LatchState(context)
-        value = output.get_mutable_value()
-        value[:3] = self._Translation(t, x, 1)
-        value[3:] = self._orientation.angular_velocity(t)
-
-    def _CalcAcceleration(self, context, output):
-        t = context.get_time()
-        x = _LatchState(context)
-        value = output.get_mutable_value()
-        value[:3] = self._Translation(t, x, 2)
-        value[3:] = self._orientation.angular_acceleration(t)
-
-    def _CalcForce(self, context, output):
-        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context))
-        # F_desired = diag(R_WT, R_WT) f_d eₐ
-        output.get_mutable_value()[:] = self._zero6 if f_d is None else f_d * self._w_W
-
-    def _CalcSelection(self, context, output):
-        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context))
-        output.get_mutable_value()[:] = self._zero6 if f_d is None else self._selection
-
-    def _CalcForceActive(self, context, output):
-        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context))
-        output.SetAtIndex(0, 0.0 if f_d is None else 1.0)
-
-    def _CalcTaskFrame(self, context, output):
-        output.get_mutable_value()[:] = self._R_WT.reshape(9)  # row-major
-
-    def _CalcNullPosture(self, context, output):
+    def _CalcReference(self, context, output):
+        """Every reference at t (the class docstring), into the `OUTPUTS` vector."""
         cfg = self._config
         t = context.get_time()
-        t_m = self._MainStart(_LatchState(context))
+        x = _LatchState(context)
         value = output.get_mutable_value()
+        S = self._slices
+        pose = value[S["pose_desired"]]
+        pose[:3] = self._Translation(t, x, 0)
+        pose[3:] = self._orientation.orientation(t)
+        twist = value[S["velocity_desired"]]
+        twist[:3] = self._Translation(t, x, 1)
+        twist[3:] = self._orientation.angular_velocity(t)
+        acceleration = value[S["acceleration_desired"]]
+        acceleration[:3] = self._Translation(t, x, 2)
+        acceleration[3:] = self._orientation.angular_acceleration(t)
+        f_d = self._ForceMagnitude(t, x)
+        # F_desired = diag(R_WT, R_WT) f_d eₐ
+        value[S["force_desired"]] = self._zero6 if f_d is None else f_d * self._w_W
+        value[S["force_selection"]] = self._zero6 if f_d is None else self._selection
+        value[S["force_active"]] = 0.0 if f_d is None else 1.0
+        value[S["task_frame"]] = self._R_WT.reshape(9)  # row-major
+        null = value[S["null_posture"]]
+        t_m = self._MainStart(x)
         if t_m is None or t < t_m:
-            value[:7] = self._q_rest_hold
-            value[7:] = 0.0
-            return
-        q_rest, q_rest_dot = SinusoidalRestPosture(
-            t - t_m,
-            self._q_rest0,
-            cfg.null_joint,
-            cfg.null_amplitude,
-            cfg.null_frequency,
-            cfg.null_phase,
-        )
-        value[:7] = q_rest
-        value[7:] = q_rest_dot
+            null[:7] = self._q_rest_hold
+            null[7:] = 0.0
+        else:
+            q_rest, q_rest_dot = SinusoidalRestPosture(
+                t - t_m, self._q_rest0, cfg.null_joint, cfg.null_amplitude,
+                cfg.null_frequency, cfg.null_phase)
+            null[:7] = q_rest
+            null[7:] = q_rest_dot
+        value[S["contact_time"]] = x[_T_CONTACT]
+        value[S["approach_failed"]] = 1.0 if x[_T_FAIL] >= 0.0 else 0.0
 
-    def _CalcContactTime(self, context, output):
-        output.SetAtIndex(0, context.get_discrete_state_vector().GetAtIndex(_T_CONTACT))
 
-    def _CalcApproachFailed(self, context, output):
-        failed = context.get_discrete_state_vector().GetAtIndex(_T_FAIL) >= 0.0
-        output.SetAtIndex(0, 1.0 if failed else 0.0)
+class TaskReferenceSource(Diagram):
+    """The single source of all task-space references of a run (Section III).
+
+    Phases (t_s = `start_delay`, u = `approach_direction`, start pose (p₀, Q₀)):
+
+    - t < t_s: hold the start pose.
+    - without approach, the main phase starts at t_m = t_s.
+    - with approach, for t ≥ t_s and until the latch: p_d = p₀ + u d(t − t_s),
+      ṗ_d = u ḋ, p̈_d = u d̈ (`ApproachDistance`, smooth start). Every `period`
+      (offset 0) the latch reads `measured_wrench` F (world, [f; m], force the tool exerts
+      on the environment); at the first sample t ≥ t_s with uᵀf ≥ `contact_threshold`
+      it stores t_c = t and f_engage = (diag(R_WT, R_WT)ᵀ F)ₐ (a = `force_axis`); the
+      main phase starts at t_m = t_c from p_c = p₀ + u d(t_c − t_s) (the approach motion
+      stops there: the velocity steps from v to the main trajectory's, zero at its start).
+      If no contact by t − t_s ≥ `approach_timeout`, it stores t_fail = t, outputs
+      `approach_failed` = 1 and holds p₀ + u d(t_fail − t_s) for ever (main phase never
+      starts, force stays inactive); the safety monitor is expected to stop the run.
+    - main phase (t ≥ t_m): p_d = p_m + Δp(t − t_m − `trajectory_delay`) with Δp the main
+      trajectory (`MakeMainTrajectory`, starting at zero), p_m = p₀ or p_c.
+      Force (if `force_enabled`): f_d = `ForceRamp`(t − t_m, f₀, `force_target`,
+      `force_ramp_time`) along task axis a, f₀ = f_engage if the approach latched and
+      `force_ramp_from_contact`, else 0; F_desired = diag(R_WT, R_WT) f_d eₐ (world);
+      `force_selection` = eₐ (task frame), `force_active` = 1.
+      Before the main phase, and always without `force_enabled`: `force_desired` = 0,
+      `force_selection` = 0, `force_active` = 0.
+    - orientation: held at Q₀ throughout (ω_d = α_d = 0).
+    - null posture: q_rest(t) = `SinusoidalRestPosture`(t − t_m, …) in the main phase; before
+      it, q_rest₀ + a sin(φ) e_j with q̇_rest = 0.
+
+    All outputs are functions of (t, discrete state) only (no direct feedthrough from
+    `measured_wrench`), so the source closes no algebraic loop. Without approach no update
+    event is declared and `measured_wrench` is never read (it may be fixed to zeros).
+
+    .. pydrake_system::
+
+        name: TaskReferenceSource
+        input_ports:
+        - measured_wrench
+        output_ports:
+        - pose_desired
+        - velocity_desired
+        - acceleration_desired
+        - force_desired
+        - force_selection
+        - force_active
+        - task_frame
+        - null_posture
+        - contact_time
+        - approach_failed
+
+    Ports: `measured_wrench` (6, [N, N·m], world); `pose_desired` (7, [p; w x y z]);
+    `velocity_desired` (6, [v; ω]); `acceleration_desired` (6, [a; α]); `force_desired`
+    (6, world [f; m]); `force_selection` (6, 0/1 in the task frame); `force_active` (1);
+    `task_frame` (9, R_WT row-major); `null_posture` (14, [q_rest; q̇_rest]);
+    `contact_time` (1, t_c or −1); `approach_failed` (1, 0/1).
+    """
+
+    def __init__(
+        self,
+        config: TaskReferenceConfig,
+        p_WE_start: Sequence[float],
+        quat_WE_start: Sequence[float],
+        q_rest: Sequence[float],
+        period: float,
+    ):
+        """
+        Args:
+            config: the task reference; re-validated here.
+            p_WE_start: end-effector (tool tip) position at t = 0 [m], 3, world.
+            quat_WE_start: its orientation at t = 0, quaternion [w, x, y, z] (normalised here).
+            q_rest: q_rest₀ [rad], 7.
+            period: latch update period [s] (the controller's period), > 0.
+
+        A Diagram of the law (`TaskReferenceLaw`, one Python calc per time) and a
+        Demultiplexer giving each reference its named port (C++; a reader costs no Python).
+        """
+        super().__init__()
+        builder = DiagramBuilder()
+        self._law = builder.AddNamedSystem(
+            "task_reference_law",
+            TaskReferenceLaw(config, p_WE_start, quat_WE_start, q_rest, period))
+        split = builder.AddNamedSystem("task_reference_split",
+                                       Demultiplexer([size for _, size in OUTPUTS]))
+        builder.Connect(self._law.get_output_port(), split.get_input_port())
+        builder.ExportInput(self._law.GetInputPort("measured_wrench"), "measured_wrench")
+        for i, (name, _) in enumerate(OUTPUTS):
+            builder.ExportOutput(split.get_output_port(i), name)
+        builder.BuildInto(self)
+        self.set_name("task_reference")
+
+    # Read-only views for builders, plots and tests.
+    def config(self) -> TaskReferenceConfig:
+        return self._law.config()
+
+    def main_trajectory(self):
+        """Main trajectory Δp(τ) (offset from the main-phase start position)."""
+        return self._law.main_trajectory()
+
+    def law(self) -> TaskReferenceLaw:
+        """The leaf system holding the latch state and the law."""
+        return self._law

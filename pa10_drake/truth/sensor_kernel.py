@@ -1,7 +1,8 @@
 """The wrist F/T sensor's per-sample arithmetic compiled (numba): the weight-compensated
 weld wrench (`sensors.CompensatedToolWrench`), the 6-entry electronics
-(`sensors.SensorElectronics.Next`) and the tare, as one function per sample
-(`SensorSample`). The tests check it against the NumPy path of `sensors.WristForceSensor`.
+(`sensors.SensorElectronics.Next`) with the tare, one call each per sample
+(`ToolWrench`, `SensorSample`). The tests check them against the NumPy path of
+`sensors.WristForceSensor`.
 
 Sensor state `x` (`STATE`, written in place): the filtered raw reading y (6), the tare's
 running sum Σy (6), its sample count n (1), done (1), and the offset ȳ (6).
@@ -59,25 +60,19 @@ def Electronics(x, y, bias, sigma, drift, walk, xi, res, alpha):
     return out
 
 
-def SensorSample(F_C, R, x, out, geometry, electronics, drift, xi, alpha, t, tare_until):
-    """One sample of the wrist sensor, in place on its state `x` (`STATE`) and its output
-    `out` (= `WristForceSensor._Update`'s NumPy path):
+def SensorSample(w, x, out, electronics, drift, xi, alpha, t, tare_until):
+    """One sample of the wrist sensor from the true wrench w, in place on its state `x`
+    (`STATE`) and its output `out` (= `WristForceSensor._Update`'s NumPy path):
 
         y⁺ = α y + (1 − α) Q(F_true + b + b_d + w)
         taring (t < tare_until): Σy += y⁺, n += 1, out unchanged (zero) unless y⁺ is not finite
         at the window's end: ȳ = Σy / n, done;  afterwards out = y⁺ − ȳ  (no tare: out = y⁺)
 
     Args:
-        F_C: the weld reaction [n; f] in the sensor frame (all zero before the first step).
-        R: R_WS. geometry: rows p_PS, p_PCm, m g (3×3). electronics: rows bias, σ, σ_d √T,
+        w: the true compensated wrench (`ToolWrench`). electronics: rows bias, σ, σ_d √T,
             resolution (4×6). drift: b_d (in place). xi: the sample's normal draws (6 or 12).
         tare_until: the tare window's end [s], < 0 without a tare.
     """
-    if F_C[0] == 0.0 and F_C[1] == 0.0 and F_C[2] == 0.0 and F_C[3] == 0.0 \
-            and F_C[4] == 0.0 and F_C[5] == 0.0:
-        w = np.zeros(6)  # sampled port before the plant's first step
-    else:
-        w = ToolWrench(R, F_C, geometry[0], geometry[1], geometry[2])
     y = Electronics(w, x, electronics[0], electronics[1], drift, electronics[2], xi,
                     electronics[3], alpha)
     for i in range(6):

@@ -289,16 +289,13 @@ class WristForceSensor(LeafSystem):
         self._p_PCm = self._p_SCm - self._p_SP  # assembly COM from the tip, in S
         self._electronics = SensorElectronics(config, 6)
         self._compiled = CompiledSensorSample  # None: the NumPy reference path
-        # The compiled sample's constants: geometry rows p_PS, p_PCm, m g; electronics rows
-        # bias, σ, σ_d √T, resolution
+        # The compiled sample's constants: the electronics rows bias, σ, σ_d √T, resolution
         e = self._electronics
-        self._geometry = np.array([self._p_PS, self._p_PCm, self._weight])
         self._electronics_rows = np.array([e._bias, e._noise, e._walk, e._res])
         if self._compiled is not None:  # load the compiled sample now (build time)
             R = np.asfortranarray(np.eye(3))  # Drake's rotation matrices are column-major
             CompiledToolWrench(R, np.ones(6), self._p_PS, self._p_PCm, self._weight)
-            self._compiled(np.ones(6), R, np.zeros(sum(n for _, n in STATE)), np.zeros(6),
-                           self._geometry,
+            self._compiled(np.ones(6), np.zeros(sum(n for _, n in STATE)), np.zeros(6),
                            self._electronics_rows, np.zeros(6), np.zeros(12), 0.5, 0.0, 1.0)
 
         self._reaction_port, self._poses_port = DeclareWeldReactionInputs(self, plant)
@@ -366,10 +363,9 @@ class WristForceSensor(LeafSystem):
         x = discrete_state.get_mutable_value(self._x)
         out = discrete_state.get_mutable_value(self._out)
         if self._compiled is not None:
-            F_C, R_WS = self._WeldInputs(context)
             xi = e._rng.standard_normal(12 if e._drifting else 6)
-            self._compiled(F_C, R_WS, x, out, self._geometry, self._electronics_rows,
-                           e._drift, xi, e._alpha, context.get_time(), self._tare_until)
+            self._compiled(self.TrueWrench(context), x, out, self._electronics_rows, e._drift,
+                           xi, e._alpha, context.get_time(), self._tare_until)
             return
         # The NumPy reference path (the same sample, step by step)
         L = self._L
