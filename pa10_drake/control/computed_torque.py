@@ -27,6 +27,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from pa10_drake.common.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.control.joint_kernel import CompiledComputedTorqueTick
 from pa10_drake.control.sampled import (
     FRICTION_VELOCITIES,
     DeclareSampledTorque,
@@ -101,9 +102,29 @@ class ComputedTorqueController(LeafSystem):
         # Discrete state [∫e (7); τ (7)], torque held between samples
         self._state = DeclareSampledTorque(self, size=2 * N, tau=slice(N, 2 * N),
                                            period=self._T, update=self._Update)
+        Fc, sigma2, width = self._fric_arrays
+        self._P = np.array([self._kp, self._ki, self._kd, self._ilim, self._tau_max, Fc,
+                            sigma2])
+        self._S = np.array([self._T, float(self._use_desired), width])
+        self.use_compiled_tick(True)
+        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
+            x0 = np.zeros(2 * N)
+            self._kernel(*model.JointDynamicsRaw(x0), x0, x0, np.zeros(N), self._P, self._S,
+                         np.zeros(2 * N))
+
+    def use_compiled_tick(self, enabled: bool) -> None:
+        """The compiled tick (`joint_kernel.ComputedTorqueTick`, the default with numba) or
+        the NumPy law (the tests' reference)."""
+        self._kernel = CompiledComputedTorqueTick if enabled else None
 
     # u = q̈_d + K_d ė + K_p e + K_i ∫e;   τ = Â u + Ĉ + ĝ + τ̂_f
     def _Update(self, context, discrete_state):
+        if self._kernel is not None:
+            x = EvalFinite(self._x_port, context, "measured_state")  # before the model sees it
+            self._kernel(*self._model.JointDynamicsRaw(x), x, self._xd_port.Eval(context),
+                         self._a_port.Eval(context), self._P, self._S,
+                         discrete_state.get_mutable_value(self._state))
+            return
         x = EvalFinite(self._x_port, context, "measured_state")
         xd = self._xd_port.Eval(context)
         a_d = self._a_port.Eval(context)

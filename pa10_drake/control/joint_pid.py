@@ -25,7 +25,9 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from pa10_drake.common.config_check import CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.control.joint_kernel import CompiledPidTick
 from pa10_drake.control.sampled import (
+    CheckFinite,
     DeclareSampledTorque,
     EvalFinite,
     SaturationAntiWindup,
@@ -92,9 +94,27 @@ class JointPidController(LeafSystem):
         # Discrete state [∫e (7); τ (7)], torque held between samples
         self._state = DeclareSampledTorque(self, size=2 * N, tau=slice(N, 2 * N),
                                            period=self._T, update=self._Update)
+        self._P = np.array([self._kp, self._ki, self._kd, self._ilim, self._tau_max])
+        self._S = np.array([self._T])
+        self.use_compiled_tick(True)
+        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
+            self._kernel(np.zeros(2 * N), np.zeros(2 * N), self._P, self._S, np.zeros(2 * N))
+
+    def use_compiled_tick(self, enabled: bool) -> None:
+        """The compiled tick (`joint_kernel.PidTick`, the default with numba) or the NumPy
+        law (the tests' reference)."""
+        self._kernel = CompiledPidTick if enabled else None
 
     # ∫⁺ = clamp(∫ + e T);  τ = clamp(K_p e + K_i ∫⁺ + K_d ė)
     def _Update(self, context, discrete_state):
+        if self._kernel is not None:
+            x = self._x_port.Eval(context)
+            xd = self._xd_port.Eval(context)
+            if self._kernel(x, xd, self._P, self._S,
+                            discrete_state.get_mutable_value(self._state)):
+                CheckFinite("measured_state", x, context.get_time())
+                CheckFinite("desired_state", xd, context.get_time())
+            return
         x = EvalFinite(self._x_port, context, "measured_state")
         xd = EvalFinite(self._xd_port, context, "desired_state")
         s = context.get_discrete_state(self._state).get_value()

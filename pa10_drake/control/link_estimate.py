@@ -16,6 +16,8 @@ At 42 N·m of shoulder gravity φ is 7e-4 rad: ≈ 0.7 mm at the tool.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
@@ -46,6 +48,37 @@ def LinkSideEstimate(theta: np.ndarray, load_torque, curve, iterations: int = 2)
     return q
 
 
+def DeflectedLinkAngles(theta, tau_g, J_wv, F, curve, q):
+    """One fixed-point step q ← θ − τ̂_s⁻¹(ĝ + Ĵᵀ F_s), with ĝ = −tau_g (Drake's gravity
+    force) and Ĵ from Drake's [ω; v] rows, in place on q (`LinkSideEstimate`'s step;
+    `curve` rows K1, K2, K3, T1, T2, φ1, φ2)."""
+    for i in range(N):
+        # τ_L = ĝ(q) + Ĵ(q)ᵀ F_s  (Ĵ rows [v; ω] = Drake's rows 3..5, 0..2)
+        JTF = 0.0
+        for r in range(3):
+            JTF += J_wv[3 + r, i] * F[r]
+        for r in range(3):
+            JTF += J_wv[r, i] * F[3 + r]
+        tau = -tau_g[i] + JTF
+        # φ(τ), the inverse of the three-segment curve (`spring_curve.SpringDeflection`)
+        a = abs(tau)
+        if a <= curve[3, i]:
+            phi = a / curve[0, i]
+        elif a <= curve[4, i]:
+            phi = curve[5, i] + (a - curve[3, i]) / curve[1, i]
+        else:
+            phi = curve[6, i] + (a - curve[4, i]) / curve[2, i]
+        q[i] = theta[i] - (phi if tau >= 0.0 else -phi)
+
+
+try:  # compiled; the estimator runs the NumPy step without numba
+    import numba
+
+    CompiledDeflectedLinkAngles = numba.njit(cache=True)(DeflectedLinkAngles)
+except ImportError:  # pragma: no cover
+    CompiledDeflectedLinkAngles = None
+
+
 class LinkStateEstimator(LeafSystem):
     """[q̂; ṽ] from the encoders' [θ̃; ṽ] and the wrist sensor (module docstring).
 
@@ -71,12 +104,32 @@ class LinkStateEstimator(LeafSystem):
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self.DeclareVectorOutputPort(name="link_state", size=2 * N, calc=self._Calc)
+        self._curve_rows = np.array(self._curve)
+        self._zero6 = np.zeros(6)
+        self.use_compiled_step(True)
+        if self._step is not None:  # load the compiled step now (build time), not mid-run
+            self._Estimate(np.zeros(N), np.zeros(6), np.zeros(N))
+
+    def use_compiled_step(self, enabled: bool) -> None:
+        """The compiled fixed-point step (default with numba) or the NumPy one."""
+        self._step = CompiledDeflectedLinkAngles if enabled else None
+
+    def _Estimate(self, theta, F, q):
+        """q̂ into q by `iterations` compiled steps from q̂ = θ (`LinkSideEstimate`)."""
+        q[:] = theta
+        for _ in range(self._iterations):
+            self._step(theta, *self._model.GravityAndJacobianRaw(q), F, self._curve_rows, q)
 
     def _Calc(self, context, output):
         x = self._x_port.Eval(context)
         F = self._F_port.Eval(context)
-        if not np.all(np.isfinite(F)):
-            F = np.zeros(6)  # the controllers' own checks name the faulty sensor
+        if not math.isfinite(F.sum()) and not np.isfinite(F).all():
+            F = self._zero6  # the controllers' own checks name the faulty sensor
+        if self._step is not None and math.isfinite(x.sum()):
+            value = output.get_mutable_value()
+            self._Estimate(x[:N], F, value[:N])
+            value[N:] = x[N:]
+            return
         model = self._model
 
         def Load(q):

@@ -2,7 +2,7 @@
 `multirate_law` with the anti-windup of `sampled.SaturationAntiWindup`, as
 `multirate_osc.InnerVelocityLoop._Update` runs them on the outer loop's held sample
 (`multirate_osc.SAMPLE`). One call per inner tick, in place on the loop's state; the tests
-compare it with the NumPy path to round-off (`tests/test_osc_kernel.py`).
+compare it with the NumPy path to round-off (`tests/test_compiled_ticks.py`).
 
 Parameters `P` (`PARAMS` rows, 7 each) and scalars `S` (`SCALARS`); the inner loop's state:
 τ (7, held), ∫e (7) and `private` [q̈_ff (7); t_k seen; force active seen].

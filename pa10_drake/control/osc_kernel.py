@@ -3,7 +3,7 @@ model's raw quantities, and each controller's own end of the tick — the multi-
 loop's eq (20) and held sample (`OuterTick`), the conventional controller's friction
 compensation and clamp (`ConventionalTick`). The laws are written out in `opspace`,
 `osc_law` and `multirate_law`; this module is their hot path, one call per tick, and the
-tests compare it with them to round-off (`tests/test_osc_kernel.py`). Without numba the
+tests compare it with them to round-off (`tests/test_compiled_ticks.py`). Without numba the
 controllers run the NumPy path.
 
 The same maths by another route where NumPy has no cheap call:

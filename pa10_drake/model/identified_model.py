@@ -172,6 +172,23 @@ class IdentifiedModel:
             -plant.CalcGravityGeneralizedForces(ctx),
         )
 
+    def JointDynamicsRaw(self, x: np.ndarray) -> tuple:
+        """(Â, Ĉ, the gravity force −ĝ) at x = [q; v], Drake's arrays (the compiled joint
+        ticks' input)."""
+        plant, ctx = self.plant, self.context
+        plant.SetPositionsAndVelocities(ctx, self.instance, x)
+        return (plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx),
+                plant.CalcGravityGeneralizedForces(ctx))
+
+    def GravityAndJacobianRaw(self, q: np.ndarray) -> tuple:
+        """(the gravity force −ĝ, the tool tip's J with Drake's rows [ω; v]) at q, Drake's
+        arrays (the compiled link-state estimate's input)."""
+        plant, ctx = self.plant, self.context
+        plant.SetPositions(ctx, self.instance, q)
+        return (plant.CalcGravityGeneralizedForces(ctx),
+                plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._tip,
+                                                  self._zero3, self._world, self._world))
+
     def ToolTipPose(self, q: np.ndarray) -> RigidTransform:
         self.plant.SetPositions(self.context, self.instance, q)
         return self._tip.CalcPoseInWorld(self.context)

@@ -216,3 +216,52 @@ def test_compiled_task_inertia_refuses_an_indefinite_matrix():
         opspace._DampedSymmetricInverse(Lambda_inv, 1e5, 1e-5)
     assert osc_kernel._TaskInertia(Lambda_inv, 1e5, 1e-5, np.zeros((6, 6))) == \
         osc_kernel.NOT_POSITIVE_DEFINITE
+
+
+@pytest.mark.parametrize("controller", ["joint_pid", "computed_torque"])
+def test_compiled_joint_ticks_equal_the_numpy_laws(controller):
+    from pa10_drake.control.computed_torque import ComputedTorque, ComputedTorqueController
+    from pa10_drake.control.joint_pid import JointPid, JointPidController
+
+    rng = np.random.default_rng(len(controller))
+    if controller == "joint_pid":
+        dut = JointPidController(JointPid(), MODEL.effort_limit)
+    else:
+        dut = ComputedTorqueController(ComputedTorque(), MODEL, FrictionEstimateConfig())
+    context = dut.CreateDefaultContext()
+    for k in range(30):
+        q = Q0 + 0.3 * rng.standard_normal(N)
+        x = np.concatenate([q, 0.5 * rng.standard_normal(N)])
+        xd = x + np.concatenate([0.02 * rng.standard_normal(N), 0.1 * rng.standard_normal(N)])
+        dut.GetInputPort("measured_state").FixValue(context, x)
+        dut.GetInputPort("desired_state").FixValue(context, xd)
+        dut.GetInputPort("desired_acceleration").FixValue(context, rng.standard_normal(N))
+        tau = np.clip(150.0 * rng.standard_normal(N), -MODEL.effort_limit, MODEL.effort_limit)
+        context.SetDiscreteState(0, np.concatenate([0.01 * rng.standard_normal(N), tau]))
+        _Close(_Update(dut, context, True), _Update(dut, context, False))
+    bad = x.copy()
+    bad[3] = np.nan
+    dut.GetInputPort("measured_state").FixValue(context, bad)
+    with pytest.raises(SensorFault, match=r"'measured_state'\[3\]"):
+        _Update(dut, context, True)
+
+
+def test_compiled_link_estimate_equals_the_numpy_step():
+    from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator
+    from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
+
+    rng = np.random.default_rng(2)
+    dut = LinkStateEstimator(IdentifiedModelLike(MODEL), DriveStiffnessEstimateConfig())
+    context = dut.CreateDefaultContext()
+    port = dut.GetOutputPort("link_state")
+    for k in range(20):
+        x = np.concatenate([Q0 + 0.3 * rng.standard_normal(N), rng.standard_normal(N)])
+        dut.GetInputPort("measured_state").FixValue(context, x)
+        dut.GetInputPort("measured_wrench").FixValue(context, 20.0 * rng.standard_normal(6))
+        dut.use_compiled_step(True)
+        compiled = port.Eval(context).copy()
+        dut.use_compiled_step(False)
+        context.SetTime(1e-9 * (k + 1))  # a fresh evaluation
+        numpy = port.Eval(context).copy()
+        np.testing.assert_allclose(compiled, numpy, rtol=1e-12, atol=1e-14)
+        assert np.abs(compiled[:N] - x[:N]).max() > 1e-5  # the deflection is there
