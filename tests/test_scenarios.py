@@ -180,16 +180,16 @@ def test_nan_from_the_wrist_sensor_stops_the_run_and_keeps_the_results(
     and message say what and when, and summary.json, log.npz and the plots are written."""
     from pa10_drake.truth import sensors
 
-    true_wrench = sensors.WristForceSensor.TrueWrench
+    weld_inputs = sensors.WristForceSensor._WeldInputs
 
-    def FaultyWrench(self, context):
-        w = true_wrench(self, context)
+    def FaultyReaction(self, context):
+        F_C, x = weld_inputs(self, context)
         if context.get_time() >= t_fault - 1e-12:
-            w = w.copy()
-            w[2] = np.nan
-        return w
+            F_C = F_C.copy()
+            F_C[5] = np.nan  # the weld's force along the sensor's z: the whole force is NaN
+        return F_C, x
 
-    monkeypatch.setattr(sensors.WristForceSensor, "TrueWrench", FaultyWrench)
+    monkeypatch.setattr(sensors.WristForceSensor, "_WeldInputs", FaultyReaction)
     scenario = LoadScenario(filename=DIAGRAMS / "fig4_line.yaml", scenario_name="multirate")
     out = tmp_path / "out"
     s = Run(scenario=scenario, duration=0.3, out_dir=out).summary

@@ -435,3 +435,26 @@ def test_compiled_ft_sample_equals_the_numpy_path():
     a, b = runs[0]["measured_wrench"], runs[1]["measured_wrench"]
     assert np.abs(a[-1, :3]).max() > 5.0  # in contact
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+
+
+def test_sensor_rotation_from_the_joint_angles_equals_the_plant_body_pose():
+    """R_WS(q) of the wrist sensor's kinematic chain (NumPy and compiled) is the plant's
+    own pose of the sensor body, to round-off, at random joint angles."""
+    from pa10_drake.truth.sensor_kernel import CompiledSensorRotation
+    from pa10_drake.truth.sensors import KinematicChain, SensorRotation
+
+    robot, plant, instance = MakeRobot(RobotConfig())
+    context = plant.CreateDefaultContext()
+    sensor = plant.GetBodyByName("ft_sensor")
+    chain, chain_q = KinematicChain(plant, sensor)
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        q = rng.uniform(-3.0, 3.0, N)
+        plant.SetPositions(context, instance, q)
+        expected = plant.EvalBodyPoseInWorld(context, sensor).rotation().matrix()
+        x = np.concatenate([q, np.zeros(N)])
+        np.testing.assert_allclose(SensorRotation(x, chain, chain_q), expected, atol=1e-14)
+        if CompiledSensorRotation is not None:
+            R = np.empty((3, 3))
+            CompiledSensorRotation(x, chain, chain_q, R)
+            np.testing.assert_allclose(R, expected, atol=1e-14)

@@ -8,7 +8,6 @@ import inspect
 import numpy as np
 
 from pa10_drake.benchmarks.common import (
-    REFERENCE_CONTROLLER_PORTS,
     Load,
     Options,
     _Err,
@@ -23,22 +22,17 @@ def _SystemClasses() -> dict:
     from pa10_drake.control.joint_pid import JointPidController
     from pa10_drake.control.multirate_osc import InnerVelocityLoop, OuterOsc
     from pa10_drake.control.osc import OperationalSpaceController
-    from pa10_drake.references.task import TaskReferenceSource
+    from pa10_drake.references.task import TaskReferenceLaw
     from pa10_drake.truth.drive_unit import DriveUnits
     from pa10_drake.truth.sensors import WristForceSensor
 
-    reference_calcs = sorted(
-        m
-        for m, f in vars(TaskReferenceSource).items()
-        if m.startswith("_Calc") and inspect.isfunction(f)
-    )
     return {
         "outer_osc": (OuterOsc, ["_Update"]),
         "inner_loop": (InnerVelocityLoop, ["_Update"]),
         "conventional_osc": (OperationalSpaceController, ["_Update"]),
         "drive_units": (DriveUnits, ["_Update"]),
         "ft_sensor": (WristForceSensor, ["_Update"]),
-        "reference": (TaskReferenceSource, reference_calcs),
+        "reference": (TaskReferenceLaw, ["_CalcReference"]),
         "computed_torque": (ComputedTorqueController, ["_Update"]),
         "joint_pid": (JointPidController, ["_Update"]),
     }
@@ -278,7 +272,7 @@ def TickCosts(opts: Options, log) -> dict:
                     instances = _FindSystems(station.diagram, cls)
                     if not instances:
                         raise RuntimeError(f"no {cls.__name__} in {label}")
-                    ports = REFERENCE_CONTROLLER_PORTS if sysname == "reference" else None
+                    ports = ("task_reference",) if sysname == "reference" else None
                     entry["isolated"] = _Isolated(
                         instances[0],
                         root,

@@ -263,7 +263,7 @@ def MakeRobot(config: RobotConfig, command_delay_steps: int = 0,
 
     ft = builder.AddNamedSystem("ft_sensor", WristForceSensor(plant, config.ft_sensor))
     builder.Connect(plant.get_reaction_forces_output_port(), ft.GetInputPort("reaction_forces"))
-    builder.Connect(plant.get_body_poses_output_port(), ft.GetInputPort("body_poses"))
+    builder.Connect(state_port, ft.GetInputPort("link_state"))
     builder.ExportOutput(ft.GetOutputPort("measured_wrench"), "measured_wrench")
 
     cw = builder.AddNamedSystem("contact_wrench", ContactWrench(plant))

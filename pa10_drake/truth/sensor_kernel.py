@@ -1,8 +1,9 @@
-"""The wrist F/T sensor's per-sample arithmetic compiled (numba): the weight-compensated
-weld wrench (`sensors.CompensatedToolWrench`), the 6-entry electronics
-(`sensors.SensorElectronics.Next`) with the tare, one call each per sample
-(`ToolWrench`, `SensorSample`). The tests check them against the NumPy path of
-`sensors.WristForceSensor`.
+"""The wrist F/T sensor's per-sample arithmetic compiled (numba), one call per sample
+(`SensorSample`): the sensor's orientation R_WS(q) from the joint angles (`SensorRotation`,
+the kinematic chain's fixed rotations and joint axes taken from the plant), the
+weight-compensated weld wrench (`sensors.CompensatedToolWrench`), the 6-entry electronics
+(`sensors.SensorElectronics.Next`) and the tare. The tests check R_WS against the plant's
+body pose and the compiled sample against the NumPy path of `sensors.WristForceSensor`.
 
 Sensor state `x` (`STATE`, written in place): the filtered raw reading y (6), the tare's
 running sum Σy (6), its sample count n (1), done (1), and the offset ȳ (6).
@@ -43,6 +44,64 @@ def ToolWrench(R, F_C, p_PS, p_PCm, weight):
     return x
 
 
+def SensorRotation(q, chain, chain_q, R):
+    """R_WS(q) into R: the product from the world to the sensor body of each joint's
+    R_PB = R_PF R_FM(q) R_MB (Drake's composition X_PB = X_PF X_FM X_MB), where
+    `chain[j]` holds R_PF (rows 0–2), R_MB (rows 3–5) and the revolute axis â (row 6), and
+    `chain_q[j]` the joint's angle index (−1: a weld, R_PB = R_PF fixed);
+    R_FM = cos q I + (1 − cos q) â âᵀ + sin q [â]× (an angle-axis rotation)."""
+    for i in range(3):
+        for k in range(3):
+            R[i, k] = 1.0 if i == k else 0.0
+    R_FM = np.empty((3, 3))
+    R_PB = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    out = np.empty((3, 3))
+    for j in range(chain.shape[0]):
+        if chain_q[j] >= 0:
+            angle = q[chain_q[j]]
+            c, s = np.cos(angle), np.sin(angle)
+            a0, a1, a2 = chain[j, 6, 0], chain[j, 6, 1], chain[j, 6, 2]
+            R_FM[0, 0] = (1.0 - c) * a0 * a0 + c
+            R_FM[1, 1] = (1.0 - c) * a1 * a1 + c
+            R_FM[2, 2] = (1.0 - c) * a2 * a2 + c
+            R_FM[0, 1] = (1.0 - c) * a0 * a1 - s * a2
+            R_FM[1, 0] = (1.0 - c) * a0 * a1 + s * a2
+            R_FM[0, 2] = (1.0 - c) * a0 * a2 + s * a1
+            R_FM[2, 0] = (1.0 - c) * a0 * a2 - s * a1
+            R_FM[1, 2] = (1.0 - c) * a1 * a2 - s * a0
+            R_FM[2, 1] = (1.0 - c) * a1 * a2 + s * a0
+            for i in range(3):
+                for k in range(3):
+                    tmp[i, k] = (chain[j, i, 0] * R_FM[0, k] + chain[j, i, 1] * R_FM[1, k]
+                                 + chain[j, i, 2] * R_FM[2, k])
+            for i in range(3):
+                for k in range(3):
+                    R_PB[i, k] = (tmp[i, 0] * chain[j, 3, k] + tmp[i, 1] * chain[j, 4, k]
+                                  + tmp[i, 2] * chain[j, 5, k])
+        else:
+            for i in range(3):
+                for k in range(3):
+                    R_PB[i, k] = chain[j, i, k]
+        for i in range(3):
+            for k in range(3):
+                out[i, k] = R[i, 0] * R_PB[0, k] + R[i, 1] * R_PB[1, k] + R[i, 2] * R_PB[2, k]
+        for i in range(3):
+            for k in range(3):
+                R[i, k] = out[i, k]
+
+
+def TrueWrench(F_C, q, chain, chain_q, geometry):
+    """The exact compensated wrench from the weld reaction F_C [n; f] (sensor frame) and the
+    joint angles q (zero before the plant's first step, when F_C is all zero)."""
+    if F_C[0] == 0.0 and F_C[1] == 0.0 and F_C[2] == 0.0 and F_C[3] == 0.0 \
+            and F_C[4] == 0.0 and F_C[5] == 0.0:
+        return np.zeros(6)  # (a weld carrying the tool is never exactly zero afterwards)
+    R = np.empty((3, 3))
+    SensorRotation(q, chain, chain_q, R)
+    return ToolWrench(R, F_C, geometry[0], geometry[1], geometry[2])
+
+
 def Electronics(x, y, bias, sigma, drift, walk, xi, res, alpha):
     """One reading y⁺ = α y + (1 − α) Q(x + b + b_d + σ ξ) from the previous y
     (`sensors.SensorElectronics.Next`); b_d += σ_d √T ξ' (in place) when ξ has 12 entries
@@ -60,19 +119,23 @@ def Electronics(x, y, bias, sigma, drift, walk, xi, res, alpha):
     return out
 
 
-def SensorSample(w, x, out, electronics, drift, xi, alpha, t, tare_until):
-    """One sample of the wrist sensor from the true wrench w, in place on its state `x`
-    (`STATE`) and its output `out` (= `WristForceSensor._Update`'s NumPy path):
+def SensorSample(F_C, q, chain, chain_q, geometry, x, out, electronics, drift, xi, alpha, t,
+                 tare_until):
+    """One sample of the wrist sensor, in place on its state `x` (`STATE`) and its output
+    `out` (= `WristForceSensor._Update`'s NumPy path):
 
         y⁺ = α y + (1 − α) Q(F_true + b + b_d + w)
         taring (t < tare_until): Σy += y⁺, n += 1, out unchanged (zero) unless y⁺ is not finite
         at the window's end: ȳ = Σy / n, done;  afterwards out = y⁺ − ȳ  (no tare: out = y⁺)
 
     Args:
-        w: the true compensated wrench (`ToolWrench`). electronics: rows bias, σ, σ_d √T,
-            resolution (4×6). drift: b_d (in place). xi: the sample's normal draws (6 or 12).
+        F_C, q: the weld reaction [n; f] (sensor frame) and the joint angles (`TrueWrench`).
+        chain, chain_q: the kinematic chain (`SensorRotation`). geometry: rows p_PS, p_PCm,
+            m g (`ToolWrench`). electronics: rows bias, σ, σ_d √T, resolution (4×6).
+        drift: b_d (in place). xi: the sample's normal draws (6 or 12).
         tare_until: the tare window's end [s], < 0 without a tare.
     """
+    w = TrueWrench(F_C, q, chain, chain_q, geometry)
     y = Electronics(w, x, electronics[0], electronics[1], drift, electronics[2], xi,
                     electronics[3], alpha)
     for i in range(6):
@@ -104,10 +167,12 @@ def SensorSample(w, x, out, electronics, drift, xi, alpha, t, tare_until):
 try:
     import numba
 
-    CompiledToolWrench = numba.njit(cache=True)(ToolWrench)
-    CompiledElectronics = numba.njit(cache=True)(Electronics)
-    ToolWrench = CompiledToolWrench  # the calls inside SensorSample are compiled too
-    Electronics = CompiledElectronics
+    # the calls inside SensorSample are compiled too
+    ToolWrench = CompiledToolWrench = numba.njit(cache=True)(ToolWrench)
+    Electronics = CompiledElectronics = numba.njit(cache=True)(Electronics)
+    SensorRotation = CompiledSensorRotation = numba.njit(cache=True)(SensorRotation)
+    TrueWrench = CompiledTrueWrench = numba.njit(cache=True)(TrueWrench)
     CompiledSensorSample = numba.njit(cache=True)(SensorSample)
 except ImportError:  # pragma: no cover
-    CompiledToolWrench = CompiledElectronics = CompiledSensorSample = None
+    CompiledToolWrench = CompiledElectronics = CompiledSensorRotation = None
+    CompiledTrueWrench = CompiledSensorSample = None

@@ -40,7 +40,7 @@ from pa10_drake.common.filters import LowPassCoefficient, Quantise
 from pa10_drake.truth.sensor_kernel import (
     STATE,
     CompiledSensorSample,
-    CompiledToolWrench,
+    CompiledTrueWrench,
 )
 
 N_JOINTS = 7
@@ -248,6 +248,48 @@ class SensorElectronics:
         return self._alpha * y + (1.0 - self._alpha) * raw
 
 
+def KinematicChain(plant, body) -> tuple[np.ndarray, np.ndarray]:
+    """The rotations from the world to `body` as `sensor_kernel.SensorRotation` reads them:
+    per joint, root first, R_PF, R_MB and the revolute axis (a (joints, 7, 3) array; a weld's
+    fixed R_PF R_FM R_MB in rows 0–2) and the joint's angle index in q (−1: a weld)."""
+    joints = {plant.get_joint(j).child_body().index(): plant.get_joint(j)
+              for j in plant.GetJointIndices()}
+    chain, chain_q = [], []
+    while body.index() != plant.world_body().index():
+        joint = joints[body.index()]
+        R_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame().rotation().matrix()
+        R_MB = joint.frame_on_child().GetFixedPoseInBodyFrame().rotation().inverse().matrix()
+        entry = np.zeros((7, 3))
+        if joint.num_positions() == 0:  # a weld: R_PB fixed
+            entry[:3] = R_PF @ joint.X_FM().rotation().matrix() @ R_MB
+            chain_q.append(-1)
+        else:
+            entry[:3], entry[3:6] = R_PF, R_MB
+            entry[6] = joint.revolute_axis()
+            chain_q.append(joint.position_start())
+        chain.append(entry)
+        body = joint.parent_body()
+    return np.array(chain[::-1]), np.array(chain_q[::-1], dtype=np.int64)
+
+
+def SensorRotation(x: np.ndarray, chain: np.ndarray, chain_q: np.ndarray) -> np.ndarray:
+    """R_WS(q) from the chain of `KinematicChain` (NumPy; `sensor_kernel.SensorRotation`
+    compiled): R_PB = R_PF R_FM(q) R_MB per joint, R_FM = cos q I + (1 − cos q) â âᵀ +
+    sin q [â]×, composed from the world."""
+    R = np.eye(3)
+    for entry, i in zip(chain, chain_q):
+        if i < 0:
+            R_PB = entry[:3]
+        else:
+            a = entry[6]
+            c, s = np.cos(x[i]), np.sin(x[i])
+            K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+            R_FM = c * np.eye(3) + (1.0 - c) * np.outer(a, a) + s * K
+            R_PB = (entry[:3] @ R_FM) @ entry[3:6]
+        R = R @ R_PB
+    return R
+
+
 class WristForceSensor(LeafSystem):
     """Wrist F/T sensor at the `ft_sensor_weld` (law in the module docstring).
 
@@ -255,7 +297,7 @@ class WristForceSensor(LeafSystem):
         name: ft_sensor
         input_ports:
         - reaction_forces (plant's reaction forces, abstract)
-        - body_poses (plant's body poses, abstract)
+        - link_state (the plant's [q; v], 14: the sensor's orientation R_WS(q))
         output_ports:
         - measured_wrench ([f; n] tool on environment, about the tip, in world, 6)
     """
@@ -292,13 +334,19 @@ class WristForceSensor(LeafSystem):
         # The compiled sample's constants: the electronics rows bias, σ, σ_d √T, resolution
         e = self._electronics
         self._electronics_rows = np.array([e._bias, e._noise, e._walk, e._res])
+        self._geometry = np.array([self._p_PS, self._p_PCm, self._weight])
+        self._chain, self._chain_q = KinematicChain(plant, sensor)
         if self._compiled is not None:  # load the compiled sample now (build time)
-            R = np.asfortranarray(np.eye(3))  # Drake's rotation matrices are column-major
-            CompiledToolWrench(R, np.ones(6), self._p_PS, self._p_PCm, self._weight)
-            self._compiled(np.ones(6), np.zeros(sum(n for _, n in STATE)), np.zeros(6),
+            F, q = np.ones(6), np.zeros(2 * N_JOINTS)
+            CompiledTrueWrench(F, q, self._chain, self._chain_q, self._geometry)
+            self._compiled(F, q, self._chain, self._chain_q, self._geometry,
+                           np.zeros(sum(n for _, n in STATE)), np.zeros(6),
                            self._electronics_rows, np.zeros(6), np.zeros(12), 0.5, 0.0, 1.0)
 
-        self._reaction_port, self._poses_port = DeclareWeldReactionInputs(self, plant)
+        self._reaction_port = self.DeclareAbstractInputPort(
+            name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate())
+        self._state_port = self.DeclareVectorInputPort(
+            name="link_state", size=plant.num_multibody_states(tool.model_instance()))
         if config.ideal:
             self.DeclareVectorOutputPort(
                 name="measured_wrench", size=6, calc=self._CalcIdeal
@@ -322,20 +370,19 @@ class WristForceSensor(LeafSystem):
             self.DeclareStateOutputPort("measured_wrench", self._out)
 
     def _WeldInputs(self, context):
-        """(F_C, R_WS): the weld reaction [n; f] in the sensor frame and the sensor's
-        orientation."""
+        """(F_C, x): the weld reaction [n; f] in the sensor frame and the plant's [q; v]."""
         F_C = self._reaction_port.Eval(context)[self._weld_index].get_coeffs()
-        R_WS = self._poses_port.Eval(context)[self._sensor_body].rotation().matrix()
-        return F_C, R_WS
+        return F_C, self._state_port.Eval(context)
 
     def TrueWrench(self, context) -> np.ndarray:
         """The exact compensated wrench (no sensor effects; `CompensatedToolWrench` inlined
         with the sensor-frame offsets precomputed)."""
-        F_C, R_WS = self._WeldInputs(context)
+        F_C, x = self._WeldInputs(context)
+        if self._compiled is not None:
+            return CompiledTrueWrench(F_C, x, self._chain, self._chain_q, self._geometry)
         if not F_C.any():  # sampled port before the plant's first step: all zeros
             return np.zeros(6)  # (a weld carrying the tool is never exactly zero afterwards)
-        if self._compiled is not None:
-            return CompiledToolWrench(R_WS, F_C, self._p_PS, self._p_PCm, self._weight)
+        R_WS = SensorRotation(x, self._chain, self._chain_q)
         # f = R f_pc + m g;  n = R n_pc + (p_Co − p_P) × R f_pc + (p_Cm − p_P) × m g
         f_pc_W = R_WS @ F_C[3:]
         out = np.empty(6)
@@ -363,9 +410,11 @@ class WristForceSensor(LeafSystem):
         x = discrete_state.get_mutable_value(self._x)
         out = discrete_state.get_mutable_value(self._out)
         if self._compiled is not None:
+            F_C, q = self._WeldInputs(context)
             xi = e._rng.standard_normal(12 if e._drifting else 6)
-            self._compiled(self.TrueWrench(context), x, out, self._electronics_rows, e._drift,
-                           xi, e._alpha, context.get_time(), self._tare_until)
+            self._compiled(F_C, q, self._chain, self._chain_q, self._geometry, x, out,
+                           self._electronics_rows, e._drift, xi, e._alpha, context.get_time(),
+                           self._tare_until)
             return
         # The NumPy reference path (the same sample, step by step)
         L = self._L
