@@ -99,12 +99,16 @@ def test_compiled_outer_tick_equals_the_numpy_laws(policy, improved):
         assert sample.sampled and sample.force_active == bool(refs["force_selection"].any())
 
 
+@pytest.mark.parametrize("friction_velocity", ["measured", "trajectory"])
 @pytest.mark.parametrize("velocity_cutoff_hz", [0.0, 100.0])
 @pytest.mark.parametrize("friction", [True, False])
-def test_compiled_conventional_tick_equals_the_numpy_laws(velocity_cutoff_hz, friction):
-    rng = np.random.default_rng(int(velocity_cutoff_hz) + 7 * friction)
+def test_compiled_conventional_tick_equals_the_numpy_laws(velocity_cutoff_hz, friction,
+                                                          friction_velocity):
+    rng = np.random.default_rng(int(velocity_cutoff_hz) + 7 * friction
+                                + 13 * len(friction_velocity))
     config = Osc(period=5e-4, sensor_cutoff_hz=30.0, velocity_cutoff_hz=velocity_cutoff_hz,
                  friction_compensation=friction, friction_compensation_scale=0.6,
+                 friction_velocity=friction_velocity,
                  gains=OscGains(kp_motion=[128000.0] * 6, kd_motion=[715.5] * 6))
     dut = OperationalSpaceController(config, MODEL, FrictionEstimateConfig())
     context = dut.CreateDefaultContext()
@@ -124,15 +128,20 @@ def _Sample(rng, force_active: bool) -> np.ndarray:
     P_f = 0.3 * rng.standard_normal((N, N)) if force_active else np.zeros((N, N))
     return OuterSample(True, 0.004, 0.3 * rng.standard_normal(N), 5.0 * rng.standard_normal(N),
                        A, 20.0 * rng.standard_normal(N), rng.standard_normal(N),
-                       rng.standard_normal((6, N)), P_f, force_active).ToVector()
+                       rng.standard_normal((6, N)), P_f, force_active,
+                       0.2 * rng.standard_normal(N)).ToVector()
 
 
 @pytest.mark.parametrize("options", [
     {}, {"reference_mode": "interpolate", "friction_velocity": "measured"},
+    {"friction_velocity": "trajectory", "friction_compensation_scale": 0.5},
     {"integral_policy": "reset", "improved_force_path": False},
     {"collocated_kd": [675.0, 675.0, 191.0, 191.0, 10.0, 10.0, 10.0],
      "collocated_ki": [30400.0, 30400.0, 8600.0, 8600.0, 1000.0, 1000.0, 1000.0],
      "feedforward_cutoff_hz": 20.0, "friction_compensation_scale": 0.6},
+    {"collocated_kd": [675.0, 675.0, 191.0, 191.0, 10.0, 10.0, 10.0],
+     "collocated_ki": [30400.0, 30400.0, 8600.0, 8600.0, 1000.0, 1000.0, 1000.0],
+     "feedforward_cutoff_hz": 15.0, "friction_velocity": "trajectory"},
     {"force_axis_inner_scale": 0.5, "force_axis_integral_scale": 0.2},
 ])
 def test_compiled_inner_tick_equals_the_numpy_laws(options):

@@ -227,7 +227,7 @@ def _OuterSample(model, q, v):
     # held gravity; Coriolis small at these speeds; no sensor torque, no force axes
     return OuterSample(sampled=True, t_k=0.0, v=v, qdd=np.zeros(N), A=A, bias=g,
                        sensor_torque=np.zeros(N), J=np.zeros((6, N)), P_f=np.zeros((N, N)),
-                       force_active=False)
+                       force_active=False, v_traj=np.zeros(N))
 
 
 def test_inner_loop_alone_tracks_a_constant_velocity_through_friction():

@@ -17,12 +17,15 @@ import numpy as np
 N = 7
 PARAMS = ("kp", "ki", "integral_limit", "collocated_kd", "collocated_ki", "coulomb",
           "viscous", "tau_max")
-SCALARS = ("dt", "Dt", "interpolate", "friction_at_reference", "reset_each_outer",
+SCALARS = ("dt", "Dt", "interpolate", "friction_velocity", "reset_each_outer",
            "improved", "force_axis_inner_scale", "force_axis_integral_scale", "collocated",
            "feedforward_beta", "sign_width")
 OK, STATE_NOT_FINITE = 0, 1
+# S[3], where τ̂_f is evaluated: index in sampled.FRICTION_VELOCITIES
+FRICTION_AT_REFERENCE, FRICTION_AT_MEASURED, FRICTION_AT_TRAJECTORY = 0.0, 1.0, 2.0
 # Offsets in the held sample (multirate_osc.SAMPLE)
-_T_K, _V, _QDD, _A, _BIAS, _SENSOR, _J, _P_F, _ACTIVE = 1, 2, 9, 16, 65, 72, 79, 121, 170
+_T_K, _V, _QDD, _A, _BIAS, _SENSOR, _J, _P_F, _ACTIVE, _V_TRAJ = (
+    1, 2, 9, 16, 65, 72, 79, 121, 170, 171)
 
 
 def InnerTick(x, sample, F_raw, t, P, S, tau, integral, private):
@@ -82,8 +85,14 @@ def InnerTick(x, sample, F_raw, t, P, S, tau, integral, private):
             sensor = 0.0
             for r in range(6):
                 sensor += sample[_J + N * r + i] * F_raw[r]
-        # τ̂_f = s_f (F̂c tanh(v/w) + σ̂2 v) at q̇_desired (reference) or ṽ (measured)
-        v_f = v_d[i] if S[3] > 0.5 else x[N + i]
+        # τ̂_f = s_f (F̂c tanh(v/w) + σ̂2 v) at q̇_desired (reference), ṽ (measured) or
+        # the trajectory's q̇_traj = J̄ (I − Ω̄) ẋ_d (held from the outer tick)
+        if S[3] == FRICTION_AT_REFERENCE:
+            v_f = v_d[i]
+        elif S[3] == FRICTION_AT_MEASURED:
+            v_f = x[N + i]
+        else:
+            v_f = sample[_V_TRAJ + i]
         tau_f = P[5, i] * math.tanh(v_f / S[10]) + P[6, i] * v_f
         Au = 0.0
         if S[8] > 0.5:

@@ -130,7 +130,8 @@ class MultirateOsc:
     # "interpolate" (q̇_d(t) = q̇ + q̈ (t − t_k)). Measured (default truth): hold gives Fig 4
     # RMS 0.071 mm vs 0.093, Fig 6 ratio 1.23 vs 1.9, Fig 7 1 N std 0.030 N vs 0.040.
     reference_mode: str = "hold"
-    # τ̂_f of eq (18) evaluated at the "reference" joint velocity or the "measured" one.
+    # τ̂_f of eq (18) evaluated at the "reference" joint velocity q̇_desired, the "measured"
+    # one, or the "trajectory"'s q̇_traj = J̄ Ω ẋ_d (motion axes; control/sampled.py)
     friction_velocity: str = "reference"
     # ∫(q̇_d − q̇) across outer periods: "carry" (paper) or "reset" at each outer sample.
     integral_policy: str = "carry"
@@ -192,7 +193,8 @@ class MultirateOsc:
 
 # The outer loop's held sample as one vector, the inner loop's one input from it (name, size)
 SAMPLE = (("sampled", 1), ("t_k", 1), ("v", N), ("qdd", N), ("A", N * N), ("bias", N),
-          ("sensor_torque", N), ("J", 6 * N), ("P_f", N * N), ("force_active", 1))
+          ("sensor_torque", N), ("J", 6 * N), ("P_f", N * N), ("force_active", 1),
+          ("v_traj", N))
 SAMPLE_SIZE = sum(size for _, size in SAMPLE)
 
 
@@ -209,13 +211,14 @@ class OuterSample(NamedTuple):
     J: np.ndarray  # tool-tip Jacobian (6×7), for the plain paper law's raw Jᵀ F_s
     P_f: np.ndarray  # J̄ Ω̄ J (7×7), zero without force control
     force_active: bool  # a task direction is force controlled
+    v_traj: np.ndarray  # q̇_traj = J̄ Ω ẋ_d, the trajectory's joint velocity [rad/s] (7)
 
     def ToVector(self) -> np.ndarray:
         """The `SAMPLE` vector (the `outer_sample` port's value)."""
         return np.concatenate([
             [1.0 if self.sampled else 0.0, self.t_k], self.v, self.qdd, np.ravel(self.A),
             self.bias, self.sensor_torque, np.ravel(self.J), np.ravel(self.P_f),
-            [1.0 if self.force_active else 0.0]])
+            [1.0 if self.force_active else 0.0], self.v_traj])
 
     @classmethod
     def FromVector(cls, x: np.ndarray) -> "OuterSample":
@@ -224,23 +227,25 @@ class OuterSample(NamedTuple):
         for _, size in SAMPLE:
             parts.append(x[i:i + size])
             i += size
-        sampled, t_k, v, qdd, A, bias, sensor_torque, J, P_f, active = parts
+        sampled, t_k, v, qdd, A, bias, sensor_torque, J, P_f, active, v_traj = parts
         return cls(bool(sampled[0] > 0.5), float(t_k[0]), v, qdd, A.reshape(N, N), bias,
-                   sensor_torque, J.reshape(6, N), P_f.reshape(N, N), bool(active[0] > 0.5))
+                   sensor_torque, J.reshape(6, N), P_f.reshape(N, N), bool(active[0] > 0.5),
+                   v_traj)
 
 
 def EmptyOuterSample() -> OuterSample:
     """What the outer loop holds before its first sample."""
     zero = np.zeros(N)
     return OuterSample(False, 0.0, zero, zero, np.eye(N), zero, zero, np.zeros((6, N)),
-                       np.zeros((N, N)), False)
+                       np.zeros((N, N)), False, zero)
 
 
 class OuterOsc(LeafSystem):
     """Outer loop at Δt: OSC torque (8–13) and model acceleration (20) (module docstring).
 
     Discrete state: the held sample `outer_sample` (`SAMPLE`: sampled, t_k, q̇, q̈, Â,
-    Ĉ + Ĝ, Jᵀ F_s, J, P_f, force active; also the output port of that name) and, private,
+    Ĉ + Ĝ, Jᵀ F_s, J, P_f, force active, q̇_traj; also the output port of that name) and,
+    private,
     [∫(F_d − F_s) of eq (12) (6); the filtered F_s (6)]. With numba the tick is one call of
     `osc_kernel.OuterTick`; without it, the NumPy laws.
     """
@@ -301,8 +306,8 @@ class OuterOsc(LeafSystem):
         # Sensor low-pass (improved force path) y⁺ = α y + (1 − α) F_s
         F_s = self._alpha * private[6:] + (1.0 - self._alpha) * F_raw
         q, v = x[:N], x[N:]
-        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context),
-                              private[:6])
+        refs = ReadTaskReferences(self._ref_ports, context)
+        tick = self._law.Tick(q, v, F_s, refs, private[:6])
         mq = tick.model
         bias = mq.C + mq.g
         # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
@@ -311,8 +316,11 @@ class OuterOsc(LeafSystem):
         # Joint-velocity component along the force axes P_f = J̄ Ω̄ J
         P_f = (ForceAxisProjector(tick.terms.J_bar, tick.Omega_bar, mq.J)
                if tick.force_active else np.zeros((N, N)))
+        # q̇_traj = J̄ (I − Ω̄) ẋ_d: the trajectory's joint velocity along the motion axes
+        v_traj = tick.terms.J_bar @ (refs.velocity_desired
+                                     - tick.Omega_bar @ refs.velocity_desired)
         discrete_state.set_value(self._sample, OuterSample(
-            True, t, v, qdd, mq.A, bias, mq.J.T @ F_s, mq.J, P_f, tick.force_active,
+            True, t, v, qdd, mq.A, bias, mq.J.T @ F_s, mq.J, P_f, tick.force_active, v_traj,
         ).ToVector())
 
 
@@ -333,7 +341,7 @@ class InnerVelocityLoop(LeafSystem):
         self._KI = np.asarray(config.inner_ki, float)
         self._ilim = np.asarray(config.inner_integral_limit, float)
         self._interpolate = config.reference_mode == "interpolate"
-        self._fric_at_reference = config.friction_velocity == "reference"
+        self._fric_velocity = config.friction_velocity
         self._reset_each_outer = config.integral_policy == "reset"
         self._improved = config.improved_force_path
         self._scale = config.force_axis_inner_scale
@@ -368,7 +376,8 @@ class InnerVelocityLoop(LeafSystem):
             self._D_I if self._collocated else zero, self._fric_arrays[0],
             self._fric_arrays[1], self._tau_max])
         self._S = np.array([
-            self._dt, self._Dt, float(self._interpolate), float(self._fric_at_reference),
+            self._dt, self._Dt, float(self._interpolate),
+            float(FRICTION_VELOCITIES.index(self._fric_velocity)),
             float(self._reset_each_outer), float(self._improved), self._scale, self._scale_i,
             float(self._collocated), self._beta, self._fric_arrays[2]])
         self._F_zero = np.zeros(6)
@@ -434,7 +443,8 @@ class InnerVelocityLoop(LeafSystem):
         # Jᵀ F_s: held, filtered outer value (improved) or the raw sensor at δt (paper)
         sensor_torque = r.sensor_torque if self._improved else \
             r.J.T @ self._F_port.Eval(context)
-        tau_f = ViscousCoulomb(v_d if self._fric_at_reference else v, *self._fric_arrays)
+        v_f = {"reference": v_d, "measured": v, "trajectory": r.v_traj}[self._fric_velocity]
+        tau_f = ViscousCoulomb(v_f, *self._fric_arrays)
         if self._collocated:
             # τ = Â q̈_ff + D e + D_I ∫e + Ĉ + Ĝ + s_f τ̂_fric + Jᵀ F_s   (18')
             tau = CollocatedInnerTorque(r.A, qdd_ff, e, integral, self._D, self._D_I, r.bias,

@@ -33,7 +33,12 @@ from typing import ClassVar, Optional
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from pa10_drake.common.config_check import CheckNonNegative, CheckPositive, CheckRange
+from pa10_drake.common.config_check import (
+    CheckChoice,
+    CheckNonNegative,
+    CheckPositive,
+    CheckRange,
+)
 from pa10_drake.common.filters import LowPassCoefficient
 from pa10_drake.control import osc_kernel
 from pa10_drake.control.osc_gains import OscGains
@@ -66,6 +71,8 @@ class Osc:
     # OSC): the share of τ̂_friction applied, a low-pass on the measured velocity the law's
     # damping uses (0: none), and the law on the link-side estimate q̂ (drive_estimate:).
     friction_compensation_scale: float = 1.0  # [-]
+    # where τ̂_friction is evaluated: "measured" ṽ (eq 16) or "trajectory" q̇ = J̄ Ω ẋ_d
+    friction_velocity: str = "measured"
     velocity_cutoff_hz: float = 0.0  # [Hz]
     deflection_compensation: bool = False
 
@@ -84,6 +91,7 @@ class Osc:
         CheckRange("", "friction_compensation_scale", self.friction_compensation_scale,
                    0.0, 1.0)
         CheckNonNegative("", "velocity_cutoff_hz", self.velocity_cutoff_hz)
+        CheckChoice("", "friction_velocity", self.friction_velocity, ["measured", "trajectory"])
 
 
 
@@ -109,6 +117,7 @@ class OperationalSpaceController(LeafSystem):
         s_f = config.friction_compensation_scale
         self._fric_arrays = (s_f * Fc, s_f * sigma2, width)
         self._use_friction = config.friction_compensation and friction_estimate.enabled
+        self._fric_trajectory = config.friction_velocity == "trajectory"
         self._tau_max = model.effort_limit
         self._alpha = (LowPassCoefficient(config.sensor_cutoff_hz, config.period)
                        if config.sensor_cutoff_hz > 0 else 0.0)
@@ -131,7 +140,7 @@ class OperationalSpaceController(LeafSystem):
             zero6, eye6, x0 = np.zeros(6), np.eye(6), np.zeros(2 * N)
             self._kernel(*model.EvaluateRaw(x0), x0, x0[N:], zero6, np.zeros(7), zero6, zero6,
                          zero6, zero6, x0, eye6, eye6, self._G, self._S, self._friction,
-                         self._tau_max, np.zeros(12 + 2 * N))
+                         self._fric_trajectory, self._tau_max, np.zeros(12 + 2 * N))
 
     def use_compiled_tick(self, enabled: bool) -> None:
         """The compiled tick (`osc_kernel.ConventionalTick`, the default with numba) or the
@@ -157,7 +166,7 @@ class OperationalSpaceController(LeafSystem):
         Omega, Omega_bar = self._law.Selection(flags, frame)
         code = self._kernel(*self._model.EvaluateRaw(x_law), x, v_law, F_raw, pose, velocity,
                             acceleration, force, flags, null, Omega, Omega_bar, self._G,
-                            self._S, self._friction, self._tau_max, s)
+                            self._S, self._friction, self._fric_trajectory, self._tau_max, s)
         if code:
             RaiseTickError(code, context, x, F_raw)
 
@@ -169,11 +178,14 @@ class OperationalSpaceController(LeafSystem):
         q, v = x[:N], x[N:]
         # the law's velocity, optionally low-passed: v_f⁺ = α_v v_f + (1 − α_v) ṽ
         v_law = self._alpha_v * s[12 + N:] + (1.0 - self._alpha_v) * v if self._alpha_v else v
-        tick = self._law.Tick(q, v_law, F_s, ReadTaskReferences(self._ref_ports, context),
-                              s[:6])
+        refs = ReadTaskReferences(self._ref_ports, context)
+        tick = self._law.Tick(q, v_law, F_s, refs, s[:6])
         tau = tick.tau
         if self._use_friction:
-            tau = tau + ViscousCoulomb(v, *self._fric_arrays)
+            # τ̂_f at ṽ (eq 16), or at q̇_traj = J̄ (I − Ω̄) ẋ_d
+            v_f = v if not self._fric_trajectory else tick.terms.J_bar @ (
+                refs.velocity_desired - tick.Omega_bar @ refs.velocity_desired)
+            tau = tau + ViscousCoulomb(v_f, *self._fric_arrays)
         tau = np.minimum(np.maximum(tau, -self._tau_max), self._tau_max)
         out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         out[:6] = tick.integral

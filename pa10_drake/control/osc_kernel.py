@@ -447,6 +447,21 @@ def _Osc(A, C, tau_g, J_wv, Ab, X, q, v, F_s, pose_d, vel_d, acc_d, F_d, flags, 
     return OK, force_active
 
 
+def _TrajectoryVelocity(J_bar, Omega_bar, vel_d, out):
+    """out = J̄ (ẋ_d − Ω̄ ẋ_d), the joint velocity of the trajectory's motion axes."""
+    w = np.empty(6)
+    for r in range(6):
+        acc = 0.0
+        for c in range(6):
+            acc += Omega_bar[r, c] * vel_d[c]
+        w[r] = vel_d[r] - acc
+    for i in range(N):
+        acc = 0.0
+        for r in range(6):
+            acc += J_bar[i, r] * w[r]
+        out[i] = acc
+
+
 def _Finite(x):
     s = 0.0
     for i in range(x.shape[0]):
@@ -535,14 +550,19 @@ def OuterTick(A, C, tau_g, J_wv, Ab, X, x, F_raw, pose_d, vel_d, acc_d, F_d, fla
             sample[k + i] = 0.0
     k += N * N
     sample[k] = 1.0 if force_active else 0.0
+    k += 1
+    # q̇_traj = J̄ (I − Ω̄) ẋ_d: the trajectory's joint velocity along the motion axes
+    _TrajectoryVelocity(J_bar, Omega_bar, vel_d, sample[k:k + N])
     return OK
 
 
 def ConventionalTick(A, C, tau_g, J_wv, Ab, X, x, v_law, F_raw, pose_d, vel_d, acc_d, F_d,
-                     flags, null, Omega, Omega_bar, G, S, friction, tau_max, state):
+                     flags, null, Omega, Omega_bar, G, S, friction, friction_at_trajectory,
+                     tau_max, state):
     """The conventional OSC's tick (`osc.OperationalSpaceController`), in place on its state
     [∫ (6); F_s (6); τ (7); v_law (7)]: F_s low-passed, τ_OSC (8–15) at (q̃, v_law),
-    + τ̂_f(ṽ) (16) when `friction` has rows (F̂c, σ̂2, [w, …]), clamped to ±τ_max."""
+    + τ̂_f (16) when `friction` has rows (F̂c, σ̂2, [w, …]) — at ṽ, or with
+    `friction_at_trajectory` at q̇_traj = J̄ (I − Ω̄) ẋ_d — clamped to ±τ_max."""
     if not _Finite(x):
         return STATE_NOT_FINITE
     if not _Finite(F_raw):
@@ -563,12 +583,18 @@ def ConventionalTick(A, C, tau_g, J_wv, Ab, X, x, v_law, F_raw, pose_d, vel_d, a
     if code != OK:
         return code
     use_friction = friction.shape[0] > 0
+    v_f = np.empty(N)
+    if use_friction and friction_at_trajectory:
+        _TrajectoryVelocity(J_bar, Omega_bar, vel_d, v_f)
+    else:
+        for i in range(N):
+            v_f[i] = x[N + i]
     for i in range(N):
         value = tau[i]
         if use_friction:
-            # τ̂_f = F̂c tanh(ṽ/w) + σ̂2 ṽ   (16)
-            value = value + (friction[0, i] * math.tanh(x[N + i] / friction[2, 0])
-                             + friction[1, i] * x[N + i])
+            # τ̂_f = F̂c tanh(v_f/w) + σ̂2 v_f   (16)
+            value = value + (friction[0, i] * math.tanh(v_f[i] / friction[2, 0])
+                             + friction[1, i] * v_f[i])
         state[12 + i] = min(max(value, -tau_max[i]), tau_max[i])
         state[19 + i] = v_law[i]
     for r in range(6):
@@ -589,6 +615,7 @@ try:  # the compiled kernels; the controllers run their NumPy path without numba
     _OrientationError = numba.njit(cache=True)(_OrientationError)
     _Osc = numba.njit(cache=True)(_Osc)
     _Finite = numba.njit(cache=True)(_Finite)
+    _TrajectoryVelocity = numba.njit(cache=True)(_TrajectoryVelocity)
     CompiledOuterTick = numba.njit(cache=True)(OuterTick)
     CompiledConventionalTick = numba.njit(cache=True)(ConventionalTick)
 except ImportError:  # pragma: no cover - numba is a dependency; this is the safety net
