@@ -34,10 +34,18 @@ EXPERIMENT_FILES = (
 )
 
 
-TICK_TARGETS_US = {"outer_osc": 40.0, "inner_loop": 10.0, "conventional_osc": 40.0}
+# Issue 16's targets: in-diagram tick medians [µs]; real-time factor of every paper
+# experiment, the multi-rate OSC's experiments at least RTF_TARGET_MULTIRATE
+TICK_TARGETS_US = {"outer_osc": 80.0, "inner_loop": 15.0, "conventional_osc": 80.0}
 
 
 RTF_TARGET = 3.0
+RTF_TARGET_MULTIRATE = 4.0
+
+
+def RtfTarget(controller: str | None) -> float:
+    """The real-time factor an experiment of this controller must reach."""
+    return RTF_TARGET_MULTIRATE if controller == "multirate_osc" else RTF_TARGET
 
 
 DEFAULT_SENSOR_PERIOD = 5e-4  # [s] encoders and F/T of the default truth

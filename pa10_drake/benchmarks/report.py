@@ -8,7 +8,9 @@ from pa10_drake.benchmarks.common import (
     DEFAULT_SENSOR_PERIOD,
     REACH_TOLERANCE,
     RTF_TARGET,
+    RTF_TARGET_MULTIRATE,
     TICK_TARGETS_US,
+    RtfTarget,
     _Find,
     _Finite,
     _Nan,
@@ -30,13 +32,20 @@ def Conclusions(data: dict) -> dict:
             "met_isolated": bool(_Finite(iso) and iso <= target),
         }
     rtf = data.get("real_time_factor", {})
-    below = sorted(
-        k for k, v in rtf.items() if not (_Finite(v.get("median")) and v["median"] >= RTF_TARGET)
-    )
+
+    def Below(key: str) -> list[str]:
+        return sorted(k for k, v in rtf.items()
+                      if not (_Finite(v.get(key)) and v[key] >= RtfTarget(v.get("controller"))))
+
+    below = Below("median")
     meds = [v["median"] for v in rtf.values() if _Finite(v.get("median"))]
     out["targets"]["real_time_factor"] = {
         "target": RTF_TARGET,
+        "target_multirate": RTF_TARGET_MULTIRATE,
         "met": bool(rtf) and not below,
+        "below": below,
+        # simulated s / process CPU s: what an unshared core would give
+        "experiments_below_cpu": len(Below("cpu_median")),
         "min_median": min(meds) if meds else _Nan(),
         "max_median": max(meds) if meds else _Nan(),
         "experiments_below": len(below),
@@ -150,9 +159,11 @@ def Markdown(data: dict) -> str:
         r = t.get("real_time_factor")
         if r:
             L.append(
-                f"| every paper experiment RTF ≥ {r['target']:.0f} | medians "
+                f"| every paper experiment RTF ≥ {r['target']:.0f} (multi-rate ≥ "
+                f"{r.get('target_multirate', r['target']):.0f}) | medians "
                 f"{_F(r['min_median'], '{:.2f}')} … {_F(r['max_median'], '{:.2f}')}; "
-                f"{r['experiments_below']} of {r['experiments']} below | "
+                f"{r['experiments_below']} of {r['experiments']} below "
+                f"({r.get('experiments_below_cpu', '–')} on CPU time) | "
                 f"{'yes' if r['met'] else 'no'} |"
             )
         L.append("")
