@@ -8,7 +8,12 @@ Writes scenario.yaml, summary.json, log.npz, PNG plots and replay.html into --ou
 results/<file>/<scenario>/), each file atomically. Bad input (a scenario field, an option, an
 unusable --out) is refused with one line naming it, exit code 2, before anything runs.
 SIGINT / SIGTERM end the run cleanly (status "interrupted", results up to then; exit codes
-130 / 143). Exit code 1: the run ended with a status other than "ok".
+130 / 143). Exit code 1: the run ended with a status other than "ok" (Meshcat's Stop button
+gives "stopped").
+
+With --meshcat the run is paced to real time (--no-realtime: as fast as it goes) and can be
+steered from the page (docs/meshcat.md): sliders for the force target, a stiffness scale on
+K_mp/K_md and the null-space amplitude; Pause / Resume (key P) and Stop buttons.
 """
 
 from __future__ import annotations
@@ -61,6 +66,9 @@ def main(argv=None) -> int:
     parser.add_argument("--wait", type=float, default=None,
                         help="with --meshcat: serve this many seconds instead of waiting "
                              "for Enter")
+    parser.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=None,
+                        help="pace the simulation to real time (simulator."
+                             "target_realtime_rate: 1); default: on with --meshcat")
     args = parser.parse_args(argv)
 
     from pa10_drake.experiments.results import ResultsFolder
@@ -79,6 +87,8 @@ def main(argv=None) -> int:
                               f"seconds > 0")
         scenario = LoadScenario(filename=path, scenario_name=name,
                                 scenario_text=args.scenario_text)
+        scenario = Paced(scenario, args.realtime if args.realtime is not None
+                         else (True if args.meshcat else None))
         name = name or _FirstScenario(path)
         out = Path(args.out) if args.out else REPO / "results" / path.stem / name
         ResultsFolder(out).Check()  # before anything is built or simulated
@@ -143,6 +153,20 @@ def main(argv=None) -> int:
             except EOFError:
                 pass
     return 0 if s["status"] == "ok" else 1
+
+
+def Paced(scenario, realtime: bool | None):
+    """The scenario with `simulator.target_realtime_rate` 1 (realtime True) or 0 (False);
+    unchanged for None, and a scenario's own rate above 0 is kept when realtime is True."""
+    import copy
+    import dataclasses
+
+    if realtime is None:
+        return scenario
+    rate = scenario.simulator.target_realtime_rate
+    simulator = copy.copy(scenario.simulator)
+    simulator.target_realtime_rate = (rate if rate > 0 else 1.0) if realtime else 0.0
+    return dataclasses.replace(scenario, simulator=simulator)
 
 
 def _FirstScenario(path: Path) -> str:

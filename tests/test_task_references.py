@@ -291,7 +291,8 @@ PORT_NAMES = (
 
 def test_source_ports_and_no_direct_feedthrough():
     dut = TaskReferenceSource(TaskReferenceConfig(), P0, QUAT0, Q_REST, PERIOD)
-    assert dut.num_input_ports() == 1 and dut.get_input_port(0).get_name() == "measured_wrench"
+    inputs = [dut.get_input_port(i).get_name() for i in range(dut.num_input_ports())]
+    assert inputs == ["measured_wrench", "force_target", "null_amplitude"]
     sizes = {
         dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
         for i in range(dut.num_output_ports())
@@ -302,7 +303,37 @@ def test_source_ports_and_no_direct_feedthrough():
         "null_posture": 14, "contact_time": 1, "approach_failed": 1,
     }  # fmt: skip
     # Outputs depend on (t, state) only: the wrench feedback closes no algebraic loop.
-    assert not dut.HasAnyDirectFeedthrough()
+    wrench = dut.GetInputPort("measured_wrench").get_index()
+    for i in range(dut.num_output_ports()):
+        assert not dut.HasDirectFeedthrough(wrench, i), dut.get_output_port(i).get_name()
+    # The operator's optional inputs feed exactly the outputs they set.
+    fed = {(dut.get_input_port(i).get_name(), dut.get_output_port(j).get_name())
+           for i in (1, 2) for j in range(dut.num_output_ports())
+           if dut.HasDirectFeedthrough(i, j)}
+    assert fed == {("force_target", "force_desired"), ("null_amplitude", "null_posture")}
+
+
+def test_operator_inputs_replace_the_force_target_and_null_amplitude():
+    cfg = TaskReferenceConfig(kind="hold", force_enabled=True, force_axis=0,
+                              force_target=10.0, force_ramp_time=1.0, null_joint=2,
+                              null_amplitude=0.3, null_frequency=0.5, null_phase=0.0)
+    dut = TaskReferenceSource(cfg, P0, QUAT0, Q_REST, PERIOD)
+    context = dut.CreateDefaultContext()
+    dut.GetInputPort("measured_wrench").FixValue(context, np.zeros(6))
+    context.SetTime(2.5)  # after the ramp; 2πft = 2.5π: sin = 1, cos = 0
+    # Unconnected: the config's values, f_d = 10 N, q_rest = q_rest₀ + 0.3 e₂
+    assert dut.GetOutputPort("force_desired").Eval(context)[0] == pytest.approx(10.0)
+    q_rest = dut.GetOutputPort("null_posture").Eval(context)[:7]
+    assert q_rest[2] == pytest.approx(Q_REST[2] + 0.3)
+    # Connected: f_d = 25 N (the ramp is over), q_rest = q_rest₀ − 0.1 e₂ sin(2.5π)
+    dut.GetInputPort("force_target").FixValue(context, [25.0])
+    dut.GetInputPort("null_amplitude").FixValue(context, [-0.1])
+    assert dut.GetOutputPort("force_desired").Eval(context)[0] == pytest.approx(25.0)
+    q_rest = dut.GetOutputPort("null_posture").Eval(context)[:7]
+    assert q_rest[2] == pytest.approx(Q_REST[2] - 0.1)
+    # Mid-ramp (t = 0.5 s, s = ½ for the minimum-jerk law) the ramp ends at the new target.
+    context.SetTime(0.5)
+    assert dut.GetOutputPort("force_desired").Eval(context)[0] == pytest.approx(12.5)
 
 
 def test_source_line_with_force_without_approach():

@@ -104,6 +104,8 @@ def _StandaloneContext(system, root_context):
     ctx = system.CreateDefaultContext()
     for i in range(system.num_input_ports()):
         port = system.get_input_port(i)
+        if not port.HasValue(sub):
+            continue  # an optional input left unconnected stays so
         if port.get_data_type() == PortDataType.kVectorValued:
             port.FixValue(ctx, np.array(port.Eval(sub), copy=True))
         else:

@@ -47,6 +47,7 @@ Force path (`improved_force_path`, docs/multirate.md; `false` runs the plain pap
     - measured_wrench (F_s, 6)
     - pose_desired, velocity_desired, acceleration_desired, force_desired,
       force_selection, task_frame, null_posture (the task references, as `osc`)
+    - motion_stiffness_scale (s, 1, optional: 1 when unconnected; as `osc`)
     output_ports:
     - actuation (τ, 7 [N·m])
     - outer_sample (the held outer signals as one `OuterSample`, abstract)
@@ -71,7 +72,12 @@ from pa10_drake.control.multirate_law import (
     ModelVelocity,
     SplitForceAxes,
 )
-from pa10_drake.control.osc import DeclareTaskReferencePorts, ReadTaskReferences
+from pa10_drake.control.osc import (
+    DeclareStiffnessScalePort,
+    DeclareTaskReferencePorts,
+    ReadStiffnessScale,
+    ReadTaskReferences,
+)
 from pa10_drake.control.osc_gains import OscGains
 from pa10_drake.control.osc_law import OscLaw
 from pa10_drake.control.sampled import (
@@ -190,6 +196,7 @@ class OuterOsc(LeafSystem):
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
+        self._scale_port = DeclareStiffnessScalePort(self)
         self._g = {}
         for name, size in (("sample_velocity", N), ("model_acceleration", N),
                            ("mass_matrix", N * N), ("bias_torque", N), ("sensor_torque", N),
@@ -235,7 +242,8 @@ class OuterOsc(LeafSystem):
         F_s = self._alpha * F_prev + (1.0 - self._alpha) * F_raw
         q, v = x[:N], x[N:]
         integral = context.get_discrete_state(self._integral).get_value()
-        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), integral)
+        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), integral,
+                              ReadStiffnessScale(self._scale_port, context))
         mq = tick.model
         bias = mq.C + mq.g
         # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)

@@ -8,7 +8,8 @@ with F from (8–12) and τ̂_friction the viscous + Coulomb estimate at the *me
 velocity (the conventional scheme has no reference joint velocity). F_s may be low-passed
 (`sensor_cutoff_hz`, 0 = raw). Force integral: clamped per axis, contact-loss policy from
 the gains (`opspace.ForceIntegralStep`). Torque clamped to the effort limits, held between
-samples.
+samples. An optional `motion_stiffness_scale` s (an operator's live slider) scales K_mp by
+s and K_md by √s (`osc_law`).
 
 .. pydrake_system::
     name: osc
@@ -22,6 +23,7 @@ samples.
     - force_selection (6)
     - task_frame (9)
     - null_posture (14)
+    - motion_stiffness_scale (s, 1, optional: 1 when unconnected)
     output_ports:
     - actuation (τ, 7)
     - controller_state ([∫(F_d − F_s) (6); F_s filtered (6); τ (7)])
@@ -86,6 +88,25 @@ def ReadTaskReferences(ports: dict, context) -> TaskReferences:
     return TaskReferences(**{name: ports[name].Eval(context) for name, _ in REFERENCE_PORTS})
 
 
+# The operator's input an OSC may read (`experiments/live_controls.py`); optional.
+STIFFNESS_SCALE_PORT = "motion_stiffness_scale"
+
+
+def DeclareStiffnessScalePort(system: LeafSystem):
+    """The optional `motion_stiffness_scale` input s (1, [-])."""
+    return system.DeclareVectorInputPort(name=STIFFNESS_SCALE_PORT, size=1)
+
+
+def ReadStiffnessScale(port, context) -> float:
+    """s on the port, 1 when it is unconnected; refused unless finite and > 0."""
+    if not port.HasValue(context):
+        return 1.0
+    s = float(EvalFinite(port, context, STIFFNESS_SCALE_PORT)[0])
+    if not s > 0.0:
+        raise ValueError(f"{STIFFNESS_SCALE_PORT}: {s} must be > 0")
+    return s
+
+
 class OperationalSpaceController(LeafSystem):
     """The conventional OSC (module docstring)."""
 
@@ -102,6 +123,7 @@ class OperationalSpaceController(LeafSystem):
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
+        self._scale_port = DeclareStiffnessScalePort(self)
         # Discrete state [∫ (6); F_s filtered (6); τ (7)]
         self._state = DeclareSampledTorque(self, size=12 + N, tau=slice(12, 12 + N),
                                            period=self._T, update=self._Update)
@@ -113,7 +135,8 @@ class OperationalSpaceController(LeafSystem):
         s = context.get_discrete_state(self._state).get_value()
         F_s = self._alpha * s[6:12] + (1.0 - self._alpha) * F_raw
         q, v = x[:N], x[N:]
-        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), s[:6])
+        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), s[:6],
+                              ReadStiffnessScale(self._scale_port, context))
         tau = tick.tau
         if self._use_friction:
             tau = tau + ViscousCoulomb(v, *self._fric_arrays)

@@ -10,6 +10,11 @@ controller and the outer loop of the multi-rate controller.
     τ_OSC          = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ)                              (13)
     τ_null         = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)                     (14–15)
 
+An operator's stiffness scale s (the live slider, `experiments/live_controls.py`; 1 in every
+scenario) scales the motion stiffness and keeps its damping ratio ζ = K_md / (2 √K_mp):
+
+    K_mp ← s K_mp,   K_md ← √s K_md
+
 All model quantities come from one `IdentifiedModel.Evaluate` and one `OpspaceTerms` per
 tick (shared between Λ, μ, p, J̄ and N). Ω, Ω̄ are rebuilt only when the force selection or
 the task frame changes. Pure NumPy apart from the model call; no Drake objects allocated.
@@ -96,8 +101,10 @@ class OscLaw:
             self._selection_key = key
         return self._Omega, self._Omega_bar
 
-    def Tick(self, q, v, F_sensor, ref: TaskReferences, integral) -> OscTick:
-        """One evaluation of eqs (8–15) at the measured state (module docstring)."""
+    def Tick(self, q, v, F_sensor, ref: TaskReferences, integral,
+             stiffness_scale: float = 1.0) -> OscTick:
+        """One evaluation of eqs (8–15) at the measured state (module docstring);
+        `stiffness_scale` s: K_mp ← s K_mp, K_md ← √s K_md."""
         # Model quantities Â, Ĉ, ĝ, J, J̇q̇ and tool-tip pose, once
         mq = self._model.Evaluate(q, v)
         # Λ̂, J̄, μ̂, p̂, N from one Cholesky of Â   (3–5, 7)
@@ -108,9 +115,12 @@ class OscLaw:
         # Pose error [p_d − p; orientation error]
         x_err = opspace.PoseError(ref.pose_desired[:3], ref.pose_desired[3:7], mq.p_WE,
                                   RotationToQuaternion(mq.R_WE))
+        # Operator's stiffness scale: K_mp ← s K_mp, K_md ← √s K_md (ζ kept)
+        Kp, Kd = (self._Kp, self._Kd) if stiffness_scale == 1.0 else \
+            (stiffness_scale * self._Kp, np.sqrt(stiffness_scale) * self._Kd)
         # u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)   (11)
         u_motion = opspace.MotionCommand(x_err, ref.velocity_desired - xdot,
-                                         ref.acceleration_desired, self._Kp, self._Kd)
+                                         ref.acceleration_desired, Kp, Kd)
         # Selection Ω, Ω̄ in world from the task-frame flags
         Omega, Omega_bar = self.Selection(ref.force_selection, ref.task_frame)
         force_active = bool((ref.force_selection > 0.5).any())

@@ -1,8 +1,16 @@
 """`MakeDiagram(scenario, meshcat=None)`: reference → controller → robot, plus loggers.
 
-Ports are wired by name: every controller input is fed by the robot output or the reference
-output of the same name (`measured_state`, `measured_wrench`, `desired_state`,
-`pose_desired`, …), so a scenario swaps controllers and references by name alone.
+Ports are wired by name: every controller input is fed by the robot output, the reference
+output or the live controls' output of the same name (`measured_state`, `measured_wrench`,
+`desired_state`, `pose_desired`, `motion_stiffness_scale`, …), so a scenario swaps
+controllers and references by name alone.
+
+A task-space run has a `live_controls` source (`live_controls.py`) feeding the reference's
+`force_target` and `null_amplitude` and the controller's `motion_stiffness_scale`: with a
+Meshcat it reads sliders, without one it holds the scenario's values — the same diagram. With
+a Meshcat the diagram also draws the scene (`meshcat_scene.py`: the robot and wall, the target
+frame, the traced tool paths, the force arrows) and the camera is set to the framed view
+(`visualization.py`).
 """
 
 from __future__ import annotations
@@ -10,18 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.eigen_geometry import Quaternion
-from pydrake.geometry import (
-    Cylinder,
-    MeshcatVisualizer,
-    MeshcatVisualizerParams,
-    Rgba,
-    Role,
-    Sphere,
-)
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.math import RollPitchYaw
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from pa10_drake.common.config_check import ConfigError
@@ -30,6 +29,16 @@ from pa10_drake.control.computed_torque import ComputedTorque, ComputedTorqueCon
 from pa10_drake.control.joint_pid import JointPid, JointPidController
 from pa10_drake.control.multirate_osc import MakeMultirateOsc, MultirateOsc
 from pa10_drake.control.osc import OperationalSpaceController, Osc
+from pa10_drake.experiments.live_controls import PORTS as LIVE_PORTS
+from pa10_drake.experiments.live_controls import LiveControls, LiveSliders, SampleOffset
+from pa10_drake.experiments.meshcat_scene import (
+    ForceArrowVisualizer,
+    FramedView,
+    ScenePoints,
+    SetView,
+    TargetFrameVisualizer,
+    ToolPathVisualizer,
+)
 from pa10_drake.experiments.safety import SafetyMonitor
 from pa10_drake.experiments.scenario import (
     JOINT_CONTROLLERS,
@@ -39,7 +48,7 @@ from pa10_drake.experiments.scenario import (
 )
 from pa10_drake.model.identified_model import IdentifiedModel
 from pa10_drake.references.joint import JointTrajectorySource, MakeJointTrajectory
-from pa10_drake.references.task import TaskReferenceSource
+from pa10_drake.references.task import TaskFrameWrench, TaskReferenceSource
 from pa10_drake.truth.robot import MakeRobot
 
 ROBOT_PORTS = ("measured_state", "measured_wrench")
@@ -59,6 +68,8 @@ class Station:
     model: IdentifiedModel
     loggers: dict = field(default_factory=dict)
     task_space: bool = False
+    live: LiveControls | None = None  # the operator's inputs (task space only)
+    view: tuple | None = None  # (camera position, target) set in Meshcat [m]
 
 
 def MakeController(scenario: Scenario, model: IdentifiedModel):
@@ -89,37 +100,6 @@ def MakeReference(scenario: Scenario, model: IdentifiedModel):
     )
 
 
-class TargetFrameVisualizer(LeafSystem):
-    """Draws the desired tool-tip pose as a triad in Meshcat (recorded with the replay).
-
-    .. pydrake_system::
-        name: target_visualizer
-        input_ports:
-        - pose_desired ([p [m]; quaternion wxyz], 7)
-    """
-
-    def __init__(self, meshcat, period: float):
-        super().__init__()
-        self._meshcat = meshcat
-        self._port = self.DeclareVectorInputPort(name="pose_desired", size=7)
-        for axis, color in ((0, Rgba(1, 0, 0, 1)), (1, Rgba(0, 1, 0, 1)), (2, Rgba(0, 0, 1, 1))):
-            path = f"target/axis{axis}"
-            meshcat.SetObject(path, Cylinder(0.003, 0.06), color)
-            R = [RotationMatrix.MakeYRotation(np.pi / 2), RotationMatrix.MakeXRotation(-np.pi / 2),
-                 RotationMatrix()][axis]
-            offset = np.zeros(3)
-            offset[axis] = 0.03
-            meshcat.SetTransform(path, RigidTransform(R, offset))
-        meshcat.SetObject("target/origin", Sphere(0.006), Rgba(1, 0.8, 0, 1))
-        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0, publish=self._Publish)
-
-    def _Publish(self, context):
-        x = self._port.Eval(context)
-        q = x[3:7] / np.linalg.norm(x[3:7])
-        X = RigidTransform(Quaternion(q), x[:3])
-        self._meshcat.SetTransform("target", X, context.get_time())
-
-
 def MakeDiagram(scenario: Scenario, meshcat=None) -> Station:
     """Builds the full diagram of a scenario (module docstring)."""
     builder = DiagramBuilder()
@@ -129,10 +109,21 @@ def MakeDiagram(scenario: Scenario, meshcat=None) -> Station:
     controller = builder.AddNamedSystem("controller", MakeController(scenario, model))
     reference = builder.AddNamedSystem("reference", MakeReference(scenario, model))
     task_space = not isinstance(scenario.controller, JOINT_CONTROLLERS)
+    live = None
+    if task_space:
+        values, sliders = LiveSliders(scenario)
+        period = ControllerPeriod(scenario.controller)
+        live = builder.AddNamedSystem("live_controls", LiveControls(
+            values, sliders, period, SampleOffset(period, scenario.robot.plant.time_step),
+            meshcat))
+        for name in ("force_target", "null_amplitude"):
+            builder.Connect(live.GetOutputPort(name), reference.GetInputPort(name))
 
     def Source(name: str):
         if name in ROBOT_PORTS:
             return robot.GetOutputPort(name)
+        if live is not None and name in LIVE_PORTS:
+            return live.GetOutputPort(name)
         return reference.GetOutputPort(name)
 
     for i in range(controller.num_input_ports()):
@@ -175,30 +166,74 @@ def MakeDiagram(scenario: Scenario, meshcat=None) -> Station:
     )
     for name in ref_ports:
         loggers[name] = LogVectorOutput(reference.GetOutputPort(name), builder, period)
+    if live is not None:  # the operator's inputs (the slider values as the controller saw them)
+        for name in LIVE_PORTS:
+            loggers[name] = LogVectorOutput(live.GetOutputPort(name), builder, period)
     for name in loggers:
         loggers[name].set_name(f"log_{name}")
 
+    view = None
     if meshcat is not None:
-        params = MeshcatVisualizerParams(role=Role.kIllustration,
-                                         publish_period=1.0 / scenario.logging.meshcat_fps)
-        MeshcatVisualizer.AddToBuilder(builder, robot.GetOutputPort("query_object"), meshcat,
-                                       params)
-        ContactVisualizer.AddToBuilder(
-            builder,
-            robot.GetOutputPort("contact_results"),
-            robot.GetOutputPort("query_object"),
-            meshcat,
-            ContactVisualizerParams(publish_period=1.0 / scenario.logging.meshcat_fps,
-                                    newtons_per_meter=100.0, radius=0.004),
-        )
-        if task_space:
-            target = builder.AddNamedSystem(
-                "target_visualizer",
-                TargetFrameVisualizer(meshcat, 1.0 / scenario.logging.meshcat_fps),
-            )
-            builder.Connect(reference.GetOutputPort("pose_desired"), target.get_input_port())
+        view = _AddMeshcat(builder, scenario, meshcat, robot, reference, plant, instance, model,
+                           task_space)
 
     diagram = builder.Build()
     diagram.set_name("pa10_" + scenario.controller.kind)
     return Station(diagram, robot, plant, instance, controller, reference, safety, model,
-                   loggers, task_space)
+                   loggers, task_space, live, view)
+
+
+def PlannedToolPath(scenario: Scenario, model: IdentifiedModel, reference) -> np.ndarray:
+    """The tool tip's planned positions (k × 3) [m]: the start, and for a task-space run the
+    main trajectory from there (the approach, millimetres, is left out)."""
+    p0 = model.ToolTipPose(np.asarray(scenario.robot.initial_q)).translation()
+    if not isinstance(reference, TaskReferenceSource):
+        return p0[None, :]
+    main = reference.main_trajectory()
+    taus = np.linspace(0.0, scenario.duration, 200)
+    return p0 + np.array([main.position(tau) for tau in taus])
+
+
+def _ForceDirection(scenario: Scenario) -> np.ndarray:
+    """The world direction the force arrows are drawn about: the task's force axis, or
+    into the wall (x of the wall frame) without a translational force axis."""
+    ref = scenario.task_reference
+    if ref.force_enabled and ref.force_axis < 3 and \
+            not isinstance(scenario.controller, JOINT_CONTROLLERS):
+        R_WT = RollPitchYaw(ref.task_frame_rpy).ToRotationMatrix().matrix()
+        return TaskFrameWrench(1.0, ref.force_axis, R_WT)[:3]
+    return RollPitchYaw(scenario.robot.wall.rpy).ToRotationMatrix().matrix()[:, 0]
+
+
+def _AddMeshcat(builder, scenario: Scenario, meshcat, robot, reference, plant, instance,
+                model, task_space: bool) -> tuple:
+    """The robot and wall, the target frame, the tool paths, the force arrows, and the
+    framed camera (module docstring); returns (camera position, target)."""
+    viz = scenario.visualization
+    period = 1.0 / scenario.logging.meshcat_fps
+    MeshcatVisualizer.AddToBuilder(builder, robot.GetOutputPort("query_object"), meshcat,
+                                   MeshcatVisualizerParams(role=Role.kIllustration,
+                                                           publish_period=period))
+    if task_space:
+        target = builder.AddNamedSystem("target_visualizer",
+                                        TargetFrameVisualizer(meshcat, period))
+        builder.Connect(reference.GetOutputPort("pose_desired"), target.get_input_port())
+        if viz.paths:
+            paths = builder.AddNamedSystem("tool_path_visualizer", ToolPathVisualizer(
+                meshcat, plant, instance, period, viz.path_spacing))
+            builder.Connect(reference.GetOutputPort("pose_desired"),
+                            paths.GetInputPort("pose_desired"))
+            builder.Connect(robot.GetOutputPort("true_state"), paths.GetInputPort("true_state"))
+    scene = ScenePoints(plant, instance, np.asarray(scenario.robot.initial_q),
+                        PlannedToolPath(scenario, model, reference), scenario.robot.wall)
+    position, target = FramedView(viz, scene)
+    SetView(meshcat, viz.camera, position, target)
+    arrows = builder.AddNamedSystem("force_arrow_visualizer", ForceArrowVisualizer(
+        meshcat, plant, instance, period, viz.newtons_per_meter, viz.arrow_offset,
+        _ForceDirection(scenario), position - target))
+    for name in ("contact_wrench", "true_state"):
+        builder.Connect(robot.GetOutputPort(name), arrows.GetInputPort(name))
+    if task_space:  # a joint-space run has no desired force: its arrow stays hidden
+        builder.Connect(reference.GetOutputPort("force_desired"),
+                        arrows.GetInputPort("force_desired"))
+    return position, target

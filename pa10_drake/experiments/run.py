@@ -8,6 +8,14 @@ writes into `out_dir`: `scenario.yaml` (what ran), `summary.json` (metrics), `lo
 (a self-contained Meshcat recording) when a Meshcat is given. A run that the safety monitor
 stops, or whose simulation throws, still writes everything up to that time, with `status`
 and `message`.
+
+With a Meshcat the run is also operated from the browser (docs/meshcat.md): the sliders of
+`live_controls.LiveControls` are in the diagram, and the Pause and Stop buttons
+(`live_controls.RunButtons`) are polled by the simulator monitor with the `RunControl`
+requests; Stop ends the run as a signal does, with status "stopped". Pacing to real time is
+the scenario's `simulator.target_realtime_rate` (scripts/simulate.py `--realtime`); after a
+pause the pacing restarts from the time reached, and the real-time factor leaves the pause
+out (`paused_s` in summary.json).
 """
 
 from __future__ import annotations
@@ -31,6 +39,8 @@ from pa10_drake.common.rotations import QuaternionToRotation
 from pa10_drake.control.sampled import SensorFault
 from pa10_drake.experiments import metrics, plots
 from pa10_drake.experiments.diagram import MakeDiagram, Station
+from pa10_drake.experiments.live_controls import PORTS as LIVE_PORTS
+from pa10_drake.experiments.live_controls import RunButtons
 from pa10_drake.experiments.results import ResultsFolder
 from pa10_drake.experiments.safety import ReachWarnings
 from pa10_drake.experiments.scenario import DumpScenario, Scenario
@@ -275,6 +285,20 @@ class RunControl:
             self.status, self.reason = status, reason
 
 
+def LiveControlChanges(logs: dict) -> list[dict]:
+    """The operator's inputs as the controller saw them: the first sample and every sample
+    where one changed, {"t": …, "force_target": …, "motion_stiffness_scale": …,
+    "null_amplitude": …} (from the logs, as in log.npz)."""
+    names = [n for n in LIVE_PORTS if n in logs]
+    t = logs["t"]
+    if not names or not len(t):
+        return []
+    values = np.hstack([logs[n][:, :1] for n in names])
+    changed = np.flatnonzero(np.any(values[1:] != values[:-1], axis=1)) + 1
+    return [{"t": float(t[k]), **{n: float(values[k, i]) for i, n in enumerate(names)}}
+            for k in np.concatenate([[0], changed])]
+
+
 def _ProgressLine(label: str, t: float, duration: float, elapsed: float) -> str:
     rtf = t / max(elapsed, 1e-9)
     left = (duration - t) / rtf if rtf > 0 else float("inf")
@@ -283,24 +307,44 @@ def _ProgressLine(label: str, t: float, duration: float, elapsed: float) -> str:
 
 
 def _Simulate(simulator, diagram, duration: float, stop: Callable, control: RunControl | None,
-              progress: bool, label: str):
+              progress: bool, label: str, buttons: RunButtons | None = None):
     """Advances to `duration` unless stopped (safety monitor, sensor fault, a `RunControl`
-    request); prints progress every `PROGRESS_PERIOD` s of wall clock. Returns (status,
-    message, wall [s])."""
+    request, Meshcat's Stop); holds while Meshcat's Pause is on; prints progress every
+    `PROGRESS_PERIOD` s of wall clock. Returns (status, message, wall [s], paused [s])."""
     root = simulator.get_mutable_context()
     status, message = "ok", ""
     wall0 = time.perf_counter()
     next_print = [wall0 + PROGRESS_PERIOD]
+    next_poll = [wall0]
+    paused = [0.0]
     tty = sys.stderr.isatty()
 
+    def Hold():
+        """Waits while paused (the browser stays live: Meshcat serves from its own thread);
+        then restarts the real-time pacing from here."""
+        start = time.perf_counter()
+        while buttons.paused and control.status is None:
+            time.sleep(BUTTON_POLL_PERIOD)
+            buttons.Poll()
+        paused[0] += time.perf_counter() - start
+        simulator.ResetStatistics()
+
     def Monitor(context):
+        if buttons is not None:
+            now = time.perf_counter()
+            if now >= next_poll[0]:
+                next_poll[0] = now + BUTTON_POLL_PERIOD
+                buttons.Poll()
+                if buttons.paused:
+                    Hold()
         if control is not None and control.status is not None:
             return EventStatus.ReachedTermination(diagram, control.reason)
         if progress:
             now = time.perf_counter()
             if now >= next_print[0]:
                 next_print[0] = now + PROGRESS_PERIOD
-                line = _ProgressLine(label, context.get_time(), duration, now - wall0)
+                line = _ProgressLine(label, context.get_time(), duration,
+                                     now - wall0 - paused[0])
                 print(("\r" + line) if tty else line, end="" if tty else "\n",
                       file=sys.stderr, flush=True)
         return EventStatus.DidNothing()
@@ -326,10 +370,11 @@ def _Simulate(simulator, diagram, duration: float, stop: Callable, control: RunC
     elif control is not None and control.status is not None and status == "ok":
         status = control.status
         message = f"{control.reason} at t = {root.get_time():.4f} s"
-    return status, message, wall
+    return status, message, wall, paused[0]
 
 
 PROGRESS_PERIOD = 2.0  # [s] of wall clock between progress lines
+BUTTON_POLL_PERIOD = 0.05  # [s] of wall clock between reads of Meshcat's buttons
 
 
 def Run(
@@ -366,6 +411,7 @@ def _Run(scenario, meshcat, folder, label, duration, progress, control) -> Resul
     if meshcat is not None:
         meshcat.Delete()
         meshcat.DeleteRecording()
+        meshcat.DeleteAddedControls()
     built = (_BuildDevice if device else _BuildPa10)(scenario, meshcat, label)
     for text in built.warnings:
         warnings.warn(ScenarioWarning(text), stacklevel=3)
@@ -373,12 +419,16 @@ def _Run(scenario, meshcat, folder, label, duration, progress, control) -> Resul
     ApplySimulatorConfig(scenario.simulator, simulator)
     root = simulator.get_mutable_context()
     built.set_initial_state(root)
+    buttons = None
     if meshcat is not None:
+        control = control if control is not None else RunControl()
+        buttons = RunButtons(meshcat, control)
         meshcat.StartRecording(frames_per_second=scenario.logging.meshcat_fps)
-    status, message, wall = _Simulate(simulator, built.diagram, duration, built.stop, control,
-                                      progress, label)
+    status, message, wall, paused = _Simulate(simulator, built.diagram, duration, built.stop,
+                                              control, progress, label, buttons)
     simulated = float(root.get_time())
     if meshcat is not None:
+        meshcat.DeleteAddedControls()  # the run is over: sliders and buttons would do nothing
         meshcat.StopRecording()
         meshcat.PublishRecording()
 
@@ -391,8 +441,12 @@ def _Run(scenario, meshcat, folder, label, duration, progress, control) -> Resul
         "message": message,
         "simulated_s": simulated,
         "wall_s": wall,
-        "real_time_factor": simulated / wall if wall > 0 else float("nan"),
+        "real_time_factor": simulated / (wall - paused) if wall > paused else float("nan"),
     }
+    if paused > 0:
+        summary["paused_s"] = paused
+    if any(name in logs for name in LIVE_PORTS):
+        summary["live_controls"] = LiveControlChanges(logs)
     if built.warnings:
         summary["warnings"] = list(built.warnings)
     try:

@@ -39,6 +39,7 @@ from pa10_drake.experiments.scenario_files import (
     ResolveScenario,
     ScenarioNamesIn,
 )
+from pa10_drake.experiments.visualization import VisualizationConfig
 from pa10_drake.hardware.config import HardwareConfig
 from pa10_drake.model.friction_estimate import FrictionEstimateConfig
 from pa10_drake.model.identified_model import IdentifiedModelConfig
@@ -128,6 +129,9 @@ class Scenario:
     simulator: SimulatorConfig = field(default_factory=DefaultSimulatorConfig)
     # The LCM boundary of scripts/run_robot.py and run_controller.py (docs/hardware.md).
     hardware: HardwareConfig = field(default_factory=HardwareConfig)
+    # What Meshcat shows, live and in replay.html: the camera, paths, arrows, sliders
+    # (docs/meshcat.md).
+    visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
 
     def __post_init__(self):
         CheckPositive("", "duration", self.duration)

@@ -29,6 +29,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from pa10_drake.common.pa10 import ArmJoints
 from pa10_drake.control.multirate_osc import MultirateOsc
 from pa10_drake.experiments.diagram import MakeController, MakeReference
+from pa10_drake.experiments.live_controls import PORTS as LIVE_PORTS
 from pa10_drake.experiments.safety import SafetyMonitor
 from pa10_drake.experiments.scenario import JOINT_CONTROLLERS, Scenario
 from pa10_drake.hardware.client import CommandSender, StatusReceiver
@@ -104,6 +105,8 @@ def MakeControllerStation(scenario: Scenario, lcm, q0, *,
 
     for i in range(controller.num_input_ports()):
         port = controller.get_input_port(i)
+        if port.get_name() in LIVE_PORTS:
+            continue  # an operator's optional input: unconnected, the scenario's value
         builder.Connect(Source(port.get_name()), port)
     if reference.HasInputPort("measured_wrench"):
         builder.Connect(status.GetOutputPort("measured_wrench"),

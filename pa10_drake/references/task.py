@@ -261,11 +261,19 @@ class TaskReferenceSource(LeafSystem):
     `measured_wrench`), so the source closes no algebraic loop. Without approach no update
     event is declared and `measured_wrench` is never read (it may be fixed to zeros).
 
+    Two optional inputs let an operator change the run while it goes (the live sliders of
+    `experiments/live_controls.py`); unconnected, the config's values hold:
+    `force_target` replaces `force_target` in f_d (the ramp, if still running, ends at the new
+    value; after it, f_d steps to it), `null_amplitude` replaces a in q_rest(t). Both feed
+    the outputs directly (the source driving them has no inputs: no loop).
+
     .. pydrake_system::
 
         name: TaskReferenceSource
         input_ports:
         - measured_wrench
+        - force_target (optional)
+        - null_amplitude (optional)
         output_ports:
         - pose_desired
         - velocity_desired
@@ -278,7 +286,8 @@ class TaskReferenceSource(LeafSystem):
         - contact_time
         - approach_failed
 
-    Ports: `measured_wrench` (6, [N, N·m], world); `pose_desired` (7, [p; w x y z]);
+    Ports: `measured_wrench` (6, [N, N·m], world); `force_target` (1, [N] or [N·m]);
+    `null_amplitude` (1, [rad]); `pose_desired` (7, [p; w x y z]);
     `velocity_desired` (6, [v; ω]); `acceleration_desired` (6, [a; α]); `force_desired`
     (6, world [f; m]); `force_selection` (6, 0/1 in the task frame); `force_active` (1);
     `task_frame` (9, R_WT row-major); `null_posture` (14, [q_rest; q̇_rest]);
@@ -341,20 +350,27 @@ class TaskReferenceSource(LeafSystem):
             )
 
         self._wrench_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
+        # Optional operator inputs (unconnected: the config's values).
+        self._force_target_port = self.DeclareVectorInputPort(name="force_target", size=1)
+        self._null_amplitude_port = self.DeclareVectorInputPort(name="null_amplitude", size=1)
         state_and_time = {self.time_ticket(), self.xd_ticket()}
-        for name, size, calc in (
-            ("pose_desired", 7, self._CalcPose),
-            ("velocity_desired", 6, self._CalcVelocity),
-            ("acceleration_desired", 6, self._CalcAcceleration),
-            ("force_desired", 6, self._CalcForce),
-            ("force_selection", 6, self._CalcSelection),
-            ("force_active", 1, self._CalcForceActive),
-            ("null_posture", 14, self._CalcNullPosture),
-            ("contact_time", 1, self._CalcContactTime),
-            ("approach_failed", 1, self._CalcApproachFailed),
+        force_deps = state_and_time | {
+            self.input_port_ticket(self._force_target_port.get_index())}
+        null_deps = state_and_time | {
+            self.input_port_ticket(self._null_amplitude_port.get_index())}
+        for name, size, calc, deps in (
+            ("pose_desired", 7, self._CalcPose, state_and_time),
+            ("velocity_desired", 6, self._CalcVelocity, state_and_time),
+            ("acceleration_desired", 6, self._CalcAcceleration, state_and_time),
+            ("force_desired", 6, self._CalcForce, force_deps),
+            ("force_selection", 6, self._CalcSelection, state_and_time),
+            ("force_active", 1, self._CalcForceActive, state_and_time),
+            ("null_posture", 14, self._CalcNullPosture, null_deps),
+            ("contact_time", 1, self._CalcContactTime, state_and_time),
+            ("approach_failed", 1, self._CalcApproachFailed, state_and_time),
         ):
             self.DeclareVectorOutputPort(
-                name=name, size=size, calc=calc, prerequisites_of_calc=state_and_time
+                name=name, size=size, calc=calc, prerequisites_of_calc=deps
             )
         self.DeclareVectorOutputPort(
             name="task_frame",
@@ -438,8 +454,13 @@ class TaskReferenceSource(LeafSystem):
             p_m = self._p0 + d * self._u
         return p_m + self._main.position(tau)
 
-    def _ForceMagnitude(self, t: float, x: np.ndarray) -> float | None:
-        """f_d along task axis a, or None when force control is not active."""
+    def _Operator(self, port, context, value: float) -> float:
+        """An optional operator input's value, or the config's `value` when unconnected."""
+        return float(port.Eval(context)[0]) if port.HasValue(context) else value
+
+    def _ForceMagnitude(self, t: float, x: np.ndarray, target: float) -> float | None:
+        """f_d along task axis a (towards `target`), or None when force control is not
+        active."""
         cfg = self._config
         if not cfg.force_enabled:
             return None
@@ -447,7 +468,7 @@ class TaskReferenceSource(LeafSystem):
         if t_m is None or t < t_m:
             return None
         f_start = x[_F_ENGAGE] if (cfg.approach_enabled and cfg.force_ramp_from_contact) else 0.0
-        return ForceRamp(t - t_m, f_start, cfg.force_target, cfg.force_ramp_time)
+        return ForceRamp(t - t_m, f_start, target, cfg.force_ramp_time)
 
     # --- output calcs ---------------------------------------------------------------
 
@@ -473,16 +494,17 @@ class TaskReferenceSource(LeafSystem):
         value[3:] = self._orientation.angular_acceleration(t)
 
     def _CalcForce(self, context, output):
-        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context))
+        target = self._Operator(self._force_target_port, context, self._config.force_target)
+        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context), target)
         # F_desired = diag(R_WT, R_WT) f_d eₐ
         output.get_mutable_value()[:] = self._zero6 if f_d is None else f_d * self._w_W
 
     def _CalcSelection(self, context, output):
-        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context))
+        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context), 0.0)
         output.get_mutable_value()[:] = self._zero6 if f_d is None else self._selection
 
     def _CalcForceActive(self, context, output):
-        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context))
+        f_d = self._ForceMagnitude(context.get_time(), _LatchState(context), 0.0)
         output.SetAtIndex(0, 0.0 if f_d is None else 1.0)
 
     def _CalcTaskFrame(self, context, output):
@@ -493,15 +515,19 @@ class TaskReferenceSource(LeafSystem):
         t = context.get_time()
         t_m = self._MainStart(_LatchState(context))
         value = output.get_mutable_value()
+        a = self._Operator(self._null_amplitude_port, context, cfg.null_amplitude)
         if t_m is None or t < t_m:
-            value[:7] = self._q_rest_hold
+            # q_rest₀ + a sin(φ) e_j, still
+            value[:7] = self._q_rest_hold if a == cfg.null_amplitude else \
+                SinusoidalRestPosture(0.0, self._q_rest0, cfg.null_joint, a, 0.0,
+                                      cfg.null_phase)[0]
             value[7:] = 0.0
             return
         q_rest, q_rest_dot = SinusoidalRestPosture(
             t - t_m,
             self._q_rest0,
             cfg.null_joint,
-            cfg.null_amplitude,
+            a,
             cfg.null_frequency,
             cfg.null_phase,
         )
