@@ -226,7 +226,7 @@ def _OuterSample(model, q, v):
     """A held outer sample for (q, v) with q̈ = 0 (the inner loop then tracks q̇_d = v)."""
     A, C, g = model.JointDynamics(q, v)
     # held gravity; Coriolis small at these speeds; no sensor torque, no force axes
-    return OuterSample(sampled=True, t_k=0.0, v=v, qdd=np.zeros(N), A=A, bias=g,
+    return OuterSample(sampled=True, t_k=0.0, v=v, v_traj=v, qdd=np.zeros(N), A=A, bias=g,
                        sensor_torque=np.zeros(N), J=np.zeros((6, N)), P_f=np.zeros((N, N)),
                        force_active=False)
 
