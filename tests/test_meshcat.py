@@ -1,15 +1,16 @@
-"""Meshcat: the live server answers while a scenario runs; the replay renders the arm.
+"""Meshcat: the live server answers while a scenario runs; the replay is framed and draws the
+paths; the live sliders reach the controller; the Stop button ends a run cleanly.
 
 The replay test renders `replay.html` in Debian's headless chromium (software WebGL through
-SwiftShader) and compares it with the same recording with the robot deleted
-(`/drake/visualizer`): the arm's white, lit links must be there, and only there.
-Set PA10_SAVE_REPLAY_PNG=<path> to keep the screenshot (docs/images/replay.png is one).
+SwiftShader, `experiments/screenshots.py`) paused mid-run, and compares it with the same
+recording with the robot and wall deleted (`/drake/visualizer`) and with the paths deleted
+(`/drake/paths`).
 """
 
+import base64
+import json
 import os
-import shutil
-import subprocess
-import tempfile
+import socket
 import threading
 import time
 import urllib.request
@@ -17,17 +18,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from matplotlib.image import imread
 from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.systems.analysis import Simulator
 
+from pa10_drake.experiments import screenshots
+from pa10_drake.experiments.diagram import MakeDiagram
+from pa10_drake.experiments.meshcat_scene import ACTUAL_RGBA, DESIRED_RGBA
 from pa10_drake.experiments.run import Run
 from pa10_drake.experiments.scenario import LoadScenario
+from pa10_drake.truth.robot import SetRobotInitialState
 
 REPO = Path(__file__).resolve().parents[1]
 FIG3C = REPO / "diagrams" / "fig3c_joint_tracking.yaml"
-CHROMIUM = shutil.which("chromium") or (
-    "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None
-)
 
 
 def _Scenario():
@@ -67,82 +69,157 @@ def test_live_meshcat_answers_http_while_a_scenario_runs():
         assert "<html" in body.lower() and "meshcat" in body.lower(), body[:200]
 
 
-def _Screenshot(html: Path, png: Path) -> np.ndarray:
-    """Renders `html` headless with the flags known to give WebGL here; returns RGB in [0, 1]."""
-    with tempfile.TemporaryDirectory() as user_data_dir:
-        cmd = [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--enable-unsafe-swiftshader",
-            "--use-angle=swiftshader",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            f"--user-data-dir={user_data_dir}",
-            "--window-size=1024,768",
-            "--virtual-time-budget=8000",
-            f"--screenshot={png}",
-            f"file://{html}",
-        ]
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
-    assert png.exists(), f"chromium wrote no screenshot (rc {proc.returncode}): {proc.stderr}"
-    image = imread(str(png))[..., :3]
-    assert image.shape == (768, 1024, 3)
-    return image
+FIG9 = REPO / "diagrams" / "fig9_contour.yaml"
+# Fig 9 shortened: contact in ≈ 0.2 s, 20 N after 0.2 s more, then 0.1 m along the wall in 1 s.
+SHORT_FIG9 = """{duration: 1.5, task_reference: {approach_speed: 0.03, force_ramp_time: 0.2,
+  trajectory_delay: 0.1, line_duration: 1.0, line_displacement: [0.1, 0.0, 0.0]}}"""
 
 
-def _LinkPixels(image: np.ndarray) -> np.ndarray:
-    """Near-white, neutral pixels: the lit white links (~(0.95, 0.95, 0.95)).
-
-    Meshcat's background is a grey-blue gradient whose brightest pixels are ≈ (0.82, 0.82,
-    0.86) at the top (measured on these screenshots), below the 0.9 threshold; the black
-    "Open Controls" bar (white text) at the top right is excluded.
-    """
-    mask = (image.min(axis=2) >= 0.9) & (image.max(axis=2) - image.min(axis=2) <= 0.05)
-    mask[:30, 700:] = False
-    return mask
+def _Fig9(text: str = SHORT_FIG9):
+    return LoadScenario(filename=FIG9, scenario_name="multirate", scenario_text=text)
 
 
-@pytest.mark.skipif(
-    CHROMIUM is None,
-    reason="chromium is not installed (apt-get install -y "
-    "chromium) — needed to render the Meshcat replay headless",
-)
-def test_replay_html_renders_the_arm(tmp_path):
+@pytest.mark.skipif(screenshots.Chromium() is None,
+                    reason="chromium is not installed (apt-get install -y chromium) — needed "
+                           "to render the Meshcat replay headless")
+def test_replay_html_is_framed_and_draws_the_paths(tmp_path):
     meshcat = Meshcat(MeshcatParams(port=0))
     out = tmp_path / "run"
-    result = Run(scenario=_Scenario(), meshcat=meshcat, out_dir=out, duration=0.2)
+    result = Run(scenario=_Fig9(), meshcat=meshcat, out_dir=out)
     assert result.summary["status"] == "ok", result.summary["message"]
-    replay = out / "replay.html"
-    assert replay.exists()
-    text = replay.read_text()
+    text = (out / "replay.html").read_text()
     assert 'src="http' not in text  # self-contained: no script fetched from a server
-    # The same recording without the robot (and its wall, if any).
-    meshcat.Delete("/drake/visualizer")
-    empty = tmp_path / "no_robot.html"
-    empty.write_text(meshcat.StaticHtml())
+    t = 1.4  # on the wall, 0.09 m along the line
+    pages = {"replay": text}
+    meshcat.Delete("/drake/visualizer")  # the robot and the wall
+    pages["empty"] = meshcat.StaticHtml()
+    meshcat.Delete("/drake/paths")
+    pages["bare"] = meshcat.StaticHtml()  # neither robot nor paths: arrows and target only
+    images = {}
+    for name, html in pages.items():
+        page = tmp_path / f"{name}.html"
+        page.write_text(screenshots.PausedAt(html, t))
+        images[name] = screenshots.Screenshot(page, tmp_path / f"{name}.png",
+                                              ready=screenshots.ReplayPausedAt(t))
+    # Arm and wall: ≥ 10 % of the 1024 × 768 frame (17 % measured; 1.6 % with Meshcat's
+    # default camera).
+    coverage = screenshots.ChangedPixels(images["replay"], images["empty"]).mean()
+    assert coverage >= 0.10, coverage
+    # The paths: pixels of their colours in the replay that the arrows do not explain (≈ 120
+    # desired, ≈ 75 actual measured on this 0.09 m stretch).
+    for rgba in (DESIRED_RGBA, ACTUAL_RGBA):
+        rgb = (rgba.r(), rgba.g(), rgba.b())
+        path = screenshots.ColourPixels(images["replay"], rgb) & \
+            ~screenshots.ColourPixels(images["bare"], rgb)
+        assert path.sum() >= 40, (rgb, path.sum())
 
-    with_robot = _Screenshot(replay, tmp_path / "replay.png")
-    without = _Screenshot(empty, tmp_path / "no_robot.png")
 
-    # Where the two differ is the arm: thousands of pixels (≈ 3400 measured), near the centre
-    # of the view (the default camera looks at the origin, where the base stands).
-    changed = np.abs(with_robot - without).max(axis=2) > 40 / 255
-    assert changed.sum() > 1000, changed.sum()
-    rows, cols = np.nonzero(changed)
-    assert 768 * 0.2 < rows.mean() < 768 * 0.8 and 1024 * 0.25 < cols.mean() < 1024 * 0.75
-    # The white links are drawn (≈ 180 such pixels measured) and nothing else is that white.
-    links = _LinkPixels(with_robot)
-    assert links.sum() >= 50, links.sum()
-    assert _LinkPixels(without).sum() <= 5
-    assert np.all(changed[links])  # every link-coloured pixel belongs to the robot
+def _SliderLabel(station, port: str) -> str:
+    return next(s.label for s in station.live.sliders() if s.port == port)
 
-    target = os.environ.get("PA10_SAVE_REPLAY_PNG")
-    if target:
-        Path(target).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(tmp_path / "replay.png", target)
-        assert Path(target).stat().st_size < 300_000
+
+def test_force_slider_reaches_the_controller_within_one_outer_period():
+    # No approach and a 10 ms ramp: f_d is the target itself from t = 10 ms.
+    scenario = _Fig9("{task_reference: {approach_enabled: false, force_ramp_time: 0.01}}")
+    meshcat = Meshcat(MeshcatParams(port=0))
+    station = MakeDiagram(scenario, meshcat=meshcat)
+    simulator = Simulator(station.diagram)
+    root = simulator.get_mutable_context()
+    SetRobotInitialState(station.plant, station.instance, root, scenario.robot)
+    controller_context = station.controller.GetMyContextFromRoot(root)
+
+    def ForceTargetSeen() -> float:  # |f_d| at the controller's input [N]
+        return float(np.linalg.norm(
+            station.controller.GetInputPort("force_desired").Eval(controller_context)[:3]))
+
+    simulator.AdvanceTo(0.05)
+    assert ForceTargetSeen() == pytest.approx(20.0)
+    meshcat.SetSliderValue(_SliderLabel(station, "force_target"), 12.0)
+    assert ForceTargetSeen() == pytest.approx(20.0)  # sampled, not read at any time
+    simulator.AdvanceTo(root.get_time() + scenario.controller.outer_period)
+    assert ForceTargetSeen() == pytest.approx(12.0)
+    # The stiffness scale reaches the controller's own input the same way.
+    meshcat.SetSliderValue(_SliderLabel(station, "motion_stiffness_scale"), 0.5)
+    simulator.AdvanceTo(root.get_time() + scenario.controller.outer_period)
+    scale = station.controller.GetInputPort("motion_stiffness_scale").Eval(controller_context)
+    assert scale[0] == pytest.approx(0.5)
+
+
+class _Page:
+    """A minimal websocket client of a Meshcat server, acting as the browser's page does:
+    it reads the server's messages and sends the page's slider and button messages (msgpack),
+    from its own thread (Meshcat's Python API may only be called from the main thread)."""
+
+    def __init__(self, meshcat, msgpack):
+        self._msgpack = msgpack
+        self._socket = socket.create_connection(("127.0.0.1", meshcat.port()), timeout=60)
+        key = base64.b64encode(os.urandom(16)).decode()
+        self._socket.sendall(
+            f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{meshcat.port()}\r\nUpgrade: websocket\r\n"
+            f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
+            f"Sec-WebSocket-Version: 13\r\n\r\n".encode())
+        self._stream = self._socket.makefile("rb")
+        while self._stream.readline() not in (b"\r\n", b""):  # the 101 response's headers
+            pass
+
+    def Receive(self) -> dict:
+        """The next message (a websocket frame of the server: unmasked)."""
+        head = self._stream.read(2)
+        n = head[1] & 0x7F
+        if n >= 126:
+            n = int.from_bytes(self._stream.read(2 if n == 126 else 8), "big")
+        payload = self._stream.read(n)
+        try:
+            message = self._msgpack.unpackb(payload)
+        except ValueError:
+            return {}
+        return message if isinstance(message, dict) else {}
+
+    def Send(self, message: dict) -> None:
+        """One masked binary frame, as a browser sends it."""
+        payload = self._msgpack.packb(message)
+        mask = os.urandom(4)
+        n = len(payload)
+        length = bytes([0x80 | n]) if n < 126 else bytes([0x80 | 126]) + n.to_bytes(2, "big")
+        self._socket.sendall(bytes([0x82]) + length + mask +
+                             bytes(b ^ mask[i % 4] for i, b in enumerate(payload)))
+
+    def WaitForControl(self, starts_with: str) -> str:
+        """The name of the first control the server adds whose name starts so."""
+        while True:
+            m = self.Receive()
+            if m.get("type") == "set_control" and str(m.get("name", "")).startswith(starts_with):
+                return m["name"]
+
+
+def test_stop_button_ends_the_run_with_its_results_written(tmp_path):
+    msgpack = pytest.importorskip("msgpack")
+    meshcat = Meshcat(MeshcatParams(port=0))
+    scenario = _Fig9("{duration: 3.0, task_reference: {approach_speed: 0.03}}")
+    page = _Page(meshcat, msgpack)
+
+    def Operator():
+        """Once the run's controls are there: the force slider to 15 N, then a click on Stop."""
+        label = page.WaitForControl("force target")
+        page.WaitForControl("Stop")
+        page.Send({"type": "slider", "name": label, "value": 15.0})
+        time.sleep(0.3)  # let the run sample it (≈ 0.1 s simulated)
+        page.Send({"type": "button", "name": "Stop"})
+
+    operator = threading.Thread(target=Operator, daemon=True)
+    operator.start()
+    out = tmp_path / "run"
+    result = Run(scenario=scenario, meshcat=meshcat, out_dir=out)
+    operator.join(timeout=10)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "stopped", summary["message"]
+    assert result.summary["status"] == "stopped"
+    assert 0.0 < summary["simulated_s"] < scenario.duration
+    for name in ("scenario.yaml", "log.npz", "replay.html"):
+        assert (out / name).stat().st_size > 0, name
+    # The slider change is in the log and in the summary's list of changes.
+    log = np.load(out / "log.npz")
+    assert log["force_target"][0, 0] == pytest.approx(20.0)
+    assert log["force_target"][-1, 0] == pytest.approx(15.0)
+    assert summary["live_controls"][-1]["force_target"] == pytest.approx(15.0)
+    assert meshcat.GetButtonNames() == []  # the run took its controls away

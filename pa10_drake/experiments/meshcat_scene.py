@@ -2,11 +2,11 @@
 
 - `TargetFrameVisualizer`: the desired tool-tip pose X_WE_desired as a triad.
 - `ToolPathVisualizer`: the actual tool-tip path p_WE(t) (forward kinematics of the true q)
-  as a cyan tube (radius 2.5 mm, `TubeMesh`; WebGL draws lines one pixel wide) and the
-  desired one p_WE_desired(t) as magenta beads (radius 4 mm, every 12 mm, `BeadsMesh`)
+  as a cyan tube (radius 5 mm, `TubeMesh`; WebGL draws lines one pixel wide) and the
+  desired one p_WE_desired(t) as magenta beads (radius 7 mm, every 25 mm, `BeadsMesh`)
   strung on it, so both show where they coincide and the tube leaves the beads where the tip
   is off its path. Both grow as the run goes: a point is added once the tip has moved
-  `path_spacing` (the beads: 12 mm) from the last one, and each publish that added points
+  `path_spacing` (the beads: 25 mm) from the last one, and each publish that added points
   draws them as one new segment object. In the recording a segment is hidden at frame 0 and
   shown from its own time on (its `visible` property is animated), so the replay opens with
   no path and draws it as it plays.
@@ -54,9 +54,9 @@ FORCES = "/drake/forces"
 TARGET = "/drake/target"
 N = 7
 
-ACTUAL_PATH_RADIUS = 0.0025  # [m] the actual path's tube
-BEAD_RADIUS = 0.004  # [m] the desired path's beads
-BEAD_SPACING = 0.012  # [m] between the desired path's beads
+ACTUAL_PATH_RADIUS = 0.005  # [m] the actual path's tube
+BEAD_RADIUS = 0.007  # [m] the desired path's beads
+BEAD_SPACING = 0.025  # [m] between the desired path's beads
 _TUBE_SIDES = 8
 _SHAFT_RADIUS = 0.005  # [m]
 _HEAD_LENGTH = 0.025  # [m]

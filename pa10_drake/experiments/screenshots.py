@@ -3,8 +3,7 @@ SwiftShader): the replay at a chosen time, the live page with its controls open.
 tests and by scripts/meshcat_screenshots.py (docs/images/).
 
 The flags are the ones known to give WebGL here. Pages are shot once a JavaScript condition
-holds (`Screenshot(..., ready=...)`), in real time: the replay plays at its own pace and
-`PausedAt` stops it at a chosen time.
+holds (`Screenshot(..., ready=...)`); `PausedAt` shows the replay's frame at a chosen time.
 """
 
 from __future__ import annotations
@@ -36,14 +35,19 @@ def Chromium() -> str | None:
 
 
 def PausedAt(html: str, t: float) -> str:
-    """The replay's HTML with a script that lets the recording play from its start and pauses
-    it once it reaches t [s] (Meshcat's `seek` moves the clip but the frame shown stays at the
-    start in this Meshcat; pausing a playing clip keeps its frame)."""
+    """The replay's HTML with a script that, once the recording is loaded (it then plays from
+    its start), pauses it and moves every clip to t [s] (Meshcat's `seek`, as its time
+    scrubber does); `window.pa10_seeked` is set two frames later, when the frame at t is
+    drawn. Independent of how fast the page renders."""
     script = (
-        "<script>\nconst pa10_pause = setInterval(() => {\n"
+        "<script>\nconst pa10_seek = setInterval(() => {\n"
         "  const a = viewer.animator;\n"
-        f"  if (a.actions.length > 0 && a.actions[0].time >= {t:.6f}) "
-        "{ a.pause(); clearInterval(pa10_pause); }\n}, 5);\n</script>\n</body>")
+        "  if (a.actions.length === 0) return;\n"
+        "  clearInterval(pa10_seek);\n"
+        f"  a.pause(); a.seek({t:.6f}); a.display_progress({t:.6f});\n"
+        "  requestAnimationFrame(() => requestAnimationFrame(() => "
+        "{ window.pa10_seeked = true; }));\n"
+        "}, 5);\n</script>\n</body>")
     return html.replace("</body>", script, 1)
 
 
@@ -161,9 +165,8 @@ REPLAY_LOADED = "viewer.animator.actions.length > 0"
 
 
 def ReplayPausedAt(t: float) -> str:
-    """The `ready` expression of a `PausedAt(html, t)` page: paused at or after t."""
-    return (f"viewer.animator.actions.length > 0 && !viewer.animator.playing && "
-            f"viewer.animator.actions[0].time >= {t:.6f}")
+    """The `ready` expression of a `PausedAt(html, t)` page: the frame at t is drawn."""
+    return "window.pa10_seeked === true"
 
 
 def ColourPixels(image: np.ndarray, rgb, *, hue_tolerance: float = 0.06,
