@@ -112,6 +112,17 @@ def test_replay_html_is_framed_and_draws_the_paths(tmp_path):
         path = screenshots.ColourPixels(images["replay"], rgb) & \
             ~screenshots.ColourPixels(images["bare"], rgb)
         assert path.sum() >= 40, (rgb, path.sum())
+    # It opens at the start and plays: loaded as is, its animation is playing; at t = 0 no
+    # desired path is drawn yet.
+    screenshots.Screenshot(out / "replay.html", tmp_path / "opened.png",
+                           ready="viewer.animator.actions.length > 0 && viewer.animator.playing",
+                           settle_s=0.0)
+    start = tmp_path / "start.html"
+    start.write_text(screenshots.PausedAt(text, 0.0))
+    image = screenshots.Screenshot(start, tmp_path / "start.png",
+                                   ready=screenshots.ReplayPausedAt(0.0))
+    rgb = (DESIRED_RGBA.r(), DESIRED_RGBA.g(), DESIRED_RGBA.b())
+    assert screenshots.ColourPixels(image, rgb).sum() <= 5
 
 
 def _SliderLabel(station, port: str) -> str:
