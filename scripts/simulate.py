@@ -87,8 +87,7 @@ def main(argv=None) -> int:
                               f"seconds > 0")
         scenario = LoadScenario(filename=path, scenario_name=name,
                                 scenario_text=args.scenario_text)
-        scenario = Paced(scenario, args.realtime if args.realtime is not None
-                         else (True if args.meshcat else None))
+        scenario = Paced(scenario, args.realtime, meshcat=args.meshcat)
         name = name or _FirstScenario(path)
         out = Path(args.out) if args.out else REPO / "results" / path.stem / name
         ResultsFolder(out).Check()  # before anything is built or simulated
@@ -155,12 +154,15 @@ def main(argv=None) -> int:
     return 0 if s["status"] == "ok" else 1
 
 
-def Paced(scenario, realtime: bool | None):
+def Paced(scenario, realtime: bool | None, *, meshcat: bool = False):
     """The scenario with `simulator.target_realtime_rate` 1 (realtime True) or 0 (False);
-    unchanged for None, and a scenario's own rate above 0 is kept when realtime is True."""
+    realtime None is True with a Meshcat, and leaves the scenario unchanged without one; a
+    scenario's own rate above 0 is kept when realtime is True."""
     import copy
     import dataclasses
 
+    if realtime is None and meshcat:
+        realtime = True
     if realtime is None:
         return scenario
     rate = scenario.simulator.target_realtime_rate

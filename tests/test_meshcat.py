@@ -8,6 +8,7 @@ recording with the robot and wall deleted (`/drake/visualizer`) and with the pat
 """
 
 import base64
+import importlib.util
 import json
 import os
 import socket
@@ -234,3 +235,17 @@ def test_stop_button_ends_the_run_with_its_results_written(tmp_path):
     assert log["force_target"][-1, 0] == pytest.approx(15.0)
     assert summary["live_controls"][-1]["force_target"] == pytest.approx(15.0)
     assert meshcat.GetButtonNames() == []  # the run took its controls away
+
+
+def test_realtime_is_on_by_default_with_meshcat():
+    spec = importlib.util.spec_from_file_location("simulate_script",
+                                                  REPO / "scripts" / "simulate.py")
+    simulate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(simulate)
+    scenario = _Fig9()
+    assert scenario.simulator.target_realtime_rate == 0.0  # the scenario runs flat out
+    rate = {(realtime, meshcat): simulate.Paced(scenario, realtime, meshcat=meshcat)
+            .simulator.target_realtime_rate
+            for realtime in (None, True, False) for meshcat in (False, True)}
+    assert rate == {(None, False): 0.0, (None, True): 1.0, (True, False): 1.0,
+                    (True, True): 1.0, (False, False): 0.0, (False, True): 0.0}
