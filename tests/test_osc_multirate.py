@@ -99,6 +99,26 @@ def test_exact_osc_makes_the_truth_plant_a_double_integrator():
         np.testing.assert_allclose(xdd, u, rtol=1e-6, atol=1e-6 * np.linalg.norm(u))
 
 
+def test_stiffness_scale_scales_k_mp_by_s_and_k_md_by_its_root():
+    """The operator's slider s: J Â⁻¹ (τ(s) − τ(1)) = Δu = (s − 1) K_mp x̃ + (√s − 1) K_md (ẋ_d − ẋ),
+    since F = Λ u + μ + p changes by Λ Δu only and J Â⁻¹ Jᵀ Λ = I (far from singular)."""
+    model = IdentifiedModel(IdentifiedModelConfig())
+    law = OscLaw(OscGains(), model, 1e-3)
+    rng = np.random.default_rng(5)
+    q, v = Q0 + 0.1 * rng.standard_normal(N), 0.2 * rng.standard_normal(N)
+    mq = model.Evaluate(q, v)
+    ref = _References(mq.p_WE + 1e-3 * rng.standard_normal(3), RotationToQuaternion(mq.R_WE),
+                      mq.J @ v + 0.01 * rng.standard_normal(6), np.zeros(6), Q0)
+    s = 2.25  # √s = 1.5
+    dtau = law.Tick(q, v, np.zeros(6), ref, np.zeros(6), s).tau - \
+        law.Tick(q, v, np.zeros(6), ref, np.zeros(6)).tau
+    x_err = opspace.PoseError(ref.pose_desired[:3], ref.pose_desired[3:], mq.p_WE,
+                              RotationToQuaternion(mq.R_WE))
+    du = 1.25 * 4000.0 * x_err + 0.5 * 120.0 * (ref.velocity_desired - mq.J @ v)
+    np.testing.assert_allclose(mq.J @ np.linalg.solve(mq.A, dtau), du, rtol=1e-6,
+                               atol=1e-6 * np.linalg.norm(du))
+
+
 def _IdealRun(filename, name, text="{}", duration=None):
     scenario = LoadScenario(filename=filename, scenario_name=name, scenario_text=text)
     return Run(scenario=scenario, duration=duration).summary
