@@ -439,8 +439,8 @@ def _RunLoopback(scenario, folder, label, control) -> Result:
     ApplySimulatorConfig(scenario.simulator, simulator)
     root = simulator.get_mutable_context()
     sim.SetInitialState(root, scenario)
-    status, message, wall = _Simulate(simulator, diagram, scenario.duration,
-                                      lambda: station.safety.stop, control, False, label)
+    status, message, wall, _ = _Simulate(simulator, diagram, scenario.duration,
+                                         lambda: station.safety.stop, control, False, label)
     logs = Logs(station.loggers, root)
     robot_logs = Logs(sim.loggers, root)
     # One clock. A status stamped u = t_k + ε carries the encoder sample of t_k, which is of
