@@ -115,13 +115,13 @@ def LiveSliders(scenario) -> tuple[dict, list[Slider]]:
                               _Step(high - low), f))
     lo, hi = controls.stiffness_scale_range
     hi = StableStiffnessScale(scenario.controller, hi)
-    sliders.append(Slider("motion_stiffness_scale", "stiffness scale s (K_mp·s, K_md·√s)",
-                          lo, hi, 0.01, 1.0))
+    # Labels short enough for Meshcat's panel (≈ 16 characters show)
+    sliders.append(Slider("motion_stiffness_scale", "stiffness ×s", lo, hi, 0.01, 1.0))
     a = ref.null_amplitude
     a_max = max(controls.null_amplitude_max or max(2.0 * abs(a), 0.5), abs(a))
     sliders.append(Slider(
         "null_amplitude",
-        f"null-space amplitude [rad] (joint {ref.null_joint + 1}, {ref.null_frequency:g} Hz)",
+        f"null q{ref.null_joint + 1} amp. [rad]",
         -a_max, a_max, 0.01, a))
     return values, sliders
 
