@@ -274,3 +274,28 @@ def test_compiled_link_estimate_equals_the_numpy_step():
         numpy = port.Eval(context).copy()
         np.testing.assert_allclose(compiled, numpy, rtol=1e-12, atol=1e-14)
         assert np.abs(compiled[:N] - x[:N]).max() > 1e-5  # the deflection is there
+
+
+@pytest.mark.parametrize("s", [0.36, 2.25])
+@pytest.mark.parametrize("controller", ["outer", "conventional"])
+def test_compiled_ticks_honour_the_stiffness_scale(controller, s):
+    """The operator's `motion_stiffness_scale` s reaches the compiled tick (K_mp ← s K_mp,
+    K_md ← √s K_md in its gains) as it does the NumPy law; unconnected it is 1."""
+    rng = np.random.default_rng(int(100 * s) + len(controller))
+    if controller == "outer":
+        dut = OuterOsc(MultirateOsc(), MODEL)
+    else:
+        dut = OperationalSpaceController(Osc(sensor_cutoff_hz=30.0), MODEL,
+                                         FrictionEstimateConfig())
+    context = dut.CreateDefaultContext()
+    for k in range(6):
+        x, F, refs = _RandomCase(rng, k)
+        _FixInputs(dut, context, x, F, refs)
+        unscaled = _Update(dut, context, True)
+        dut.GetInputPort("motion_stiffness_scale").FixValue(context, [1.0])
+        _Close(_Update(dut, context, True), unscaled, rtol=0.0, atol=0.0)
+        dut.GetInputPort("motion_stiffness_scale").FixValue(context, [s])
+        compiled, numpy = _Update(dut, context, True), _Update(dut, context, False)
+        _Close(compiled, numpy)
+        assert not np.allclose(compiled[0], unscaled[0])
+        context = dut.CreateDefaultContext()  # the scale unconnected again

@@ -47,6 +47,7 @@ Force path (`improved_force_path`, docs/multirate.md; `false` runs the plain pap
     - measured_wrench (F_s, 6)
     - pose_desired, velocity_desired, acceleration_desired, force_desired,
       force_selection, task_frame, null_posture (the task references, as `osc`)
+    - motion_stiffness_scale (s, 1, optional: 1 when unconnected; as `osc`)
     output_ports:
     - actuation (τ, 7 [N·m])
     - outer_sample (the held outer signals as one `OuterSample`, abstract)
@@ -84,9 +85,12 @@ from pa10_drake.control.multirate_law import (
 )
 from pa10_drake.control.osc import (
     REFERENCE_PORTS,
+    DeclareStiffnessScalePort,
     DeclareTaskReferencePorts,
     RaiseTickError,
+    ReadStiffnessScale,
     ReadTaskReferences,
+    StiffnessScaledGains,
 )
 from pa10_drake.control.osc_gains import OscGains
 from pa10_drake.control.osc_kernel import CompiledOuterTick
@@ -261,6 +265,7 @@ class OuterOsc(LeafSystem):
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
+        self._scale_port = DeclareStiffnessScalePort(self)
         self._refs = tuple(self._ref_ports[name] for name, _ in REFERENCE_PORTS)
         self._sample = self.DeclareDiscreteState(EmptyOuterSample().ToVector())
         self.DeclareStateOutputPort("outer_sample", self._sample)
@@ -269,6 +274,7 @@ class OuterOsc(LeafSystem):
             period_sec=self._dt, offset_sec=0.0, update=self._Update
         )
         self._G, self._S = self._law.KernelArrays(sensor_alpha=self._alpha)
+        self._scaled = StiffnessScaledGains(self._G)
         self.use_compiled_tick(True)
         if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
             zero6, eye6 = np.zeros(6), np.eye(6)
@@ -290,8 +296,10 @@ class OuterOsc(LeafSystem):
         pose, velocity, acceleration, force, flags, frame, null = (
             port.Eval(context) for port in self._refs)
         Omega, Omega_bar = self._law.Selection(flags, frame)
+        # the operator's stiffness scale s: K_mp ← s K_mp, K_md ← √s K_md (G itself at s = 1)
+        G = self._scaled(ReadStiffnessScale(self._scale_port, context))
         code = self._kernel(*self._model.EvaluateRaw(x), x, F_raw, pose, velocity,
-                            acceleration, force, flags, null, Omega, Omega_bar, self._G,
+                            acceleration, force, flags, null, Omega, Omega_bar, G,
                             self._S, context.get_time(),
                             discrete_state.get_mutable_value(self._private),
                             discrete_state.get_mutable_value(self._sample))
@@ -307,7 +315,8 @@ class OuterOsc(LeafSystem):
         F_s = self._alpha * private[6:] + (1.0 - self._alpha) * F_raw
         q, v = x[:N], x[N:]
         refs = ReadTaskReferences(self._ref_ports, context)
-        tick = self._law.Tick(q, v, F_s, refs, private[:6])
+        tick = self._law.Tick(q, v, F_s, refs, private[:6],
+                              ReadStiffnessScale(self._scale_port, context))
         mq = tick.model
         bias = mq.C + mq.g
         # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)

@@ -8,7 +8,8 @@ with F from (8–12) and τ̂_friction the viscous + Coulomb estimate at the *me
 velocity (the conventional scheme has no reference joint velocity). F_s may be low-passed
 (`sensor_cutoff_hz`, 0 = raw). Force integral: clamped per axis, contact-loss policy from
 the gains (`opspace.ForceIntegralStep`). Torque clamped to the effort limits, held between
-samples.
+samples. An optional `motion_stiffness_scale` s (an operator's live slider) scales K_mp by
+s and K_md by √s (`osc_law`).
 
 .. pydrake_system::
     name: osc
@@ -22,6 +23,7 @@ samples.
     - force_selection (6)
     - task_frame (9)
     - null_posture (14)
+    - motion_stiffness_scale (s, 1, optional: 1 when unconnected)
     output_ports:
     - actuation (τ, 7)
     - controller_state ([∫(F_d − F_s) (6); F_s filtered (6); τ (7)])
@@ -105,6 +107,49 @@ def ReadTaskReferences(ports: dict, context) -> TaskReferences:
     return TaskReferences(**{name: ports[name].Eval(context) for name, _ in REFERENCE_PORTS})
 
 
+# The operator's input an OSC may read (`experiments/live_controls.py`); optional.
+STIFFNESS_SCALE_PORT = "motion_stiffness_scale"
+
+
+def DeclareStiffnessScalePort(system: LeafSystem):
+    """The optional `motion_stiffness_scale` input s (1, [-])."""
+    return system.DeclareVectorInputPort(name=STIFFNESS_SCALE_PORT, size=1)
+
+
+def ReadStiffnessScale(port, context) -> float:
+    """s on the port, 1 when it is unconnected; refused unless finite and > 0."""
+    if not port.HasValue(context):
+        return 1.0
+    s = float(EvalFinite(port, context, STIFFNESS_SCALE_PORT)[0])
+    if not s > 0.0:
+        raise ValueError(f"{STIFFNESS_SCALE_PORT}: {s} must be > 0")
+    return s
+
+
+class StiffnessScaledGains:
+    """The compiled ticks' gain array G (`osc_kernel.GAINS` rows) under the stiffness scale
+    s: called with s, returns G itself at s = 1 (no copy: the default path), else a copy with
+    K_mp ← s K_mp and K_md ← √s K_md (`osc_law`), cached while s stays the same."""
+
+    _KP = osc_kernel.GAINS.index("kp_motion")
+    _KD = osc_kernel.GAINS.index("kd_motion")
+
+    def __init__(self, G: np.ndarray):
+        self._G = G
+        self._s = None
+        self._G_s = G
+
+    def __call__(self, s: float) -> np.ndarray:
+        if s == 1.0:
+            return self._G
+        if s != self._s:
+            G_s = self._G.copy()
+            G_s[self._KP] *= s
+            G_s[self._KD] *= np.sqrt(s)
+            self._s, self._G_s = s, G_s
+        return self._G_s
+
+
 class OperationalSpaceController(LeafSystem):
     """The conventional OSC (module docstring)."""
 
@@ -126,11 +171,13 @@ class OperationalSpaceController(LeafSystem):
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
+        self._scale_port = DeclareStiffnessScalePort(self)
         # Discrete state [∫ (6); F_s filtered (6); τ (7); ṽ filtered (7)]
         self._state = DeclareSampledTorque(self, size=12 + 2 * N, tau=slice(12, 12 + N),
                                            period=self._T, update=self._Update)
         self._refs = tuple(self._ref_ports[name] for name, _ in REFERENCE_PORTS)
         self._G, self._S = self._law.KernelArrays(sensor_alpha=self._alpha)
+        self._scaled = StiffnessScaledGains(self._G)
         self._friction = (np.array([self._fric_arrays[0], self._fric_arrays[1],
                                     np.full(N, self._fric_arrays[2])])
                           if self._use_friction else np.zeros((0, N)))
@@ -164,8 +211,10 @@ class OperationalSpaceController(LeafSystem):
         pose, velocity, acceleration, force, flags, frame, null = (
             port.Eval(context) for port in self._refs)
         Omega, Omega_bar = self._law.Selection(flags, frame)
+        # the operator's stiffness scale s: K_mp ← s K_mp, K_md ← √s K_md (G itself at s = 1)
+        G = self._scaled(ReadStiffnessScale(self._scale_port, context))
         code = self._kernel(*self._model.EvaluateRaw(x_law), x, v_law, F_raw, pose, velocity,
-                            acceleration, force, flags, null, Omega, Omega_bar, self._G,
+                            acceleration, force, flags, null, Omega, Omega_bar, G,
                             self._S, self._friction, self._fric_trajectory, self._tau_max, s)
         if code:
             RaiseTickError(code, context, x, F_raw)
@@ -179,7 +228,8 @@ class OperationalSpaceController(LeafSystem):
         # the law's velocity, optionally low-passed: v_f⁺ = α_v v_f + (1 − α_v) ṽ
         v_law = self._alpha_v * s[12 + N:] + (1.0 - self._alpha_v) * v if self._alpha_v else v
         refs = ReadTaskReferences(self._ref_ports, context)
-        tick = self._law.Tick(q, v_law, F_s, refs, s[:6])
+        tick = self._law.Tick(q, v_law, F_s, refs, s[:6],
+                              ReadStiffnessScale(self._scale_port, context))
         tau = tick.tau
         if self._use_friction:
             # τ̂_f at ṽ (eq 16), or at q̇_traj = J̄ (I − Ω̄) ẋ_d

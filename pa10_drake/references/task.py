@@ -245,8 +245,9 @@ OUTPUTS = (("pose_desired", 7), ("velocity_desired", 6), ("acceleration_desired"
 
 class TaskReferenceLaw(LeafSystem):
     """The law of `TaskReferenceSource` (its docstring): every output in one vector
-    `task_reference` (`OUTPUTS` order), computed once per time and latch state; the source
-    splits it into the named ports."""
+    `task_reference` (`OUTPUTS` order), computed once per time, latch state and operator
+    inputs (`force_target`, `null_amplitude`, optional); the source splits it into the
+    named ports."""
 
     def __init__(
         self,
@@ -304,6 +305,9 @@ class TaskReferenceLaw(LeafSystem):
             )
 
         self._wrench_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
+        # Optional operator inputs (unconnected: the config's values).
+        self._force_target_port = self.DeclareVectorInputPort(name="force_target", size=1)
+        self._null_amplitude_port = self.DeclareVectorInputPort(name="null_amplitude", size=1)
         self._slices = {}
         i = 0
         for name, size in OUTPUTS:
@@ -311,7 +315,10 @@ class TaskReferenceLaw(LeafSystem):
             i += size
         self.DeclareVectorOutputPort(
             name="task_reference", size=i, calc=self._CalcReference,
-            prerequisites_of_calc={self.time_ticket(), self.xd_ticket()},
+            prerequisites_of_calc={
+                self.time_ticket(), self.xd_ticket(),
+                self.input_port_ticket(self._force_target_port.get_index()),
+                self.input_port_ticket(self._null_amplitude_port.get_index())},
         )
 
     # Read-only views for builders, plots and tests.
@@ -389,8 +396,13 @@ class TaskReferenceLaw(LeafSystem):
             p_m = self._p0 + d * self._u
         return p_m + self._main.position(tau)
 
-    def _ForceMagnitude(self, t: float, x: np.ndarray) -> float | None:
-        """f_d along task axis a, or None when force control is not active."""
+    def _Operator(self, port, context, value: float) -> float:
+        """An optional operator input's value, or the config's `value` when unconnected."""
+        return float(port.Eval(context)[0]) if port.HasValue(context) else value
+
+    def _ForceMagnitude(self, t: float, x: np.ndarray, target: float) -> float | None:
+        """f_d along task axis a (towards `target`), or None when force control is not
+        active."""
         cfg = self._config
         if not cfg.force_enabled:
             return None
@@ -398,7 +410,7 @@ class TaskReferenceLaw(LeafSystem):
         if t_m is None or t < t_m:
             return None
         f_start = x[_F_ENGAGE] if (cfg.approach_enabled and cfg.force_ramp_from_contact) else 0.0
-        return ForceRamp(t - t_m, f_start, cfg.force_target, cfg.force_ramp_time)
+        return ForceRamp(t - t_m, f_start, target, cfg.force_ramp_time)
 
     # --- the output --------------------------------------------------------------
 
@@ -418,21 +430,26 @@ class TaskReferenceLaw(LeafSystem):
         acceleration = value[S["acceleration_desired"]]
         acceleration[:3] = self._Translation(t, x, 2)
         acceleration[3:] = self._orientation.angular_acceleration(t)
-        f_d = self._ForceMagnitude(t, x)
+        target = self._Operator(self._force_target_port, context, cfg.force_target)
+        f_d = self._ForceMagnitude(t, x, target)
         # F_desired = diag(R_WT, R_WT) f_d eₐ
         value[S["force_desired"]] = self._zero6 if f_d is None else f_d * self._w_W
         value[S["force_selection"]] = self._zero6 if f_d is None else self._selection
         value[S["force_active"]] = 0.0 if f_d is None else 1.0
         value[S["task_frame"]] = self._R_WT.reshape(9)  # row-major
         null = value[S["null_posture"]]
+        a = self._Operator(self._null_amplitude_port, context, cfg.null_amplitude)
         t_m = self._MainStart(x)
         if t_m is None or t < t_m:
-            null[:7] = self._q_rest_hold
+            # q_rest₀ + a sin(φ) e_j, still
+            null[:7] = self._q_rest_hold if a == cfg.null_amplitude else \
+                SinusoidalRestPosture(0.0, self._q_rest0, cfg.null_joint, a, 0.0,
+                                      cfg.null_phase)[0]
             null[7:] = 0.0
         else:
             q_rest, q_rest_dot = SinusoidalRestPosture(
-                t - t_m, self._q_rest0, cfg.null_joint, cfg.null_amplitude,
-                cfg.null_frequency, cfg.null_phase)
+                t - t_m, self._q_rest0, cfg.null_joint, a, cfg.null_frequency,
+                cfg.null_phase)
             null[:7] = q_rest
             null[7:] = q_rest_dot
         value[S["contact_time"]] = x[_T_CONTACT]
@@ -472,11 +489,20 @@ class TaskReferenceSource(Diagram):
     `measured_wrench`), so the source closes no algebraic loop. Without approach no update
     event is declared and `measured_wrench` is never read (it may be fixed to zeros).
 
+    Two optional inputs let an operator change the run while it goes (the live sliders of
+    `experiments/live_controls.py`); unconnected, the config's values hold:
+    `force_target` replaces `force_target` in f_d (the ramp, if still running, ends at the new
+    value; after it, f_d steps to it), `null_amplitude` replaces a in q_rest(t). Both feed
+    the outputs directly (formally every output, the law computing them as one vector; the
+    source driving them has no inputs: no loop).
+
     .. pydrake_system::
 
         name: TaskReferenceSource
         input_ports:
         - measured_wrench
+        - force_target (optional)
+        - null_amplitude (optional)
         output_ports:
         - pose_desired
         - velocity_desired
@@ -489,7 +515,8 @@ class TaskReferenceSource(Diagram):
         - contact_time
         - approach_failed
 
-    Ports: `measured_wrench` (6, [N, N·m], world); `pose_desired` (7, [p; w x y z]);
+    Ports: `measured_wrench` (6, [N, N·m], world); `force_target` (1, [N] or [N·m]);
+    `null_amplitude` (1, [rad]); `pose_desired` (7, [p; w x y z]);
     `velocity_desired` (6, [v; ω]); `acceleration_desired` (6, [a; α]); `force_desired`
     (6, world [f; m]); `force_selection` (6, 0/1 in the task frame); `force_active` (1);
     `task_frame` (9, R_WT row-major); `null_posture` (14, [q_rest; q̇_rest]);
@@ -523,7 +550,8 @@ class TaskReferenceSource(Diagram):
         split = builder.AddNamedSystem("task_reference_split",
                                        Demultiplexer([size for _, size in OUTPUTS]))
         builder.Connect(self._law.get_output_port(), split.get_input_port())
-        builder.ExportInput(self._law.GetInputPort("measured_wrench"), "measured_wrench")
+        for name in ("measured_wrench", "force_target", "null_amplitude"):
+            builder.ExportInput(self._law.GetInputPort(name), name)
         for i, (name, _) in enumerate(OUTPUTS):
             builder.ExportOutput(split.get_output_port(i), name)
         builder.BuildInto(self)
