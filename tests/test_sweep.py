@@ -326,6 +326,7 @@ def test_analytic_boundary_is_the_jury_condition():
                  derived=[_Derived()])
     plan = PlanSweep(spec)
     ref = plan.refs[0]
+    base_period = ref.scenario.controller.period
     x_axis, y_axis = spec.grid
     periods = [5e-4, 1e-3]
     k_star = [(math.sqrt(8.0) - 2.0) ** 2 / T**2 for T in periods]
@@ -334,9 +335,10 @@ def test_analytic_boundary_is_the_jury_condition():
                             periods)
     assert stable.tolist() == [[True, False, True, True], [False, False, True, False]]
     # The base scenario object is not modified by the copies.
-    assert ref.scenario.controller.period == 5e-4
-    changed = TypedWithValues(ref.scenario, {"controller.period": 1e-3})
-    assert changed.controller.period == 1e-3 and ref.scenario.controller.period == 5e-4
+    assert ref.scenario.controller.period == base_period
+    other = 1e-3 if base_period != 1e-3 else 5e-4
+    changed = TypedWithValues(ref.scenario, {"controller.period": other})
+    assert changed.controller.period == other and ref.scenario.controller.period == base_period
 
 
 def _Derived():

@@ -65,7 +65,10 @@ def _Flexible(o):
 
 
 def _Estimate(o):
+    # the friction estimate and the drives' stiffness estimate (the rigid fragment's
+    # controllers know the drives are rigid: drive_estimate.enabled false) of this truth
     o["friction_estimate"] = Jsonable(dataclasses.asdict(FrictionEstimateConfig()))
+    o["drive_estimate"]["enabled"] = True
 
 
 # (row label, change) — cumulative
@@ -86,7 +89,8 @@ def RowOverrides() -> list[tuple[str, dict]]:
     """(label, override mapping) per truth row; the override is applied to the scenario."""
     rigid = ReadScenarioFile(RIGID)
     o = {"robot": copy.deepcopy(dict(rigid["robot"])),
-         "friction_estimate": copy.deepcopy(dict(rigid["friction_estimate"]))}
+         "friction_estimate": copy.deepcopy(dict(rigid["friction_estimate"])),
+         "drive_estimate": copy.deepcopy(dict(rigid["drive_estimate"]))}
     for key in ("drive", "friction"):
         o["robot"][key] = dict(o["robot"][key])
     rows = []
