@@ -78,7 +78,8 @@ def Screenshot(page: str, png: Path, *, ready: str = "true", settle_s: float = 0
     url = page if "://" in str(page) else f"file://{Path(page).resolve()}"
     png = Path(png)
     png.unlink(missing_ok=True)
-    with tempfile.TemporaryDirectory() as profile:
+    # ignore_cleanup_errors: chromium may still write into its profile while exiting
+    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
         cmd = [chromium, *FLAGS, f"--user-data-dir={profile}",
                f"--window-size={WIDTH},{HEIGHT}", "--remote-debugging-port=0",
                "about:blank"]
