@@ -233,7 +233,9 @@ def test_interrupt_ends_the_run_cleanly_and_keeps_its_results(tmp_path, sig, cod
     proc = _Start(FIG4, "--scenario-name", "multirate", "--duration", "1e9", "--out", out)
     try:
         assert _WaitFor(lambda: (out / LOCK_NAME).exists()), "the run never took its folder"
-        assert not (out / "summary.json").exists()  # cleared when the run took the folder
+        # cleared once the run took the folder (the lock comes first, the clearing right after)
+        assert _WaitFor(lambda: not (out / "summary.json").exists(), timeout=30.0), \
+            "the stale summary.json survived the new run"
         # Progress is printed by wall clock (the duration is 1e9 s): the first line within
         # a few seconds, with simulated time, real-time factor and time left.
         line = proc.stderr.readline()

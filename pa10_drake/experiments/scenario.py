@@ -61,7 +61,10 @@ BASELINES = (ComplianceDevice,)
 def DefaultSimulatorConfig() -> SimulatorConfig:
     """Drake's SimulatorConfig as the runs use it: as fast as possible (issue 17's
     `--realtime` sets `target_realtime_rate: 1`), no publish at every step."""
-    return SimulatorConfig(target_realtime_rate=0.0, publish_every_time_step=False)
+    config = SimulatorConfig(target_realtime_rate=0.0)
+    if hasattr(config, "publish_every_time_step"):  # drake < 1.58 (later: removed, never on)
+        config.publish_every_time_step = False
+    return config
 
 
 @dataclass
