@@ -5,11 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from pa10_drake.common.rotations import RotationToQuaternion
 from pa10_drake.control import opspace
@@ -97,6 +96,26 @@ def test_exact_osc_makes_the_truth_plant_a_double_integrator():
         # (the truth's own tool-tip frame agrees with the model's: kinematics only)
         assert np.allclose(tip.CalcPoseInWorld(ctx).translation(), mq.p_WE, atol=1e-12)
         np.testing.assert_allclose(xdd, u, rtol=1e-6, atol=1e-6 * np.linalg.norm(u))
+
+
+def test_stiffness_scale_scales_k_mp_by_s_and_k_md_by_its_root():
+    """The operator's slider s: J Â⁻¹ (τ(s) − τ(1)) = Δu = (s − 1) K_mp x̃ + (√s − 1) K_md (ẋ_d − ẋ),
+    since F = Λ u + μ + p changes by Λ Δu only and J Â⁻¹ Jᵀ Λ = I (far from singular)."""
+    model = IdentifiedModel(IdentifiedModelConfig())
+    law = OscLaw(OscGains(), model, 1e-3)
+    rng = np.random.default_rng(5)
+    q, v = Q0 + 0.1 * rng.standard_normal(N), 0.2 * rng.standard_normal(N)
+    mq = model.Evaluate(q, v)
+    ref = _References(mq.p_WE + 1e-3 * rng.standard_normal(3), RotationToQuaternion(mq.R_WE),
+                      mq.J @ v + 0.01 * rng.standard_normal(6), np.zeros(6), Q0)
+    s = 2.25  # √s = 1.5
+    dtau = law.Tick(q, v, np.zeros(6), ref, np.zeros(6), s).tau - \
+        law.Tick(q, v, np.zeros(6), ref, np.zeros(6)).tau
+    x_err = opspace.PoseError(ref.pose_desired[:3], ref.pose_desired[3:], mq.p_WE,
+                              RotationToQuaternion(mq.R_WE))
+    du = 1.25 * 4000.0 * x_err + 0.5 * 120.0 * (ref.velocity_desired - mq.J @ v)
+    np.testing.assert_allclose(mq.J @ np.linalg.solve(mq.A, dtau), du, rtol=1e-6,
+                               atol=1e-6 * np.linalg.norm(du))
 
 
 def _IdealRun(filename, name, text="{}", duration=None):
@@ -228,7 +247,7 @@ def _OuterSample(model, q, v):
     # held gravity; Coriolis small at these speeds; no sensor torque, no force axes
     return OuterSample(sampled=True, t_k=0.0, v=v, qdd=np.zeros(N), A=A, bias=g,
                        sensor_torque=np.zeros(N), J=np.zeros((6, N)), P_f=np.zeros((N, N)),
-                       force_active=False)
+                       force_active=False, v_traj=np.zeros(N))
 
 
 def test_inner_loop_alone_tracks_a_constant_velocity_through_friction():
@@ -242,8 +261,7 @@ def test_inner_loop_alone_tracks_a_constant_velocity_through_friction():
     builder = DiagramBuilder()
     r = builder.AddSystem(robot)
     inner = builder.AddSystem(InnerVelocityLoop(cfg, model, FrictionEstimateConfig()))
-    outer = builder.AddSystem(ConstantValueSource(AbstractValue.Make(
-        _OuterSample(model, Q0, v_ref))))
+    outer = builder.AddSystem(ConstantVectorSource(_OuterSample(model, Q0, v_ref).ToVector()))
     builder.Connect(outer.get_output_port(), inner.GetInputPort("outer_sample"))
     builder.Connect(r.GetOutputPort("measured_state"), inner.GetInputPort("measured_state"))
     builder.Connect(r.GetOutputPort("measured_wrench"), inner.GetInputPort("measured_wrench"))
@@ -270,7 +288,7 @@ def test_inner_integral_does_not_wind_up_under_saturation():
     # Ask joint 1 for 20 rad/s from rest: the torque saturates at its 158 N·m limit.
     v_ref = np.zeros(N)
     v_ref[0] = 20.0
-    dut.GetInputPort("outer_sample").FixValue(ctx, _OuterSample(model, Q0, v_ref))
+    dut.GetInputPort("outer_sample").FixValue(ctx, _OuterSample(model, Q0, v_ref).ToVector())
     dut.GetInputPort("measured_state").FixValue(ctx, np.concatenate([Q0, np.zeros(N)]))
     dut.GetInputPort("measured_wrench").FixValue(ctx, np.zeros(6))
     integrals = []

@@ -47,6 +47,7 @@ Force path (`improved_force_path`, docs/multirate.md; `false` runs the plain pap
     - measured_wrench (F_s, 6)
     - pose_desired, velocity_desired, acceleration_desired, force_desired,
       force_selection, task_frame, null_posture (the task references, as `osc`)
+    - motion_stiffness_scale (s, 1, optional: 1 when unconnected; as `osc`)
     output_ports:
     - actuation (τ, 7 [N·m])
     - outer_sample (the held outer signals as one `OuterSample`, abstract)
@@ -58,12 +59,23 @@ from dataclasses import dataclass, field
 from typing import ClassVar, NamedTuple, Optional
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
 
-from pa10_drake.common.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.common.config_check import (
+    CheckChoice,
+    CheckLength,
+    CheckNonNegative,
+    CheckPositive,
+    CheckRange,
+    ConfigError,
+)
 from pa10_drake.common.filters import LowPassCoefficient
+from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator
+from pa10_drake.control.multirate_kernel import CompiledInnerTick
 from pa10_drake.control.multirate_law import (
+    CollocatedInnerTorque,
+    FeedforwardLowPass,
     ForceAxisProjector,
     InnerAcceleration,
     InnerTorque,
@@ -71,14 +83,25 @@ from pa10_drake.control.multirate_law import (
     ModelVelocity,
     SplitForceAxes,
 )
-from pa10_drake.control.osc import DeclareTaskReferencePorts, ReadTaskReferences
+from pa10_drake.control.osc import (
+    REFERENCE_PORTS,
+    DeclareStiffnessScalePort,
+    DeclareTaskReferencePorts,
+    RaiseTickError,
+    ReadStiffnessScale,
+    ReadTaskReferences,
+    StiffnessScaledGains,
+)
 from pa10_drake.control.osc_gains import OscGains
+from pa10_drake.control.osc_kernel import CompiledOuterTick
 from pa10_drake.control.osc_law import OscLaw
 from pa10_drake.control.sampled import (
     FRICTION_VELOCITIES,
+    CheckFinite,
     EvalFinite,
     SaturationAntiWindup,
 )
+from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
 from pa10_drake.model.friction_estimate import (
     FrictionEstimateArrays,
     FrictionEstimateConfig,
@@ -111,7 +134,8 @@ class MultirateOsc:
     # "interpolate" (q̇_d(t) = q̇ + q̈ (t − t_k)). Measured (default truth): hold gives Fig 4
     # RMS 0.071 mm vs 0.093, Fig 6 ratio 1.23 vs 1.9, Fig 7 1 N std 0.030 N vs 0.040.
     reference_mode: str = "hold"
-    # τ̂_f of eq (18) evaluated at the "reference" joint velocity or the "measured" one.
+    # τ̂_f of eq (18) evaluated at the "reference" joint velocity q̇_desired, the "measured"
+    # one, or the "trajectory"'s q̇_traj = J̄ Ω ẋ_d (motion axes; control/sampled.py)
     friction_velocity: str = "reference"
     # ∫(q̇_d − q̇) across outer periods: "carry" (paper) or "reset" at each outer sample.
     integral_policy: str = "carry"
@@ -120,6 +144,18 @@ class MultirateOsc:
     sensor_cutoff_hz: float = 30.0  # [Hz] low-pass on F_sensor in the Jᵀ F_sensor terms
     force_axis_inner_scale: float = 1.0  # [-] inner K_P scale along force directions
     force_axis_integral_scale: float = 0.0  # [-] inner K_I scale along force directions
+
+    # Flexible drives (docs/multirate.md, "Flexible drives"). Collocated inner PI in torque
+    # units, (18'): null keeps the paper's Â (K_P e + K_I ∫e); lists replace it by
+    # D e + D_I ∫e on each joint's own motor (K_P, K_I then unused).
+    collocated_kd: Optional[list[float]] = None  # D [N·m·s/rad]
+    collocated_ki: Optional[list[float]] = None  # D_I [N·m/rad]
+    feedforward_cutoff_hz: float = 0.0  # [Hz] low-pass on q̈_desired in (18)/(19) (0: none)
+    # [-] share of the friction estimate τ̂_fric applied in (18) (< 1 keeps an over-estimate,
+    # e.g. identified cold, from becoming a relay that drives a limit cycle)
+    friction_compensation_scale: float = 1.0
+    # the outer loop on the link-side estimate q̂ = θ − τ̂_s⁻¹(ĝ + Jᵀ F_s) (drive_estimate:)
+    deflection_compensation: bool = False
 
     # [s] from the controller's sample to its torque acting on the motors (compute time and
     # bus). None: one plant step, the sensors' sample-and-hold (0 with ideal encoders on a
@@ -147,10 +183,27 @@ class MultirateOsc:
                          self.force_axis_inner_scale)
         CheckNonNegative("", "force_axis_integral_scale",
                          self.force_axis_integral_scale)
+        if (self.collocated_kd is None) != (self.collocated_ki is None):
+            raise ConfigError("collocated_kd/collocated_ki: give both (the collocated inner "
+                              "PI) or neither (the paper's Â-scaled K_P, K_I)")
+        for name in ("collocated_kd", "collocated_ki"):
+            if getattr(self, name) is not None:
+                CheckLength("", name, getattr(self, name), N)
+                CheckNonNegative("", name, getattr(self, name))
+        CheckNonNegative("", "feedforward_cutoff_hz", self.feedforward_cutoff_hz)
+        CheckRange("", "friction_compensation_scale", self.friction_compensation_scale,
+                   0.0, 1.0)
+
+
+# The outer loop's held sample as one vector, the inner loop's one input from it (name, size)
+SAMPLE = (("sampled", 1), ("t_k", 1), ("v", N), ("qdd", N), ("A", N * N), ("bias", N),
+          ("sensor_torque", N), ("J", 6 * N), ("P_f", N * N), ("force_active", 1),
+          ("v_traj", N))
+SAMPLE_SIZE = sum(size for _, size in SAMPLE)
 
 
 class OuterSample(NamedTuple):
-    """The outer loop's held output at t_k, as the inner loop reads it (one port)."""
+    """The outer loop's held output at t_k, as the inner loop reads it (`SAMPLE` order)."""
 
     sampled: bool  # False before the first outer sample
     t_k: float  # [s] time of the sample
@@ -162,110 +215,130 @@ class OuterSample(NamedTuple):
     J: np.ndarray  # tool-tip Jacobian (6×7), for the plain paper law's raw Jᵀ F_s
     P_f: np.ndarray  # J̄ Ω̄ J (7×7), zero without force control
     force_active: bool  # a task direction is force controlled
+    v_traj: np.ndarray  # q̇_traj = J̄ Ω ẋ_d, the trajectory's joint velocity [rad/s] (7)
+
+    def ToVector(self) -> np.ndarray:
+        """The `SAMPLE` vector (the `outer_sample` port's value)."""
+        return np.concatenate([
+            [1.0 if self.sampled else 0.0, self.t_k], self.v, self.qdd, np.ravel(self.A),
+            self.bias, self.sensor_torque, np.ravel(self.J), np.ravel(self.P_f),
+            [1.0 if self.force_active else 0.0], self.v_traj])
+
+    @classmethod
+    def FromVector(cls, x: np.ndarray) -> "OuterSample":
+        """The fields of a `SAMPLE` vector (views, matrices row-major)."""
+        parts, i = [], 0
+        for _, size in SAMPLE:
+            parts.append(x[i:i + size])
+            i += size
+        sampled, t_k, v, qdd, A, bias, sensor_torque, J, P_f, active, v_traj = parts
+        return cls(bool(sampled[0] > 0.5), float(t_k[0]), v, qdd, A.reshape(N, N), bias,
+                   sensor_torque, J.reshape(6, N), P_f.reshape(N, N), bool(active[0] > 0.5),
+                   v_traj)
 
 
 def EmptyOuterSample() -> OuterSample:
     """What the outer loop holds before its first sample."""
     zero = np.zeros(N)
     return OuterSample(False, 0.0, zero, zero, np.eye(N), zero, zero, np.zeros((6, N)),
-                       np.zeros((N, N)), False)
+                       np.zeros((N, N)), False, zero)
 
 
 class OuterOsc(LeafSystem):
     """Outer loop at Δt: OSC torque (8–13) and model acceleration (20) (module docstring).
 
-    Discrete state, one group per held signal (each also a state output port):
-    `sample_velocity`, `model_acceleration`, `mass_matrix` (49, row-major), `bias_torque`,
-    `sensor_torque`, `jacobian` (42), `force_axis_projector` (49), `sample_time` (1),
-    `force_active` (1), `sampled` (1); private: the force integral (6), the filtered F_s (6).
+    Discrete state: the held sample `outer_sample` (`SAMPLE`: sampled, t_k, q̇, q̈, Â,
+    Ĉ + Ĝ, Jᵀ F_s, J, P_f, force active, q̇_traj; also the output port of that name) and,
+    private,
+    [∫(F_d − F_s) of eq (12) (6); the filtered F_s (6)]. With numba the tick is one call of
+    `osc_kernel.OuterTick`; without it, the NumPy laws.
     """
 
     def __init__(self, config: MultirateOsc, model: IdentifiedModel):
         super().__init__()
         self._dt = config.outer_period
         self._law = OscLaw(config.gains, model, config.outer_period)
+        self._model = model
         self._improved = config.improved_force_path
         self._alpha = (LowPassCoefficient(config.sensor_cutoff_hz, config.outer_period)
                        if (self._improved and config.sensor_cutoff_hz > 0) else 0.0)
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
         self._ref_ports = DeclareTaskReferencePorts(self)
-        self._g = {}
-        for name, size in (("sample_velocity", N), ("model_acceleration", N),
-                           ("mass_matrix", N * N), ("bias_torque", N), ("sensor_torque", N),
-                           ("jacobian", 6 * N), ("force_axis_projector", N * N),
-                           ("sample_time", 1), ("force_active", 1), ("sampled", 1)):
-            self._g[name] = self.DeclareDiscreteState(size)
-            self.DeclareStateOutputPort(name, self._g[name])
-        self._integral = self.DeclareDiscreteState(6)  # ∫(F_d − F_s) of eq (12)
-        self._F_filtered = self.DeclareDiscreteState(6)
+        self._scale_port = DeclareStiffnessScalePort(self)
+        self._refs = tuple(self._ref_ports[name] for name, _ in REFERENCE_PORTS)
+        self._sample = self.DeclareDiscreteState(EmptyOuterSample().ToVector())
+        self.DeclareStateOutputPort("outer_sample", self._sample)
+        self._private = self.DeclareDiscreteState(12)  # [∫(F_d − F_s) (6); F_s filtered (6)]
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._dt, offset_sec=0.0, update=self._Update
         )
-        self.DeclareAbstractOutputPort(
-            "outer_sample", alloc=lambda: AbstractValue.Make(EmptyOuterSample()),
-            calc=self._CalcSample, prerequisites_of_calc={self.xd_ticket()},
-        )
+        self._G, self._S = self._law.KernelArrays(sensor_alpha=self._alpha)
+        self._scaled = StiffnessScaledGains(self._G)
+        self.use_compiled_tick(True)
+        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
+            zero6, eye6 = np.zeros(6), np.eye(6)
+            self._kernel(*model.EvaluateRaw(np.zeros(2 * N)), np.zeros(2 * N), zero6,
+                         np.zeros(7), zero6, zero6, zero6, zero6, np.zeros(2 * N), eye6,
+                         eye6, self._G, self._S, 0.0, np.zeros(12), np.zeros(SAMPLE_SIZE))
 
-    def _Sample(self, context) -> OuterSample:
-        g = self._g
-
-        def Value(name):
-            return context.get_discrete_state(g[name]).get_value()
-
-        return OuterSample(
-            sampled=Value("sampled")[0] > 0.5, t_k=float(Value("sample_time")[0]),
-            v=Value("sample_velocity"), qdd=Value("model_acceleration"),
-            A=Value("mass_matrix").reshape(N, N), bias=Value("bias_torque"),
-            sensor_torque=Value("sensor_torque"), J=Value("jacobian").reshape(6, N),
-            P_f=Value("force_axis_projector").reshape(N, N),
-            force_active=Value("force_active")[0] > 0.5,
-        )
-
-    def _CalcSample(self, context, output):
-        output.set_value(self._Sample(context))
+    def use_compiled_tick(self, enabled: bool) -> None:
+        """The compiled tick (default with numba) or the NumPy laws (the tests' reference)."""
+        self._kernel = CompiledOuterTick if enabled else None
 
     # τ_OSC from (8–13);  q̈ = Â⁻¹(τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
     def _Update(self, context, discrete_state):
+        if self._kernel is None:
+            return self._UpdateNumPy(context, discrete_state)
+        x = self._x_port.Eval(context)
+        CheckFinite("measured_state", x, context.get_time())  # before the model sees it
+        F_raw = self._F_port.Eval(context)
+        pose, velocity, acceleration, force, flags, frame, null = (
+            port.Eval(context) for port in self._refs)
+        Omega, Omega_bar = self._law.Selection(flags, frame)
+        # the operator's stiffness scale s: K_mp ← s K_mp, K_md ← √s K_md (G itself at s = 1)
+        G = self._scaled(ReadStiffnessScale(self._scale_port, context))
+        code = self._kernel(*self._model.EvaluateRaw(x), x, F_raw, pose, velocity,
+                            acceleration, force, flags, null, Omega, Omega_bar, G,
+                            self._S, context.get_time(),
+                            discrete_state.get_mutable_value(self._private),
+                            discrete_state.get_mutable_value(self._sample))
+        if code:
+            RaiseTickError(code, context, x, F_raw)
+
+    def _UpdateNumPy(self, context, discrete_state):
         t = context.get_time()
         x = EvalFinite(self._x_port, context, "measured_state")
         F_raw = EvalFinite(self._F_port, context, "measured_wrench")
+        private = context.get_discrete_state(self._private).get_value()
         # Sensor low-pass (improved force path) y⁺ = α y + (1 − α) F_s
-        F_prev = context.get_discrete_state(self._F_filtered).get_value()
-        F_s = self._alpha * F_prev + (1.0 - self._alpha) * F_raw
+        F_s = self._alpha * private[6:] + (1.0 - self._alpha) * F_raw
         q, v = x[:N], x[N:]
-        integral = context.get_discrete_state(self._integral).get_value()
-        tick = self._law.Tick(q, v, F_s, ReadTaskReferences(self._ref_ports, context), integral)
+        refs = ReadTaskReferences(self._ref_ports, context)
+        tick = self._law.Tick(q, v, F_s, refs, private[:6],
+                              ReadStiffnessScale(self._scale_port, context))
         mq = tick.model
         bias = mq.C + mq.g
         # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
         qdd = ModelAcceleration(mq.A, tick.tau, bias, mq.J, F_s)
-        g = self._g
-        discrete_state.set_value(self._integral, tick.integral)
-        discrete_state.set_value(self._F_filtered, F_s)
-        discrete_state.set_value(g["sample_velocity"], v)
-        discrete_state.set_value(g["model_acceleration"], qdd)
-        discrete_state.set_value(g["mass_matrix"], mq.A.ravel())
-        discrete_state.set_value(g["bias_torque"], bias)
-        discrete_state.set_value(g["sensor_torque"], mq.J.T @ F_s)
-        discrete_state.set_value(g["jacobian"], mq.J.ravel())
+        discrete_state.set_value(self._private, np.concatenate([tick.integral, F_s]))
         # Joint-velocity component along the force axes P_f = J̄ Ω̄ J
-        discrete_state.set_value(
-            g["force_axis_projector"],
-            ForceAxisProjector(tick.terms.J_bar, tick.Omega_bar, mq.J).ravel()
-            if tick.force_active else self._zero49)
-        discrete_state.set_value(g["sample_time"], [t])
-        discrete_state.set_value(g["force_active"], [1.0 if tick.force_active else 0.0])
-        discrete_state.set_value(g["sampled"], [1.0])
-
-    _zero49 = np.zeros(N * N)
+        P_f = (ForceAxisProjector(tick.terms.J_bar, tick.Omega_bar, mq.J)
+               if tick.force_active else np.zeros((N, N)))
+        # q̇_traj = J̄ (I − Ω̄) ẋ_d: the trajectory's joint velocity along the motion axes
+        v_traj = tick.terms.J_bar @ (refs.velocity_desired
+                                     - tick.Omega_bar @ refs.velocity_desired)
+        discrete_state.set_value(self._sample, OuterSample(
+            True, t, v, qdd, mq.A, bias, mq.J.T @ F_s, mq.J, P_f, tick.force_active, v_traj,
+        ).ToVector())
 
 
 class InnerVelocityLoop(LeafSystem):
     """Inner loop at δt: joint-velocity computed-torque PI (18–19) (module docstring).
 
     Discrete state: `inner_integral` ∫e (7, a state output), the held torque (7, output
-    `actuation`), and what it last saw of the outer loop [t_k; force active] (2).
+    `actuation`), and, private, [q̈_ff (7); what it last saw of the outer loop: t_k, force
+    active (2)]. With numba the tick is one call of `multirate_kernel.InnerTick`.
     """
 
     def __init__(self, config: MultirateOsc, model: IdentifiedModel,
@@ -277,40 +350,87 @@ class InnerVelocityLoop(LeafSystem):
         self._KI = np.asarray(config.inner_ki, float)
         self._ilim = np.asarray(config.inner_integral_limit, float)
         self._interpolate = config.reference_mode == "interpolate"
-        self._fric_at_reference = config.friction_velocity == "reference"
+        self._fric_velocity = config.friction_velocity
         self._reset_each_outer = config.integral_policy == "reset"
         self._improved = config.improved_force_path
         self._scale = config.force_axis_inner_scale
         self._scale_i = config.force_axis_integral_scale
-        self._fric_arrays = FrictionEstimateArrays(friction_estimate)
+        Fc, sigma2, width = FrictionEstimateArrays(friction_estimate)
+        s_f = config.friction_compensation_scale
+        self._fric_arrays = (s_f * Fc, s_f * sigma2, width)
+        self._collocated = config.collocated_kd is not None
+        if self._collocated:
+            self._D = np.asarray(config.collocated_kd, float)
+            self._D_I = np.asarray(config.collocated_ki, float)
+        self._beta = (LowPassCoefficient(config.feedforward_cutoff_hz, config.inner_period)
+                      if config.feedforward_cutoff_hz > 0 else 0.0)
         self._model = model
         self._tau_max = model.effort_limit
         self._tau_min = -model.effort_limit
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
-        self._sample_port = self.DeclareAbstractInputPort(
-            "outer_sample", AbstractValue.Make(EmptyOuterSample()))
+        self._sample_port = self.DeclareVectorInputPort(name="outer_sample", size=SAMPLE_SIZE)
         self._integral = self.DeclareDiscreteState(N)
         self._tau = self.DeclareDiscreteState(N)
-        self._seen = self.DeclareDiscreteState(2)  # [t_k; force active] of the last tick
+        # [q̈_ff, the low-passed feed-forward (7); t_k and force active of the last tick]
+        self._private = self.DeclareDiscreteState(N + 2)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._dt, offset_sec=0.0, update=self._Update
         )
         self.DeclareStateOutputPort("actuation", self._tau)
         self.DeclareStateOutputPort("inner_integral", self._integral)
+        zero = np.zeros(N)
+        self._P = np.array([
+            self._KP, self._KI, self._ilim, self._D if self._collocated else zero,
+            self._D_I if self._collocated else zero, self._fric_arrays[0],
+            self._fric_arrays[1], self._tau_max])
+        self._S = np.array([
+            self._dt, self._Dt, float(self._interpolate),
+            float(FRICTION_VELOCITIES.index(self._fric_velocity)),
+            float(self._reset_each_outer), float(self._improved), self._scale, self._scale_i,
+            float(self._collocated), self._beta, self._fric_arrays[2]])
+        self._F_zero = np.zeros(6)
+        self.use_compiled_tick(True)
+        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
+            self._kernel(np.zeros(2 * N), EmptyOuterSample().ToVector(), self._F_zero, 0.0,
+                         self._P, self._S, np.zeros(N), np.zeros(N), np.zeros(N + 2))
+
+    def use_compiled_tick(self, enabled: bool) -> None:
+        """The compiled tick (default with numba) or the NumPy laws (the tests' reference)."""
+        self._kernel = CompiledInnerTick if enabled else None
+
+    def _Hold(self, context, discrete_state, x):
+        """Before the first outer sample (the instant t = 0): hold the arm, τ = Ĉ + Ĝ."""
+        _, C, g = self._model.JointDynamics(x[:N], x[N:])
+        discrete_state.set_value(self._tau, np.clip(C + g, -self._tau_max, self._tau_max))
 
     # u = q̈_d + K_P e + K_I ∫e (19);  τ = Â u + Ĉ + Ĝ + τ̂_f + Jᵀ F_s (18)
     def _Update(self, context, discrete_state):
+        if self._kernel is None:
+            return self._UpdateNumPy(context, discrete_state)
+        x = self._x_port.Eval(context)
+        sample = self._sample_port.Eval(context)
+        if sample[0] < 0.5:
+            CheckFinite("measured_state", x, context.get_time())
+            return self._Hold(context, discrete_state, x)
+        code = self._kernel(x, sample,
+                            self._F_zero if self._improved else self._F_port.Eval(context),
+                            context.get_time(), self._P, self._S,
+                            discrete_state.get_mutable_value(self._tau),
+                            discrete_state.get_mutable_value(self._integral),
+                            discrete_state.get_mutable_value(self._private))
+        if code:
+            CheckFinite("measured_state", x, context.get_time())
+
+    def _UpdateNumPy(self, context, discrete_state):
         t = context.get_time()
         x = EvalFinite(self._x_port, context, "measured_state")
-        r = self._sample_port.Eval(context)
+        r = OuterSample.FromVector(self._sample_port.Eval(context))
         v = x[N:]
         if not r.sampled:
-            # Before the first outer sample (the instant t = 0): hold the arm, τ = Ĉ + Ĝ.
-            _, C, g = self._model.JointDynamics(x[:N], v)
-            discrete_state.set_value(self._tau, np.clip(C + g, -self._tau_max, self._tau_max))
-            return
-        seen_t_k, seen_active = context.get_discrete_state(self._seen).get_value()
+            return self._Hold(context, discrete_state, x)
+        private = context.get_discrete_state(self._private).get_value()
+        seen_t_k, seen_active = private[N:]
         # Reference velocity: the model trajectory (interpolate) or its end value (hold) (21)
         elapsed = min(t - r.t_k, self._Dt) if self._interpolate else self._Dt
         v_d = ModelVelocity(r.v, r.qdd, elapsed)
@@ -327,39 +447,67 @@ class InnerVelocityLoop(LeafSystem):
         tau_prev = context.get_discrete_state(self._tau).get_value()
         integral = SaturationAntiWindup(integral, e_int, self._dt, tau_prev, self._tau_max,
                                         self._ilim)
-        # u = q̈_d + K_P (q̇_d − q̇) + K_I ∫(q̇_d − q̇) dt   (19)
-        u = InnerAcceleration(r.qdd, e, integral, self._KP, self._KI)
+        # q̈_ff⁺ = β q̈_ff + (1 − β) q̈ (β = 0: the held q̈ itself)
+        qdd_ff = FeedforwardLowPass(private[:N], r.qdd, self._beta) if self._beta else r.qdd
         # Jᵀ F_s: held, filtered outer value (improved) or the raw sensor at δt (paper)
         sensor_torque = r.sensor_torque if self._improved else \
             r.J.T @ self._F_port.Eval(context)
-        tau_f = ViscousCoulomb(v_d if self._fric_at_reference else v, *self._fric_arrays)
-        # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
-        tau = InnerTorque(r.A, u, r.bias, tau_f, sensor_torque)
+        v_f = {"reference": v_d, "measured": v, "trajectory": r.v_traj}[self._fric_velocity]
+        tau_f = ViscousCoulomb(v_f, *self._fric_arrays)
+        if self._collocated:
+            # τ = Â q̈_ff + D e + D_I ∫e + Ĉ + Ĝ + s_f τ̂_fric + Jᵀ F_s   (18')
+            tau = CollocatedInnerTorque(r.A, qdd_ff, e, integral, self._D, self._D_I, r.bias,
+                                        tau_f, sensor_torque)
+        else:
+            # u = q̈_ff + K_P (q̇_d − q̇) + K_I ∫(q̇_d − q̇) dt   (19)
+            u = InnerAcceleration(qdd_ff, e, integral, self._KP, self._KI)
+            # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
+            tau = InnerTorque(r.A, u, r.bias, tau_f, sensor_torque)
+        discrete_state.set_value(self._private, np.concatenate(
+            [qdd_ff, [r.t_k, 1.0 if r.force_active else 0.0]]))
         discrete_state.set_value(self._tau, np.minimum(np.maximum(tau, self._tau_min),
                                                        self._tau_max))
         discrete_state.set_value(self._integral, integral)
-        discrete_state.set_value(self._seen, [r.t_k, 1.0 if r.force_active else 0.0])
 
 
 def MakeMultirateOsc(config: MultirateOsc, model: IdentifiedModel,
-                     friction_estimate: FrictionEstimateConfig) -> Diagram:
-    """The outer and inner loops as one controller Diagram with the conventional ports."""
+                     friction_estimate: FrictionEstimateConfig,
+                     drive_estimate: DriveStiffnessEstimateConfig | None = None) -> Diagram:
+    """The outer and inner loops as one controller Diagram with the conventional ports;
+    with `deflection_compensation` the outer loop reads the `LinkStateEstimator`'s q̂ (the
+    inner loop keeps the motors' own velocity). The sample's fields are split (a
+    Demultiplexer, evaluated only when read) for the exported `sample_velocity` and
+    `model_acceleration`."""
     builder = DiagramBuilder()
     outer = builder.AddNamedSystem("outer_osc", OuterOsc(config, model))
     inner = builder.AddNamedSystem("inner_loop",
                                    InnerVelocityLoop(config, model, friction_estimate))
     builder.Connect(outer.GetOutputPort("outer_sample"), inner.GetInputPort("outer_sample"))
     for name in ("measured_state", "measured_wrench"):
-        builder.ExportInput(outer.GetInputPort(name), name)
-        builder.ConnectInput(name, inner.GetInputPort(name))
+        builder.ExportInput(inner.GetInputPort(name), name)
+    builder.ConnectInput("measured_wrench", outer.GetInputPort("measured_wrench"))
+    # rigid drives known (drive_estimate.enabled false): q̂ = θ̃, no estimator
+    if config.deflection_compensation and (drive_estimate is None or drive_estimate.enabled):
+        estimator = builder.AddNamedSystem("link_estimate", LinkStateEstimator(
+            IdentifiedModelLike(model), drive_estimate or DriveStiffnessEstimateConfig()))
+        builder.ConnectInput("measured_state", estimator.GetInputPort("measured_state"))
+        builder.ConnectInput("measured_wrench", estimator.GetInputPort("measured_wrench"))
+        builder.Connect(estimator.GetOutputPort("link_state"),
+                        outer.GetInputPort("measured_state"))
+    else:
+        builder.ConnectInput("measured_state", outer.GetInputPort("measured_state"))
     for i in range(outer.num_input_ports()):
         port = outer.get_input_port(i)
         if port.get_name() not in ("measured_state", "measured_wrench"):
             builder.ExportInput(port, port.get_name())
+    fields = builder.AddNamedSystem("outer_sample_fields",
+                                    Demultiplexer([size for _, size in SAMPLE]))
+    builder.Connect(outer.GetOutputPort("outer_sample"), fields.get_input_port())
     builder.ExportOutput(inner.GetOutputPort("actuation"), "actuation")
     builder.ExportOutput(outer.GetOutputPort("outer_sample"), "outer_sample")
-    for name in ("sample_velocity", "model_acceleration"):
-        builder.ExportOutput(outer.GetOutputPort(name), name)
+    names = [name for name, _ in SAMPLE]
+    for name, field_name in (("sample_velocity", "v"), ("model_acceleration", "qdd")):
+        builder.ExportOutput(fields.get_output_port(names.index(field_name)), name)
     builder.ExportOutput(inner.GetOutputPort("inner_integral"), "inner_integral")
     diagram = builder.Build()
     diagram.set_name("multirate_osc")

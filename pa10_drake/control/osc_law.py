@@ -10,6 +10,11 @@ controller and the outer loop of the multi-rate controller.
     τ_OSC          = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ)                              (13)
     τ_null         = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)                     (14–15)
 
+An operator's stiffness scale s (the live slider, `experiments/live_controls.py`; 1 in every
+scenario) scales the motion stiffness and keeps its damping ratio ζ = K_md / (2 √K_mp):
+
+    K_mp ← s K_mp,   K_md ← √s K_md
+
 All model quantities come from one `IdentifiedModel.Evaluate` and one `OpspaceTerms` per
 tick (shared between Λ, μ, p, J̄ and N). Ω, Ω̄ are rebuilt only when the force selection or
 the task frame changes. Pure NumPy apart from the model call; no Drake objects allocated.
@@ -22,11 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from pa10_drake.common.rotations import RotationToQuaternion
-from pa10_drake.control import opspace
+from pa10_drake.control import opspace, osc_kernel
 from pa10_drake.control.osc_gains import OscGains
 from pa10_drake.model.identified_model import IdentifiedModel, ModelQuantities
 
 N = 7
+# [s] T_leak of the force integral's LEAK policy (`opspace.ForceIntegralStep`'s default)
+LEAK_TIME_CONSTANT = 0.1
 
 
 @dataclass
@@ -83,6 +90,23 @@ class OscLaw:
         self._Omega = np.eye(6)
         self._Omega_bar = np.zeros((6, 6))
 
+    def KernelArrays(self, sensor_alpha: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(G, S): this law's gains and scalars as `osc_kernel` reads them (`GAINS`,
+        `SCALARS`); `sensor_alpha` is the caller's low-pass on F_s (0: none)."""
+        G = np.zeros((len(osc_kernel.GAINS), N))
+        for row, gains in enumerate((self._Kp, self._Kd, self._KFP, self._KFI, self._KFV,
+                                     self._I_max, self._KnP, self._KnD)):
+            size = 6 if row < 6 else N
+            G[row, :size] = np.broadcast_to(gains, (size,))
+        scalars = {
+            "dt": self._dt, "policy": osc_kernel.POLICY_CODES[self._policy.value],
+            "loss_threshold": self._loss_threshold, "feedforward": float(self._feedforward),
+            "singular_threshold": self._inertia_config.singular_threshold,
+            "damping": self._inertia_config.damping,
+            "leak_time_constant": LEAK_TIME_CONSTANT, "sensor_alpha": sensor_alpha,
+        }
+        return G, np.array([scalars[name] for name in osc_kernel.SCALARS], dtype=float)
+
     def Selection(self, flags: np.ndarray, task_frame: np.ndarray):
         """(Ω, Ω̄) in world, cached while the flags and task frame stay the same."""
         key = (flags.tobytes(), task_frame.tobytes())
@@ -96,8 +120,10 @@ class OscLaw:
             self._selection_key = key
         return self._Omega, self._Omega_bar
 
-    def Tick(self, q, v, F_sensor, ref: TaskReferences, integral) -> OscTick:
-        """One evaluation of eqs (8–15) at the measured state (module docstring)."""
+    def Tick(self, q, v, F_sensor, ref: TaskReferences, integral,
+             stiffness_scale: float = 1.0) -> OscTick:
+        """One evaluation of eqs (8–15) at the measured state (module docstring);
+        `stiffness_scale` s: K_mp ← s K_mp, K_md ← √s K_md."""
         # Model quantities Â, Ĉ, ĝ, J, J̇q̇ and tool-tip pose, once
         mq = self._model.Evaluate(q, v)
         # Λ̂, J̄, μ̂, p̂, N from one Cholesky of Â   (3–5, 7)
@@ -108,9 +134,12 @@ class OscLaw:
         # Pose error [p_d − p; orientation error]
         x_err = opspace.PoseError(ref.pose_desired[:3], ref.pose_desired[3:7], mq.p_WE,
                                   RotationToQuaternion(mq.R_WE))
+        # Operator's stiffness scale: K_mp ← s K_mp, K_md ← √s K_md (ζ kept)
+        Kp, Kd = (self._Kp, self._Kd) if stiffness_scale == 1.0 else \
+            (stiffness_scale * self._Kp, np.sqrt(stiffness_scale) * self._Kd)
         # u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)   (11)
         u_motion = opspace.MotionCommand(x_err, ref.velocity_desired - xdot,
-                                         ref.acceleration_desired, self._Kp, self._Kd)
+                                         ref.acceleration_desired, Kp, Kd)
         # Selection Ω, Ω̄ in world from the task-frame flags
         Omega, Omega_bar = self.Selection(ref.force_selection, ref.task_frame)
         force_active = bool((ref.force_selection > 0.5).any())
@@ -120,7 +149,8 @@ class OscLaw:
             in_contact = self._always_integrate or (
                 float(np.linalg.norm(Omega_bar @ F_sensor)) > self._loss_threshold)
             integral = opspace.ForceIntegralStep(integral, F_err, self._dt, limit=self._I_max,
-                                                 in_contact=in_contact, policy=self._policy)
+                                                 in_contact=in_contact, policy=self._policy,
+                                                 leak_time_constant=LEAK_TIME_CONSTANT)
             u_force = opspace.ForceCommand(ref.force_desired, F_sensor, integral, xdot,
                                            self._KFP, self._KFI, self._KFV)
         else:

@@ -39,7 +39,9 @@ from pa10_drake.experiments.scenario_files import (
     ResolveScenario,
     ScenarioNamesIn,
 )
+from pa10_drake.experiments.visualization import VisualizationConfig
 from pa10_drake.hardware.config import HardwareConfig
+from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
 from pa10_drake.model.friction_estimate import FrictionEstimateConfig
 from pa10_drake.model.identified_model import IdentifiedModelConfig
 from pa10_drake.references.joint import JointReferenceConfig
@@ -59,7 +61,10 @@ BASELINES = (ComplianceDevice,)
 def DefaultSimulatorConfig() -> SimulatorConfig:
     """Drake's SimulatorConfig as the runs use it: as fast as possible (issue 17's
     `--realtime` sets `target_realtime_rate: 1`), no publish at every step."""
-    return SimulatorConfig(target_realtime_rate=0.0, publish_every_time_step=False)
+    config = SimulatorConfig(target_realtime_rate=0.0)
+    if hasattr(config, "publish_every_time_step"):  # drake < 1.58 (later: removed, never on)
+        config.publish_every_time_step = False
+    return config
 
 
 @dataclass
@@ -119,6 +124,9 @@ class Scenario:
     robot: RobotConfig = field(default_factory=RobotConfig)
     identified_model: IdentifiedModelConfig = field(default_factory=IdentifiedModelConfig)
     friction_estimate: FrictionEstimateConfig = field(default_factory=FrictionEstimateConfig)
+    # the identified drive stiffness (the controllers' link-side estimate)
+    drive_estimate: DriveStiffnessEstimateConfig = field(
+        default_factory=DriveStiffnessEstimateConfig)
     controller: ControllerConfig = field(default_factory=ComputedTorque)
     joint_reference: JointReferenceConfig = field(default_factory=JointReferenceConfig)
     task_reference: TaskReferenceConfig = field(default_factory=TaskReferenceConfig)
@@ -128,6 +136,9 @@ class Scenario:
     simulator: SimulatorConfig = field(default_factory=DefaultSimulatorConfig)
     # The LCM boundary of scripts/run_robot.py and run_controller.py (docs/hardware.md).
     hardware: HardwareConfig = field(default_factory=HardwareConfig)
+    # What Meshcat shows, live and in replay.html: the camera, paths, arrows, sliders
+    # (docs/meshcat.md).
+    visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
 
     def __post_init__(self):
         CheckPositive("", "duration", self.duration)
