@@ -34,6 +34,18 @@ def IdentifiedModelLike(model: IdentifiedModel) -> IdentifiedModel:
     return IdentifiedModel(model.config)
 
 
+def MakeLinkEstimator(deflection_compensation: bool, model: IdentifiedModel,
+                      drive_estimate: DriveStiffnessEstimateConfig | None = None):
+    """The `LinkStateEstimator` an OSC with `deflection_compensation` reads, on its own copy of
+    the identified model; None without compensation or when the drives are known to be rigid
+    (`drive_estimate.enabled` false: q̂ = θ̃)."""
+    if not deflection_compensation or (drive_estimate is not None
+                                       and not drive_estimate.enabled):
+        return None
+    return LinkStateEstimator(IdentifiedModelLike(model),
+                              drive_estimate or DriveStiffnessEstimateConfig())
+
+
 def LinkSideEstimate(theta: np.ndarray, load_torque, curve, iterations: int = 2) -> np.ndarray:
     """q̂ = θ − τ̂_s⁻¹(τ_L(q̂)) by fixed-point iteration from q̂ = θ.
 

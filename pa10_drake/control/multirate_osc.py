@@ -71,7 +71,7 @@ from pa10_drake.common.config_check import (
     ConfigError,
 )
 from pa10_drake.common.filters import LowPassCoefficient
-from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator
+from pa10_drake.control.link_estimate import MakeLinkEstimator
 from pa10_drake.control.multirate_kernel import CompiledInnerTick
 from pa10_drake.control.multirate_law import (
     CollocatedInnerTorque,
@@ -486,10 +486,9 @@ def MakeMultirateOsc(config: MultirateOsc, model: IdentifiedModel,
     for name in ("measured_state", "measured_wrench"):
         builder.ExportInput(inner.GetInputPort(name), name)
     builder.ConnectInput("measured_wrench", outer.GetInputPort("measured_wrench"))
-    # rigid drives known (drive_estimate.enabled false): q̂ = θ̃, no estimator
-    if config.deflection_compensation and (drive_estimate is None or drive_estimate.enabled):
-        estimator = builder.AddNamedSystem("link_estimate", LinkStateEstimator(
-            IdentifiedModelLike(model), drive_estimate or DriveStiffnessEstimateConfig()))
+    link_estimator = MakeLinkEstimator(config.deflection_compensation, model, drive_estimate)
+    if link_estimator is not None:
+        estimator = builder.AddNamedSystem("link_estimate", link_estimator)
         builder.ConnectInput("measured_state", estimator.GetInputPort("measured_state"))
         builder.ConnectInput("measured_wrench", estimator.GetInputPort("measured_wrench"))
         builder.Connect(estimator.GetOutputPort("link_state"),

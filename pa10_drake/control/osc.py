@@ -258,19 +258,17 @@ def MakeOsc(config: Osc, model: IdentifiedModel, friction_estimate: FrictionEsti
             drive_estimate=None):
     """The conventional OSC system; with `deflection_compensation` a Diagram of it behind a
     `LinkStateEstimator` (q̂ instead of θ̃), with the same port names."""
-    controller = OperationalSpaceController(config, model, friction_estimate)
-    if not config.deflection_compensation or (drive_estimate is not None
-                                              and not drive_estimate.enabled):
-        return controller  # rigid drives known (drive_estimate.enabled false): q̂ = θ̃
-    from pydrake.systems.framework import DiagramBuilder
+    from pa10_drake.control.link_estimate import MakeLinkEstimator
 
-    from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator
-    from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
+    controller = OperationalSpaceController(config, model, friction_estimate)
+    link_estimator = MakeLinkEstimator(config.deflection_compensation, model, drive_estimate)
+    if link_estimator is None:
+        return controller
+    from pydrake.systems.framework import DiagramBuilder
 
     builder = DiagramBuilder()
     osc = builder.AddNamedSystem("osc", controller)
-    estimator = builder.AddNamedSystem("link_estimate", LinkStateEstimator(
-        IdentifiedModelLike(model), drive_estimate or DriveStiffnessEstimateConfig()))
+    estimator = builder.AddNamedSystem("link_estimate", link_estimator)
     builder.ExportInput(estimator.GetInputPort("measured_state"), "measured_state")
     builder.ExportInput(osc.GetInputPort("measured_wrench"), "measured_wrench")
     builder.ConnectInput("measured_wrench", estimator.GetInputPort("measured_wrench"))

@@ -406,6 +406,22 @@ def Run(
             folder.Release()
 
 
+
+def SummaryHead(scenario, label: str, status: str, message: str, simulated: float,
+                wall: float, paused: float = 0.0) -> dict:
+    """The first keys of every summary.json (in-diagram and controller-side runs): what ran,
+    with which versions, how it ended, and its real-time factor over the unpaused wall time."""
+    return {
+        "scenario": label,
+        "controller": scenario.controller.kind,
+        "versions": Versions(),
+        "status": status,
+        "message": message,
+        "simulated_s": simulated,
+        "wall_s": wall,
+        "real_time_factor": simulated / (wall - paused) if wall > paused else float("nan"),
+    }
+
 def _Run(scenario, meshcat, folder, label, duration, progress, control) -> Result:
     device = isinstance(scenario.controller, ComplianceDevice)
     if meshcat is not None:
@@ -433,16 +449,7 @@ def _Run(scenario, meshcat, folder, label, duration, progress, control) -> Resul
         meshcat.PublishRecording()
 
     logs = built.logs(root)
-    summary = {
-        "scenario": label,
-        "controller": scenario.controller.kind,
-        "versions": Versions(),
-        "status": status,
-        "message": message,
-        "simulated_s": simulated,
-        "wall_s": wall,
-        "real_time_factor": simulated / (wall - paused) if wall > paused else float("nan"),
-    }
+    summary = SummaryHead(scenario, label, status, message, simulated, wall, paused)
     if paused > 0:
         summary["paused_s"] = paused
     if any(name in logs for name in LIVE_PORTS):

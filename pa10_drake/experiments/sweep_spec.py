@@ -138,19 +138,26 @@ class SweepSpec:
     compare: list[list[str]] = dataclasses.field(default_factory=list)  # [a, b] pairs
 
 
-def LoadSweepSpec(path: str | Path, *, samples: int | None = None,
-                  duration: float | None = None) -> SweepSpec:
-    """Reads and checks a spec; `samples`/`duration` override the file's (CLI options).
-    Raises ConfigError naming the file and the spec field."""
-    path = Path(path)
+def ReadSpecMapping(path: Path, what: str) -> dict:
+    """The YAML mapping of a spec file (sweep or tuning); ConfigError naming the file when it
+    cannot be read, is not YAML, or is not a mapping (`what` says what it should be)."""
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise ConfigError(f"{path}: cannot read the spec ({e})") from None
     data = ParseYaml(text, str(path))
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: a sweep spec is a mapping of fields (scenario_file, "
-                          f"scenarios, grid, random, metrics, ...), got {data!r}")
+        raise ConfigError(f"{path}: {what}, got {data!r}")
+    return data
+
+
+def LoadSweepSpec(path: str | Path, *, samples: int | None = None,
+                  duration: float | None = None) -> SweepSpec:
+    """Reads and checks a spec; `samples`/`duration` override the file's (CLI options).
+    Raises ConfigError naming the file and the spec field."""
+    path = Path(path)
+    data = ReadSpecMapping(path, "a sweep spec is a mapping of fields (scenario_file, "
+                                 "scenarios, grid, random, metrics, ...)")
     try:
         CheckYamlTypes(data, SweepSpec)
         spec = _LoadTyped(DumpYaml(data))

@@ -38,8 +38,13 @@ import typing
 from pathlib import Path
 
 from pa10_drake.common.config_check import CheckYamlTypes, ConfigError
-from pa10_drake.experiments.scenario_files import DumpYaml, ParseYaml
-from pa10_drake.experiments.sweep_spec import RandomSpec, SplitPath, _CheckRandomField
+from pa10_drake.experiments.scenario_files import DumpYaml
+from pa10_drake.experiments.sweep_spec import (
+    RandomSpec,
+    ReadSpecMapping,
+    SplitPath,
+    _CheckRandomField,
+)
 
 PARAMETER_DISTRIBUTIONS = ("uniform", "loguniform", "choice")
 APPLY_RULES = ("set", "scale", "damping", "pi_ratio")
@@ -129,14 +134,8 @@ def LoadTuneSpec(path: typing.Union[str, Path]) -> TuneSpec:
     from pydrake.common.yaml import yaml_load_typed
 
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read the spec ({e})") from None
-    data = ParseYaml(text, str(path))
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: a tuning spec is a mapping (truths, objective, "
-                          f"constraints, search, controllers), got {data!r}")
+    data = ReadSpecMapping(path, "a tuning spec is a mapping (truths, objective, constraints, "
+                                 "search, controllers)")
     try:
         CheckYamlTypes(data, TuneSpec)
         try:

@@ -34,6 +34,7 @@ from pa10_drake.experiments.run import (
     PlotsFromLogs,
     Result,
     RunControl,
+    SummaryHead,
     TaskOutcome,
     TipTrajectory,
     _Simulate,
@@ -294,15 +295,8 @@ def _ControllerSummary(scenario: Scenario, station: ControllerStation, logs: dic
                        q0, utime_origin: float) -> dict:
     """summary.json of the controller side; aligns the status logs first (AlignStatusLogs)."""
     AlignStatusLogs(logs, utime_origin)
-    summary = {
-        "scenario": label,
-        "controller": scenario.controller.kind,
-        "versions": Versions(),
-        "status": status,
-        "message": message,
-        "simulated_s": simulated,
-        "wall_s": wall,
-        "real_time_factor": simulated / wall if wall > 0 else float("nan"),
+    summary = SummaryHead(scenario, label, status, message, simulated, wall)
+    summary.update({
         "boundary": {
             "lcm_url": lcm_url,
             "status_channel": scenario.hardware.status_channel,
@@ -315,7 +309,7 @@ def _ControllerSummary(scenario: Scenario, station: ControllerStation, logs: dic
                                               STATUS_BITS["STATUS_TORQUE_SATURATED"]),
         },
         "metrics_source": METRICS_SOURCE,
-    }
+    })
     try:
         metrics_ = MetricsFromLogs(
             scenario, logs, task_space=station.task_space,
