@@ -31,10 +31,10 @@ def run(*, files: list[Path], out_dir: Path) -> tuple[list[Path], list[str]]:
     Returns:
         The written files, and one error line per scenario that could not be drawn.
     """
-    from pa10_drake.baselines.compliance_device.diagram import MakeComplianceDeviceDiagram
-    from pa10_drake.experiments.diagram import MakeDiagram
-    from pa10_drake.experiments.run import ComplianceDeviceFor
-    from pa10_drake.experiments.scenario import LoadScenario, ScenarioNames
+    from pa10_drake.baselines.compliance_device.device_diagram import MakeComplianceDeviceDiagram
+    from pa10_drake.scenario.scenario import LoadScenario, ScenarioNames
+    from pa10_drake.simulation.diagram import MakeDiagram
+    from pa10_drake.simulation.runner import ComplianceDeviceFor
 
     out_dir.mkdir(parents=True, exist_ok=True)
     dot = shutil.which("dot")

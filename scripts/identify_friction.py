@@ -4,7 +4,7 @@
 Constant-velocity sweeps and breakaway ramps, one joint at a time, on the default truth
 (flexible drives, motor encoders) just after power-on, at the Fig 4 start pose; a Coulomb +
 viscous fit of what was commanded (the experiment in detail:
-pa10_drake/experiments/identification.py; docs/friction.md).
+pa10_drake/identification/friction_identification.py; docs/friction.md).
 
 Outputs in --out (default results/friction_identification/):
   friction_identification.json   per joint: configured truth, breakaway, fit, sweep points
@@ -26,8 +26,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from pa10_drake.experiments.identification import RunIdentification  # noqa: E402
-from pa10_drake.experiments.identification_rig import (  # noqa: E402
+from pa10_drake.identification.friction_identification import RunIdentification  # noqa: E402
+from pa10_drake.identification.friction_rig import (  # noqa: E402
     IdentificationConfig,
     QuickConfig,
 )

@@ -2,7 +2,7 @@
 """Virtual identification of the harmonic drives' stiffness (the controllers' link-side
 estimate, docs/multirate.md): motors braked, each link loaded slowly both ways, the link angle
 read by an external sensor; a three-segment fit with the catalogue breakpoints
-(pa10_drake/experiments/stiffness_identification.py).
+(pa10_drake/identification/stiffness_identification.py).
 
 Outputs in --out (default results/stiffness_identification/):
   stiffness_identification.json, drive_estimate.yaml, stiffness_identification.png
@@ -21,7 +21,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from pa10_drake.experiments.stiffness_identification import (  # noqa: E402
+from pa10_drake.identification.stiffness_identification import (  # noqa: E402
     RunStiffnessIdentification,
 )
 

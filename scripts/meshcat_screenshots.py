@@ -36,8 +36,8 @@ def run(*, scenario, out_dir: Path, images: Path, live_after_s: float,
     the run and the replay at `replay_time`; returns {name: size [bytes]}."""
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from pa10_drake.experiments import screenshots
-    from pa10_drake.experiments.run import Run
+    from pa10_drake.simulation.runner import Run
+    from pa10_drake.viewing import screenshots
 
     meshcat = Meshcat(MeshcatParams(port=0))
     images.mkdir(parents=True, exist_ok=True)
@@ -84,7 +84,7 @@ def main(argv=None) -> int:
                         help="[s] of simulated time for the replay picture")
     args = parser.parse_args(argv)
 
-    from pa10_drake.experiments.scenario import LoadScenario
+    from pa10_drake.scenario.scenario import LoadScenario
     from scripts.simulate import DefaultScenario
 
     path, name = DefaultScenario()

@@ -40,9 +40,9 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from pa10_drake.common.jsonable import Jsonable  # noqa: E402
-from pa10_drake.experiments import report  # noqa: E402
-from pa10_drake.experiments.paper_figures import LoadLogs, MakeFigures  # noqa: E402
-from pa10_drake.experiments.reproduction import (  # noqa: E402
+from pa10_drake.paper import reproduction_report  # noqa: E402
+from pa10_drake.paper.paper_figures import LoadLogs, MakeFigures  # noqa: E402
+from pa10_drake.paper.reproduction import (  # noqa: E402
     TRUTHS,
     DefaultOut,
     LogEvidence,
@@ -91,7 +91,7 @@ def main(argv=None) -> int:
     print(f"\n{'id':44s} {'measured':>12s}  holds")
     for c in claims:
         m = "—" if c["measured"] is None else f"{c['measured']:.4g} {c['unit']}".rstrip(" -")
-        print(f"{c['id']:44s} {m:>12s}  {report.HoldsText(c['holds']).strip('*')}")
+        print(f"{c['id']:44s} {m:>12s}  {reproduction_report.HoldsText(c['holds']).strip('*')}")
     print(f"\nwrote {out / 'claims.json'}, {out / 'report.md'} ({study['wall_s'] / 60:.1f} min)")
     return 0
 

@@ -39,7 +39,7 @@ SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 def run(*, scenario, out_dir, label, duration=None, loopback=False, control=None):
-    from pa10_drake.hardware.run import RunController, RunLoopback
+    from pa10_drake.hardware.processes import RunController, RunLoopback
 
     if loopback:
         return RunLoopback(scenario=scenario, out_dir=out_dir, label=label, duration=duration,
@@ -74,8 +74,8 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
 
-    from pa10_drake.experiments.results import ResultsFolder
     from pa10_drake.hardware.cli import LoadBoundaryScenario
+    from pa10_drake.simulation.results_folder import ResultsFolder
 
     try:
         scenario, name = LoadBoundaryScenario(args.scenario_file, args.scenario_name,
@@ -93,8 +93,8 @@ def main(argv=None) -> int:
         return 2
     label = f"{stem}/{name}"
 
-    from pa10_drake.experiments.run import RunControl
-    from pa10_drake.hardware.run import NoRobotError
+    from pa10_drake.hardware.processes import NoRobotError
+    from pa10_drake.simulation.runner import RunControl
 
     control = RunControl()
     received: list[int] = []

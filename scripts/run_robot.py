@@ -33,7 +33,7 @@ SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 def run(*, scenario, duration=None, out_dir=None, control=None):
-    from pa10_drake.hardware.run import RunRobot
+    from pa10_drake.hardware.processes import RunRobot
 
     return RunRobot(scenario=scenario, duration=duration, out_dir=out_dir, control=control)
 
@@ -57,8 +57,8 @@ def main(argv=None) -> int:
                         help="write robot_summary.json and robot_log.npz here")
     args = parser.parse_args(argv)
 
-    from pa10_drake.experiments.results import ResultsFolder
     from pa10_drake.hardware.cli import LoadBoundaryScenario
+    from pa10_drake.simulation.results_folder import ResultsFolder
 
     try:
         scenario, name = LoadBoundaryScenario(args.scenario_file, args.scenario_name,
@@ -77,7 +77,7 @@ def main(argv=None) -> int:
           f"{scenario.robot.encoders.period * 1e3:g} ms, {hw.command_channel} with a "
           f"{hw.watchdog_timeout * 1e3:g} ms watchdog, on {hw.lcm_url}"
           + ("" if args.duration else "; Ctrl-C to stop"), flush=True)
-    from pa10_drake.experiments.run import RunControl
+    from pa10_drake.simulation.runner import RunControl
 
     control = RunControl()
     received: list[int] = []

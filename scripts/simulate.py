@@ -43,7 +43,7 @@ def DefaultScenario() -> tuple[Path, str]:
 
 
 def run(*, scenario, meshcat=None, out_dir, label, duration=None, control=None):
-    from pa10_drake.experiments.run import Run
+    from pa10_drake.simulation.runner import Run
 
     return Run(scenario=scenario, meshcat=meshcat, out_dir=out_dir, label=label,
                duration=duration, progress=True, control=control)
@@ -71,8 +71,8 @@ def main(argv=None) -> int:
                              "target_realtime_rate: 1); default: on with --meshcat")
     args = parser.parse_args(argv)
 
-    from pa10_drake.experiments.results import ResultsFolder
-    from pa10_drake.experiments.scenario import LoadScenario
+    from pa10_drake.scenario.scenario import LoadScenario
+    from pa10_drake.simulation.results_folder import ResultsFolder
 
     if args.scenario_file is None:
         path, name = DefaultScenario()
@@ -96,7 +96,7 @@ def main(argv=None) -> int:
         return 2
     label = f"{path.stem}/{name}"
 
-    from pa10_drake.experiments.run import RunControl
+    from pa10_drake.simulation.runner import RunControl
 
     control = RunControl()
 
@@ -172,7 +172,7 @@ def Paced(scenario, realtime: bool | None, *, meshcat: bool = False):
 
 
 def _FirstScenario(path: Path) -> str:
-    from pa10_drake.experiments.scenario import ScenarioNames
+    from pa10_drake.scenario.scenario import ScenarioNames
 
     return ScenarioNames(path)[0]
 

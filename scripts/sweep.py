@@ -24,7 +24,7 @@ from pa10_drake.common.config_check import ConfigError  # noqa: E402
 
 def run(*, spec, out, workers=None, scheduler=None, resume=False, keep_runs=False,
         samples=None, duration=None, limit=None):
-    from pa10_drake.experiments.sweep import RunSweep
+    from pa10_drake.sweeps.sweep_runner import RunSweep
 
     return RunSweep(spec_path=spec, out_dir=out, workers=workers, scheduler=scheduler,
                     resume=resume, keep_runs=keep_runs, samples=samples, duration=duration,

@@ -3,7 +3,7 @@
 
 Both OSCs at their scenario gains on Fig 4 (line) and Fig 7 (1 N), from the rigid truth
 (diagrams/fragments/truth_rigid.yaml) adding one effect at a time up to the default truth,
-then one controller period of compute latency (pa10_drake/experiments/truth_ablation.py).
+then one controller period of compute latency (pa10_drake/paper/ablation.py).
 
     python scripts/truth_ablation.py                      # results/truth_ablation/, ~10 min
     python scripts/truth_ablation.py --duration 2 --out /tmp/a   # shorter runs
@@ -18,7 +18,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from pa10_drake.experiments.truth_ablation import RunAblation  # noqa: E402
+from pa10_drake.paper.ablation import RunAblation  # noqa: E402
 
 
 def main(argv=None) -> int:

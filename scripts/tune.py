@@ -2,7 +2,7 @@
 """Robust tuning of the controllers over sampled truths (docs/tuning.md): for each controller of
 the spec a two-stage search of its gains — Latin-hypercube candidates on a few truths, the best
 on all — by the same objective (90th percentile over the truths of Fig 4 RMS / P₀ + Fig 7
-force std / F₀), constraints and budget (pa10_drake/experiments/tuning.py). Runs on the sweeps'
+force std / F₀), constraints and budget (pa10_drake/tuning/tuning_search.py). Runs on the sweeps'
 Dask runner (local workers, or --scheduler of an existing cluster).
 
     python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --write-fragment
@@ -24,8 +24,8 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from pa10_drake.common.config_check import ConfigError  # noqa: E402
-from pa10_drake.experiments.tuning import RunTuning  # noqa: E402
-from pa10_drake.experiments.tuning_spec import LoadTuneSpec  # noqa: E402
+from pa10_drake.tuning.tuning_search import RunTuning  # noqa: E402
+from pa10_drake.tuning.tuning_spec import LoadTuneSpec  # noqa: E402
 
 FRAGMENT = REPO / "diagrams" / "fragments" / "tuned_gains.yaml"
 

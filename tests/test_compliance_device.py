@@ -11,14 +11,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from pa10_drake.baselines.compliance_device.config import ComplianceDevice, InitialGap
-from pa10_drake.baselines.compliance_device.diagram import AddComplianceDevicePlant
+from pa10_drake.baselines.compliance_device.device_config import ComplianceDevice, InitialGap
+from pa10_drake.baselines.compliance_device.device_diagram import AddComplianceDevicePlant
 from pa10_drake.baselines.compliance_device.systems import PneumaticActuator
-from pa10_drake.baselines.compliance_device.tune import RunDevice, TuneComplianceDevice
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.control.sampled import PiStep
-from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.references.time_laws import ForceRamp, MinimumJerkTimeScaling
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.tuning.device_gains import RunDevice, TuneComplianceDevice
 
 
 def QuinticMove(t, t_start, duration, distance):

@@ -16,10 +16,10 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Si
 from pa10_drake.control.computed_torque import ComputedTorque, ComputedTorqueController
 from pa10_drake.control.joint_pid import JointPid, JointPidController, PidTorque
 from pa10_drake.control.sampled import SaturationAntiWindup
-from pa10_drake.experiments.run import Run
-from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.model.friction_estimate import FrictionEstimateConfig
 from pa10_drake.model.identified_model import IdentifiedModel, IdentifiedModelConfig, ParsePa10
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.simulation.runner import Run
 
 N = 7
 REPO = Path(__file__).resolve().parents[1]

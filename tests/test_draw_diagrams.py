@@ -5,7 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from pa10_drake.experiments.scenario import ScenarioNames
+from pa10_drake.scenario.scenario import ScenarioNames
 
 REPO = Path(__file__).resolve().parents[1]
 SCRIPT = REPO / "scripts" / "draw_diagrams.py"

@@ -23,7 +23,7 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.scenario import CommandDelaySteps, InherentLatency, LoadScenario
+from pa10_drake.scenario.scenario import CommandDelaySteps, InherentLatency, LoadScenario
 from pa10_drake.truth.drive import DriveConfig
 from pa10_drake.truth.drive_unit import (
     AmplifierDecay,

@@ -15,9 +15,9 @@ from pa10_drake.control.link_estimate import LinkSideEstimate, LinkStateEstimato
 from pa10_drake.control.multirate_law import CollocatedInnerTorque, FeedforwardLowPass
 from pa10_drake.control.multirate_osc import MultirateOsc
 from pa10_drake.control.osc import Osc
-from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
 from pa10_drake.model.identified_model import IdentifiedModel, IdentifiedModelConfig
+from pa10_drake.scenario.scenario import LoadScenario
 from pa10_drake.truth.drive import DriveConfig
 from pa10_drake.truth.robot import MakeRobot, RobotConfig, SetRobotInitialState
 from pa10_drake.truth.sensors import EncoderConfig
@@ -136,7 +136,7 @@ def test_drive_estimate_fragment_is_the_default_and_loads():
 def test_stiffness_identification_recovers_the_catalogue_curve():
     """Motors braked, links loaded both ways, an external angle sensor: every slope within
     2 % of the truth's (catalogue) value."""
-    from pa10_drake.experiments.stiffness_identification import (
+    from pa10_drake.identification.stiffness_identification import (
         RunStiffnessIdentification,
         StiffnessIdentificationConfig,
     )
@@ -151,7 +151,7 @@ def test_stiffness_identification_recovers_the_catalogue_curve():
 def test_deflection_compensation_runs_both_controllers_on_link_estimates():
     """A short Fig 4 run of each OSC with `deflection_compensation: true` builds the
     estimator into the controller and ends ok (the tuned fragment's structure)."""
-    from pa10_drake.experiments.run import Run
+    from pa10_drake.simulation.runner import Run
 
     for name in ("multirate", "conventional"):
         scenario = LoadScenario(

@@ -33,7 +33,7 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.scenario_files import DumpYaml, ReadScenarioFile
+from pa10_drake.scenario.scenario_files import DumpYaml, ReadScenarioFile
 from pa10_drake.truth.friction import (
     N_JOINTS,
     PA10_COULOMB,

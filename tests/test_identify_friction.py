@@ -1,4 +1,5 @@
-"""The virtual friction identification (scripts/identify_friction.py, experiments/identification).
+"""The virtual friction identification (scripts/identify_friction.py,
+identification/friction_identification.py).
 
 The end-to-end test runs `--quick` once (all 7 joints, 4 speeds per sign; ~30 s of CPU)
 on the default truth (flexible drives, motor encoders, cold) and checks the experiment
@@ -18,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.model.friction_estimate import FrictionEstimateConfig
+from pa10_drake.scenario.scenario import LoadScenario
 from pa10_drake.truth.drive import DriveConfig
 from pa10_drake.truth.friction import FrictionConfig
 
@@ -42,9 +43,9 @@ def _Script():
     """The identification's pure helpers (rig and fit), as one namespace."""
     from types import SimpleNamespace
 
-    from pa10_drake.experiments import identification, identification_rig
+    from pa10_drake.identification import friction_identification, friction_rig
 
-    names = {**vars(identification_rig), **vars(identification)}
+    names = {**vars(friction_rig), **vars(friction_identification)}
     return SimpleNamespace(**{k: v for k, v in names.items() if not k.startswith('__')})
 
 

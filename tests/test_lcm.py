@@ -32,19 +32,19 @@ from pydrake.systems.analysis import Simulator
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.common.pa10 import ParsePa10
 from pa10_drake.control.sampled import SensorFault
-from pa10_drake.experiments.run import Run
-from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.hardware.client import StatusReceiver
 from pa10_drake.hardware.controller_station import MakeControllerStation
 from pa10_drake.hardware.driver import CommandReceiver, DriverStep, InitialDriverState
 from pa10_drake.hardware.messages import lcmt_pa10_command, lcmt_pa10_status
-from pa10_drake.hardware.run import (
+from pa10_drake.hardware.processes import (
     DriveByStatus,
     NoRobotError,
     RunController,
     RunLoopback,
     StatusClock,
 )
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.simulation.runner import Run
 
 REPO = Path(__file__).resolve().parents[1]
 FIG4 = REPO / "diagrams" / "fig4_line.yaml"

@@ -19,8 +19,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.scenario import LoadScenario
-from pa10_drake.experiments.scenario_files import DumpYaml, ReadScenarioFile, TaggedMapping
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.scenario.scenario_files import DumpYaml, ReadScenarioFile, TaggedMapping
 
 DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
 CASES = 2000

@@ -2,7 +2,7 @@
 paths; the live sliders reach the controller; the Stop button ends a run cleanly.
 
 The replay test renders `replay.html` in Debian's headless chromium (software WebGL through
-SwiftShader, `experiments/screenshots.py`) paused mid-run, and compares it with the same
+SwiftShader, `viewing/screenshots.py`) paused mid-run, and compares it with the same
 recording with the robot and wall deleted (`/drake/visualizer`) and with the paths deleted
 (`/drake/paths`).
 """
@@ -22,12 +22,12 @@ import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
-from pa10_drake.experiments import screenshots
-from pa10_drake.experiments.diagram import MakeDiagram
-from pa10_drake.experiments.meshcat_scene import ACTUAL_RGBA, DESIRED_RGBA
-from pa10_drake.experiments.run import Run
-from pa10_drake.experiments.scenario import LoadScenario
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.simulation.diagram import MakeDiagram
+from pa10_drake.simulation.runner import Run
 from pa10_drake.truth.robot import SetRobotInitialState
+from pa10_drake.viewing import screenshots
+from pa10_drake.viewing.meshcat_scene import ACTUAL_RGBA, DESIRED_RGBA
 
 REPO = Path(__file__).resolve().parents[1]
 FIG3C = REPO / "diagrams" / "fig3c_joint_tracking.yaml"

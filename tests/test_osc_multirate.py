@@ -28,11 +28,11 @@ from pa10_drake.control.multirate_osc import (
 )
 from pa10_drake.control.osc_gains import OscGains
 from pa10_drake.control.osc_law import OscLaw, TaskReferences
-from pa10_drake.experiments.run import Run
-from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.model.friction_estimate import FrictionEstimateConfig
 from pa10_drake.model.identified_model import IdentifiedModel, IdentifiedModelConfig, ParsePa10
 from pa10_drake.references.task import TaskReferenceConfig, TaskReferenceSource
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.simulation.runner import Run
 from pa10_drake.truth.robot import (
     MakeRobot,
     RobotConfig,

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.results import LOCK_NAME, ResultsFolder
-from pa10_drake.experiments.scenario import LoadScenario
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.simulation.results_folder import LOCK_NAME, ResultsFolder
 
 REPO = Path(__file__).resolve().parents[1]
 DIAGRAMS = REPO / "diagrams"
@@ -141,8 +141,8 @@ SCHEMA_SCENARIOS = [(FIG4, "multirate"), (FIG4, "conventional"),
 def test_every_float_field_refuses_nan_and_inf_naming_it(tmp_path, path, name):
     """Property: NaN, +inf and −inf in any float field of the schema (walked from the fully
     resolved scenario, so every field is present) give a ConfigError naming that field."""
-    from pa10_drake.experiments.scenario import ScenarioData
-    from pa10_drake.experiments.scenario_files import DumpYaml
+    from pa10_drake.scenario.scenario import ScenarioData
+    from pa10_drake.scenario.scenario_files import DumpYaml
 
     base = ScenarioData(LoadScenario(filename=path, scenario_name=name))
     fields = _FloatFields(base)
@@ -379,7 +379,7 @@ def test_a_torque_held_at_its_limit_stops_the_run(tmp_path):
 
 @pytest.mark.parametrize("tare", [True, False])
 def test_a_biased_sensor_latches_no_false_contact_once_tared(tare):
-    from pa10_drake.experiments.run import Run
+    from pa10_drake.simulation.runner import Run
 
     scenario = LoadScenario(filename=FIG7, scenario_name="multirate_1N", scenario_text=(
         "{robot: {ft_sensor: {bias: [5.0, 0.0, 0.0, 0.0, 0.0, 0.0], tare_at_start: %s}}}"

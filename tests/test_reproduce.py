@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from pa10_drake.experiments import claims as claims_module
-from pa10_drake.experiments import report
+from pa10_drake.paper import claims as claims_module
+from pa10_drake.paper import reproduction_report
 
 REPO = Path(__file__).resolve().parent.parent
 FIELDS = ("id", "figure", "claim", "paper", "measured", "measured_encoder", "unit", "holds")
@@ -82,7 +82,7 @@ def test_every_claim_has_the_fields_and_holds_on_the_papers_picture():
     assert by["fig6_null_ratio"]["measured"] == pytest.approx(1.25)
     assert by["fig6_max_mm"]["measured"] == pytest.approx(0.12)
     assert by["fig9_device_rms_N"]["measured"] == pytest.approx(0.6)
-    text = report.MakeReport(claims, {"Fig 4": "fig4.png"}, "- truth line")
+    text = reproduction_report.MakeReport(claims, {"Fig 4": "fig4.png"}, "- truth line")
     assert "15 of 15 claims hold" in text
     assert "## Claims that do not hold" not in text
     assert "![Fig 4](fig4.png)" in text
@@ -101,7 +101,7 @@ def test_position_claims_carry_the_error_the_encoders_see():
         pytest.approx(3.0)
     assert by["fig4_multirate_max_mm"]["measured_encoder"] == pytest.approx(0.2)
     assert by["fig5_low_speed_max_mm"]["measured_encoder"] is None  # not in its summary
-    table = report.ClaimsTable(claims_module.MakeClaims(results))
+    table = reproduction_report.ClaimsTable(claims_module.MakeClaims(results))
     assert "as the encoders see it" in table and "0.2 mm" in table
 
 
@@ -112,7 +112,7 @@ def test_a_failing_position_claim_gets_a_why_paragraph_naming_the_dominant_axis(
     claims = claims_module.MakeClaims(results)
     c = _ById(claims)["fig5_high_speed_max_mm"]
     assert c["holds"] is False and c["measured"] == pytest.approx(0.45)
-    text = report.MakeReport(claims, {}, "truth")
+    text = reproduction_report.MakeReport(claims, {}, "truth")
     assert "### `fig5_high_speed_max_mm` (does not hold)" in text
     why = text.split("### `fig5_high_speed_max_mm` (does not hold)")[1]
     assert "the z axis dominates" in why and "99 %" in why
@@ -125,7 +125,7 @@ def test_contact_loss_fails_the_1N_claim_and_is_reported():
     claims = claims_module.MakeClaims(results)
     c = _ById(claims)["fig7_1N_multirate_std_N"]
     assert c["holds"] is False  # std 0.05 ≤ 0.1 N but contact lost for 12 % of the window
-    why = report.WhyParagraph(c)
+    why = reproduction_report.WhyParagraph(c)
     assert "contact is lost for 12.0 % of the window" in why
 
 
@@ -134,7 +134,7 @@ def test_a_run_that_did_not_end_ok_cannot_support_a_claim():
     results["fig4_line/multirate"] = _Motion(0.05, 0.09, status="safety_stop")
     c = _ById(claims_module.MakeClaims(results))["fig4_multirate_max_mm"]
     assert c["measured"] == pytest.approx(0.09) and c["holds"] is False
-    assert "ended `safety_stop`" in report.WhyParagraph(c)
+    assert "ended `safety_stop`" in reproduction_report.WhyParagraph(c)
 
 
 def test_an_absent_run_is_not_measured_with_its_reason():
@@ -148,7 +148,7 @@ def test_an_absent_run_is_not_measured_with_its_reason():
     assert by["fig9_device_rms_N"]["measured"] is None
     assert "fig9_contour/compliance_device is absent" in by["fig9_device_rms_N"]["note"]
     assert "no scenario multirate_ideal" in by["sanity_ideal_multirate_max_mm"]["note"]
-    text = report.MakeReport(list(by.values()), {}, "truth")
+    text = reproduction_report.MakeReport(list(by.values()), {}, "truth")
     assert "### `fig9_device_rms_N` (not measured)" in text
     assert "not measured" in text.split("## Claims")[1].split("\n")[2]
 
@@ -175,17 +175,17 @@ def test_truth_differences_ignore_the_experiments_own_fields():
     other["robot"]["initial_q"] = [1.0] * 7
     other["robot"]["wall"].update(enabled=True, position=[0.8, 0, 0.5])
     other["controller"]["name"] = "multirate_osc"
-    assert report.TruthDifferences(ref, other) == []
+    assert reproduction_report.TruthDifferences(ref, other) == []
     other["robot"]["friction"]["enabled"] = False
     other["robot"]["wall"]["stiffness"] = 1e5
-    assert report.TruthDifferences(ref, other) == [
+    assert reproduction_report.TruthDifferences(ref, other) == [
         "robot.friction.enabled = False", "robot.wall.stiffness = 100000.0"]
 
 
 def test_describe_truth_states_friction_model_errors_and_sensors():
-    from pa10_drake.experiments.scenario import Scenario
+    from pa10_drake.scenario.scenario import Scenario
 
-    text = report.DescribeTruth(Scenario())
+    text = reproduction_report.DescribeTruth(Scenario())
     for word in ("LuGre", "Identified model: link masses scaled", "Encoders:", "flexible harmonic",
                  "load dependence", "warm-up", "amplifier first-order lag", "at the motors",
                  "Wrist F/T sensor:", "torque-constant gain"):

@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.scenario import LoadScenario, ScenarioData, ScenarioNames
-from pa10_drake.experiments.scenario_files import DeepMerge, ResolveScenario, TaggedMapping
+from pa10_drake.scenario.scenario import LoadScenario, ScenarioData, ScenarioNames
+from pa10_drake.scenario.scenario_files import DeepMerge, ResolveScenario, TaggedMapping
 
 REPO = Path(__file__).resolve().parents[1]
 DIAGRAMS = REPO / "diagrams"

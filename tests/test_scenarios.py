@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pa10_drake.experiments.run import Run
-from pa10_drake.experiments.scenario import LoadScenario, ScenarioNames
+from pa10_drake.scenario.scenario import LoadScenario, ScenarioNames
+from pa10_drake.simulation.runner import Run
 
 REPO = Path(__file__).resolve().parents[1]
 DIAGRAMS = REPO / "diagrams"

@@ -1,4 +1,4 @@
-"""Sweeps on Dask (pa10_drake/experiments/sweep*.py, scripts/sweep.py): a 2×2 grid on a
+"""Sweeps on Dask (pa10_drake/sweeps/, scripts/sweep.py): a 2×2 grid on a
 2-worker LocalCluster, failing cells recorded, --resume, a real `dask scheduler` + `dask
 worker`, bad field paths refused before anything runs, seeded sampling, the analytic
 boundary and the paired comparison. Runs are 0.05–0.1 s long."""
@@ -19,17 +19,17 @@ import numpy as np
 import pytest
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.scenario import LoadScenario
-from pa10_drake.experiments.sweep import RunSweep
-from pa10_drake.experiments.sweep_plan import (
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.sweeps.sweep_plan import (
     AppliedValues,
     DrawSamples,
     PlanSweep,
     TypedWithValues,
 )
-from pa10_drake.experiments.sweep_plots import AnalyticStable, PairWins
-from pa10_drake.experiments.sweep_report import WriteReport
-from pa10_drake.experiments.sweep_spec import (
+from pa10_drake.sweeps.sweep_plots import AnalyticStable, PairWins
+from pa10_drake.sweeps.sweep_report import WriteReport
+from pa10_drake.sweeps.sweep_runner import RunSweep
+from pa10_drake.sweeps.sweep_spec import (
     GridAxis,
     RandomField,
     RandomSpec,
@@ -342,7 +342,7 @@ def test_analytic_boundary_is_the_jury_condition():
 
 
 def _Derived():
-    from pa10_drake.experiments.sweep_spec import DerivedField
+    from pa10_drake.sweeps.sweep_spec import DerivedField
 
     return DerivedField("controller.gains.kd_motion", "damping_ratio",
                         "controller.gains.kp_motion", 1.0)
@@ -381,7 +381,7 @@ def test_paired_comparison_and_monte_carlo_report(tmp_path):
 def test_shipped_specs_plan_without_running(path):
     """Every spec in diagrams/sweeps/ loads, its fields exist in its scenarios, its cells are
     numbered; the Monte-Carlo spec has ≥ 32 sampled truths over both OSCs, Fig 4 and Fig 7."""
-    from pa10_drake.experiments.sweep_spec import LoadSweepSpec
+    from pa10_drake.sweeps.sweep_spec import LoadSweepSpec
 
     plan = PlanSweep(LoadSweepSpec(path))
     spec = plan.spec

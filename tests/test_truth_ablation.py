@@ -1,12 +1,12 @@
-"""The truth ablation's rows (pa10_drake/experiments/truth_ablation.py): from the rigid
+"""The truth ablation's rows (pa10_drake/paper/ablation.py): from the rigid
 fragment exactly, one change per row, to the default truth exactly."""
 
 from pathlib import Path
 
-from pa10_drake.experiments import report
-from pa10_drake.experiments.scenario import LoadScenario, ScenarioData
-from pa10_drake.experiments.scenario_files import DumpYaml
-from pa10_drake.experiments.truth_ablation import ROWS, RowOverrides, WithOnePeriodLatency
+from pa10_drake.paper import reproduction_report
+from pa10_drake.paper.ablation import ROWS, RowOverrides, WithOnePeriodLatency
+from pa10_drake.scenario.scenario import LoadScenario, ScenarioData
+from pa10_drake.scenario.scenario_files import DumpYaml
 
 REPO = Path(__file__).resolve().parent.parent
 FIG4 = REPO / "diagrams" / "fig4_line.yaml"
@@ -21,20 +21,20 @@ def test_rows_go_from_the_rigid_fragment_to_the_default_truth():
     assert len(rows) == len(ROWS)
     rigid = _Load("{inherit: [diagrams/fragments/truth_rigid.yaml]}")
     first = _Load(DumpYaml(rows[0][1]))
-    assert report.TruthDifferences(ScenarioData(rigid), ScenarioData(first)) == []
+    assert reproduction_report.TruthDifferences(ScenarioData(rigid), ScenarioData(first)) == []
     last = _Load(DumpYaml(rows[-1][1]))
-    assert report.TruthDifferences(ScenarioData(_Load()), ScenarioData(last)) == []
+    assert reproduction_report.TruthDifferences(ScenarioData(_Load()), ScenarioData(last)) == []
     assert last.robot.drive.elastic and not first.robot.drive.elastic
     # every row changes the truth (or the estimate)
     data = [ScenarioData(_Load(DumpYaml(o))) for _, o in rows]
     for a, b in zip(data, data[1:]):
-        assert report.TruthDifferences(a, b), "a row that changes nothing"
+        assert reproduction_report.TruthDifferences(a, b), "a row that changes nothing"
 
 
 def test_one_period_latency_row():
     """Multi-rate: one inner period beyond the encoders' sample-and-hold → 1 extra step at
     the default 5e-4 s plant step and 2 kHz inner loop; conventional: its own period."""
-    from pa10_drake.experiments.scenario import CommandDelaySteps
+    from pa10_drake.scenario.scenario import CommandDelaySteps
 
     s = WithOnePeriodLatency(_Load())
     assert s.controller.latency == 2 * s.robot.plant.time_step

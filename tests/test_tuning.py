@@ -1,4 +1,4 @@
-"""scripts/tune.py's procedure (pa10_drake/experiments/tuning.py) without running a search:
+"""scripts/tune.py's procedure (pa10_drake/tuning/tuning_search.py) without running a search:
 the candidates, the rules, the scores, the spec's checks, and the shipped spec's plans."""
 
 import math
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.tuning import (
+from pa10_drake.tuning.tuning_search import (
     Candidates,
     CandidateValues,
     LatinHypercube,
@@ -16,7 +16,7 @@ from pa10_drake.experiments.tuning import (
     Score,
     TunedFragment,
 )
-from pa10_drake.experiments.tuning_spec import LoadTuneSpec
+from pa10_drake.tuning.tuning_spec import LoadTuneSpec
 
 REPO = Path(__file__).resolve().parent.parent
 SPEC = REPO / "diagrams" / "tuning" / "tune.yaml"
@@ -35,7 +35,7 @@ def test_shipped_spec_plans_for_both_controllers_with_the_same_truths():
     assert problems[0].truths == problems[1].truths  # same seeded draws for both
     assert len(problems[0].truths) == spec.truths.samples >= 16
     # every candidate of each controller loads as a scenario (the field paths exist)
-    from pa10_drake.experiments.scenario import LoadScenario
+    from pa10_drake.scenario.scenario import LoadScenario
 
     for p in problems:
         params = Candidates(p.ctrl, 3, spec.search.seed)
@@ -90,14 +90,14 @@ def test_fragment_is_tagged_and_loads_into_the_scenarios(tmp_path):
     for ctrl, tag in zip(spec.controllers, ("!MultirateOsc", "!Osc")):
         p = Problem(spec, ctrl)
         params = Candidates(ctrl, 2, 0)[0]
-        from pa10_drake.experiments.tuning import _Broadcast
+        from pa10_drake.tuning.tuning_search import _Broadcast
         records.append({"name": ctrl.name, "fixed": ctrl.fixed, "controller_tag": tag,
                         "winner_fields": _Broadcast(CandidateValues(ctrl, params),
                                                     p.param_bases)})
     text = TunedFragment(records, "diagrams/tuning/tune.yaml")
     fragment = tmp_path / "tuned.yaml"
     fragment.write_text(text)
-    from pa10_drake.experiments.scenario import LoadScenario
+    from pa10_drake.scenario.scenario import LoadScenario
 
     s = LoadScenario(filename=REPO / "diagrams" / "fig4_line.yaml", scenario_name="multirate",
                      scenario_text=f"{{inherit: ['{fragment}#_multirate']}}")

@@ -1,4 +1,4 @@
-"""The framed view (`experiments/visualization.py`): every point of the scene in the picture,
+"""The framed view (`viewing/visualization.py`): every point of the scene in the picture,
 the tightest fit touching its edge; the scenario's `visualization.camera` overrides it and is
 checked like every other field."""
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.scenario import LoadScenario
-from pa10_drake.experiments.visualization import (
+from pa10_drake.scenario.scenario import LoadScenario
+from pa10_drake.viewing.visualization import (
     ASPECT,
     CameraConfig,
     FrameCamera,

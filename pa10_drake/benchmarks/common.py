@@ -164,7 +164,7 @@ def CodeState() -> dict:
 
 
 def Load(stem: str, name: str, overrides: dict | None = None):
-    from pa10_drake.experiments.scenario import LoadScenario
+    from pa10_drake.scenario.scenario import LoadScenario
 
     text = yaml.safe_dump(overrides) if overrides else "{}"
     return LoadScenario(filename=DIAGRAMS / f"{stem}.yaml", scenario_name=name, scenario_text=text)
@@ -200,7 +200,7 @@ def MachineInfo() -> dict:
 
 def PaperExperiments() -> list[tuple[str, str]]:
     """(file stem, scenario name) of every PA10 scenario of the paper-experiment files."""
-    from pa10_drake.experiments.scenario import ScenarioNames
+    from pa10_drake.scenario.scenario import ScenarioNames
 
     out = []
     for stem in EXPERIMENT_FILES:
@@ -240,7 +240,7 @@ def _Build(scenario):
     """(station, simulator, root context) of a scenario, initial state set."""
     from pydrake.systems.analysis import Simulator
 
-    from pa10_drake.experiments.diagram import MakeDiagram
+    from pa10_drake.simulation.diagram import MakeDiagram
     from pa10_drake.truth.robot import SetRobotInitialState
 
     station = MakeDiagram(scenario)

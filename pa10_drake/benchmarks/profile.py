@@ -14,7 +14,7 @@ def Profile(opts: Options, log) -> dict:
     """A sampling profile of one multi-rate Fig 4 run (simulation only, build excluded)."""
     from pydrake.systems.analysis import Simulator
 
-    from pa10_drake.experiments.diagram import MakeDiagram
+    from pa10_drake.simulation.diagram import MakeDiagram
     from pa10_drake.truth.robot import SetRobotInitialState
 
     scenario = Load("fig4_line", "multirate")

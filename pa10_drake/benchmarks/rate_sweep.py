@@ -97,7 +97,7 @@ SWEEP_SCENARIOS = {
 
 
 def RateSweep(opts: Options, log) -> list[dict]:
-    from pa10_drake.experiments.run import Run
+    from pa10_drake.simulation.runner import Run
 
     out = []
     for cell in SweepCells(opts.quick):

@@ -50,10 +50,10 @@ def _AccountingTargets() -> dict:
     import pa10_drake.control.joint_pid  # noqa: F401
     import pa10_drake.control.multirate_osc  # noqa: F401
     import pa10_drake.control.osc  # noqa: F401
-    import pa10_drake.experiments.diagram  # noqa: F401
-    import pa10_drake.experiments.safety  # noqa: F401
     import pa10_drake.references.joint  # noqa: F401
     import pa10_drake.references.task  # noqa: F401
+    import pa10_drake.simulation.diagram  # noqa: F401
+    import pa10_drake.simulation.safety  # noqa: F401
     import pa10_drake.truth.drive_unit  # noqa: F401
     import pa10_drake.truth.friction  # noqa: F401
     import pa10_drake.truth.joint_friction  # noqa: F401

@@ -107,7 +107,7 @@ def ReadTaskReferences(ports: dict, context) -> TaskReferences:
     return TaskReferences(**{name: ports[name].Eval(context) for name, _ in REFERENCE_PORTS})
 
 
-# The operator's input an OSC may read (`experiments/live_controls.py`); optional.
+# The operator's input an OSC may read (`viewing/live_controls.py`); optional.
 STIFFNESS_SCALE_PORT = "motion_stiffness_scale"
 
 

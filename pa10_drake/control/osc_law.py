@@ -10,7 +10,7 @@ controller and the outer loop of the multi-rate controller.
     τ_OSC          = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ)                              (13)
     τ_null         = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)                     (14–15)
 
-An operator's stiffness scale s (the live slider, `experiments/live_controls.py`; 1 in every
+An operator's stiffness scale s (the live slider, `viewing/live_controls.py`; 1 in every
 scenario) scales the motion stiffness and keeps its damping ratio ζ = K_md / (2 √K_mp):
 
     K_mp ← s K_mp,   K_md ← √s K_md

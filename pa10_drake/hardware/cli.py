@@ -5,14 +5,14 @@ import math
 from pathlib import Path
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.scenario import (
+from pa10_drake.hardware.lcm_config import CheckLcmUrl
+from pa10_drake.scenario.scenario import (
     BASELINES,
     LoadScenario,
     Scenario,
     ScenarioNames,
     ValidateScenario,
 )
-from pa10_drake.hardware.config import CheckLcmUrl
 
 
 def LoadBoundaryScenario(scenario_file: str, scenario_name: str | None, scenario_text: str,

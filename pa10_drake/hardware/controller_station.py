@@ -1,7 +1,7 @@
 """`MakeControllerStation(scenario, lcm, q0)`: a scenario's references and controller behind
 the LCM boundary.
 
-The same references and controller as `experiments/diagram.MakeDiagram` (built by its
+The same references and controller as `simulation/diagram.MakeDiagram` (built by its
 `MakeReference` and `MakeController`, wired by port name), but their `measured_state` and
 `measured_wrench` come from the robot's status messages and their torque leaves as commands:
 
@@ -28,13 +28,13 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from pa10_drake.common.pa10 import ArmJoints
 from pa10_drake.control.multirate_osc import MultirateOsc
-from pa10_drake.experiments.diagram import MakeController, MakeReference
-from pa10_drake.experiments.live_controls import PORTS as LIVE_PORTS
-from pa10_drake.experiments.safety import SafetyMonitor
-from pa10_drake.experiments.scenario import JOINT_CONTROLLERS, Scenario
 from pa10_drake.hardware.client import CommandSender, StatusReceiver
 from pa10_drake.hardware.messages import lcmt_pa10_command, lcmt_pa10_status
 from pa10_drake.model.identified_model import IdentifiedModel
+from pa10_drake.scenario.scenario import JOINT_CONTROLLERS, Scenario
+from pa10_drake.simulation.diagram import MakeController, MakeReference
+from pa10_drake.simulation.safety import SafetyMonitor
+from pa10_drake.viewing.live_controls import PORTS as LIVE_PORTS
 
 STATUS_LOGS = ("measured_state", "measured_wrench", "commanded_torque", "applied_torque",
                "status_word", "status_utime")

@@ -26,10 +26,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 from pydrake.systems.primitives import LogVectorOutput
 
-from pa10_drake.experiments.scenario import Scenario
 from pa10_drake.hardware.driver import CommandReceiver, StatusSender
 from pa10_drake.hardware.messages import lcmt_pa10_command, lcmt_pa10_status
 from pa10_drake.model.identified_model import IdentifiedModel, IdentifiedModelConfig
+from pa10_drake.scenario.scenario import Scenario
 from pa10_drake.truth.robot import MakeRobot, SetRobotInitialState
 
 # What the robot side logs (its own record; the controller side logs what it receives).

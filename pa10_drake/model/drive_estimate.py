@@ -1,6 +1,6 @@
 """The controllers' estimate of the harmonic drives' stiffness (what a lab can know): the
 three-segment catalogue curve with slopes identified by `scripts/identify_stiffness.py`
-(motors braked, links loaded, an external angle sensor; `experiments/stiffness_identification`)
+(motors braked, links loaded, an external angle sensor; `identification/stiffness_identification`)
 and the catalogue's breakpoints. It gives the link-side estimate of the controllers'
 `deflection_compensation` (`control/link_estimate.py`).
 """

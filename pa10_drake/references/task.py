@@ -490,7 +490,7 @@ class TaskReferenceSource(Diagram):
     event is declared and `measured_wrench` is never read (it may be fixed to zeros).
 
     Two optional inputs let an operator change the run while it goes (the live sliders of
-    `experiments/live_controls.py`); unconnected, the config's values hold:
+    `viewing/live_controls.py`); unconnected, the config's values hold:
     `force_target` replaces `force_target` in f_d (the ramp, if still running, ends at the new
     value; after it, f_d steps to it), `null_amplitude` replaces a in q_rest(t). Both feed
     the outputs directly (formally every output, the law computing them as one vector; the

@@ -74,7 +74,8 @@ Default parameters (sources and estimates):
   (JR3-like, 2 kHz, bias −0.02 N in y), the same model as the PA10's wrist sensor.
 * approach 5 mm/s over a 3 mm gap, contact at 1 N, ramp to 20 N in 0.5 s, settle 0.5 s,
   carrier move 0.2 m in 4 s starting 1.5 s after contact (the paper: 20 N, move along x).
-* force PI k_p = 4, k_i = 160 1/s, c_ff = 1: `tune.TuneComplianceDevice` (see the config).
+* force PI k_p = 4, k_i = 160 1/s, c_ff = 1: `tuning/device_gains.TuneComplianceDevice`
+  (see the config).
 
 Limits of the model: the pressure dynamics are a linear lag of the force, without the
 air-spring stiffness of the chambers or flow saturation; the stroke sensor is ideal; the
@@ -83,13 +84,14 @@ wall the force disturbances come from seal friction, sensor noise and the wall's
 and a tilt of the wall (`wall.rpy`) is the way to load the module with a surface-following
 task.
 
-The package: `config.py` (the `!ComplianceDevice` config and geometry), `systems.py` (the four
-small sampled systems, each with its law and ports), `diagram.py` (plant, diagram, logs,
-outcome), `tune.py` (the force-PI grid search). It runs through `experiments.run.Run` like
-any PA10 scenario and reuses the project's time law, PI anti-windup and sensor electronics.
+The package: `device_config.py` (the `!ComplianceDevice` config and geometry), `systems.py`
+(the four small sampled systems, each with its law and ports), `device_diagram.py` (plant,
+diagram, logs). It runs through `simulation.runner.Run` like any PA10 scenario (which judges
+it: `runner.DeviceOutcome`) and reuses the project's time law, PI anti-windup and sensor
+electronics; its force-PI grid search is `tuning/device_gains.py`.
 """
 
 
-from pa10_drake.baselines.compliance_device.config import ComplianceDevice, InitialGap
+from pa10_drake.baselines.compliance_device.device_config import ComplianceDevice, InitialGap
 
 __all__ = ["ComplianceDevice", "InitialGap"]

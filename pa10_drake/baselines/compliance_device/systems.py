@@ -12,7 +12,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pa10_drake.baselines.compliance_device.config import DEVICE_AXIS_W, ComplianceDevice
+from pa10_drake.baselines.compliance_device.device_config import DEVICE_AXIS_W, ComplianceDevice
 from pa10_drake.control.sampled import PiStep
 from pa10_drake.references.time_laws import ForceRamp, MinimumJerkTimeScaling
 from pa10_drake.truth.sensors import (

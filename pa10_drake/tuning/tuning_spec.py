@@ -1,0 +1,219 @@
+"""The typed spec of `scripts/tune.py` (`diagrams/tuning/*.yaml`): one robust tuning procedure
+for every controller (docs/tuning.md).
+
+    truths:        # the sampled truths every candidate is judged on (the sweeps' random block)
+      samples: 16
+      seed: 7
+      fields: [{field: robot.drive.stiffness_k1, distribution: scale_uniform, ...}, ...]
+    objective: {position_metric: position_error_mm.rms, position_scale: 0.1,
+                force_metric: force_error_N.std, force_scale: 0.05, percentile: 90}
+    constraints: {max_saturated_fraction: 0.01, max_torque_rate_rms: 1.0e4}
+    search: {candidates: 40, stage1_truths: 8, finalists: 6, seed: 0}
+    controllers:
+      - name: multirate
+        scenarios: [{scenario: diagrams/fig4_line.yaml#multirate},
+                    {scenario: diagrams/fig7_force.yaml#multirate_1N, duration: 5.0}]
+        fixed: "{controller: {deflection_compensation: true}}"   # YAML overrides, every run
+        parameters:
+          - {name: kp, distribution: loguniform, low: 1000.0, high: 16000.0}
+          - {name: zeta, distribution: uniform, low: 0.5, high: 1.2}
+          - {name: friction_velocity, distribution: choice, choices: [reference, trajectory]}
+        apply:
+          - {field: controller.gains.kp_motion, rule: set, source: kp}
+          - {field: controller.gains.kd_motion, rule: damping, source: kp, ratio: zeta}
+          - {field: controller.collocated_kd, rule: scale, source: d, base: [675.0, ...]}
+
+Rules (`APPLY_RULES`): `set` (the parameter's value, every entry of a list field), `scale`
+(base × value, entry by entry; with `entries`, only those, so two parameters can scale two
+groups of one list), `damping` (K_d = 2 ζ √K_p, entry by entry, ζ the `ratio`
+parameter), `pi_ratio` (K_I = value × K_P: the `ratio` parameter times the `source` field
+just set). A controller's search space and budget are its own; the procedure, the truths,
+the objective and the constraints are the same for all.
+"""
+
+# No `from __future__ import annotations`: yaml_load_typed reads the field types as given.
+import dataclasses
+import math
+import typing
+from pathlib import Path
+
+from pa10_drake.common.config_check import CheckYamlTypes, ConfigError
+from pa10_drake.scenario.scenario_files import DumpYaml
+from pa10_drake.sweeps.sweep_spec import (
+    RandomSpec,
+    ReadSpecMapping,
+    SplitPath,
+    _CheckRandomField,
+)
+
+PARAMETER_DISTRIBUTIONS = ("uniform", "loguniform", "choice")
+APPLY_RULES = ("set", "scale", "damping", "pi_ratio")
+
+
+@dataclasses.dataclass
+class TuneParameter:
+    """One searched quantity of a controller."""
+
+    name: str = ""
+    distribution: str = ""  # uniform | loguniform | choice
+    low: typing.Optional[float] = None
+    high: typing.Optional[float] = None
+    choices: typing.List[str] = dataclasses.field(default_factory=list)  # choice only
+
+
+@dataclasses.dataclass
+class ApplyRule:
+    """How parameters become scenario fields (module docstring)."""
+
+    field: str = ""
+    rule: str = "set"
+    source: str = ""  # a parameter name (set, scale, damping: K_p) or a field (pi_ratio)
+    ratio: str = ""  # damping: the ζ parameter; pi_ratio: the ratio parameter
+    base: typing.List[float] = dataclasses.field(default_factory=list)  # scale only
+    # scale: only these entries (0-based) take base × value; the others keep what an
+    # earlier rule gave the field (else the base)
+    entries: typing.List[int] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class TuneScenario:
+    scenario: str = ""  # path.yaml#name
+    duration: typing.Optional[float] = None  # [s] (None: the scenario's own)
+
+
+@dataclasses.dataclass
+class ControllerSearch:
+    name: str = ""
+    scenarios: typing.List[TuneScenario] = dataclasses.field(default_factory=list)
+    fixed: str = "{}"  # YAML overrides applied to every run of this controller
+    parameters: typing.List[TuneParameter] = dataclasses.field(default_factory=list)
+    apply: typing.List[ApplyRule] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class Objective:
+    """J = P/P₀ + F/F₀ per truth (the motion and the force scenario's metric over their
+    reference scales); the candidate's score is J's `percentile` over the truths."""
+
+    position_metric: str = "position_error_mm.rms"
+    position_scale: float = 0.1  # [mm] P₀
+    force_metric: str = "force_error_N.std"
+    force_scale: float = 0.05  # [N] F₀
+    percentile: float = 90.0
+
+
+@dataclasses.dataclass
+class Constraints:
+    """A candidate is feasible only if every run on every truth keeps these."""
+
+    max_saturated_fraction: float = 0.01  # [-] of samples, the worst joint
+    max_torque_rate_rms: float = 1.0e4  # [N·m/s], the worst joint (declared for the drives)
+    # (also, always: status ok — no safety stop — and no contact loss in the force scenario)
+
+
+@dataclasses.dataclass
+class Search:
+    candidates: int = 40  # stage 1: sampled candidates per controller (Latin hypercube)
+    stage1_truths: int = 8  # the first truths, stage 1
+    finalists: int = 6  # the stage-1 best, judged on all truths (stage 2)
+    seed: int = 0
+    include_scenario_values: bool = True  # candidate 0: the scenario's own gains
+
+
+@dataclasses.dataclass
+class TuneSpec:
+    truths: RandomSpec = dataclasses.field(default_factory=RandomSpec)
+    objective: Objective = dataclasses.field(default_factory=Objective)
+    constraints: Constraints = dataclasses.field(default_factory=Constraints)
+    search: Search = dataclasses.field(default_factory=Search)
+    controllers: typing.List[ControllerSearch] = dataclasses.field(default_factory=list)
+
+
+def LoadTuneSpec(path: typing.Union[str, Path]) -> TuneSpec:
+    """Reads and checks a spec; raises ConfigError naming the file and the field."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    path = Path(path)
+    data = ReadSpecMapping(path, "a tuning spec is a mapping (truths, objective, constraints, "
+                                 "search, controllers)")
+    try:
+        CheckYamlTypes(data, TuneSpec)
+        try:
+            spec = yaml_load_typed(schema=TuneSpec, data=DumpYaml(data))
+        except (RuntimeError, ValueError) as e:
+            raise ConfigError(str(e)) from None
+        ValidateTuneSpec(spec)
+    except ConfigError as e:
+        raise ConfigError(f"{path}: {e}") from None
+    return spec
+
+
+def ValidateTuneSpec(spec: TuneSpec) -> None:
+    """Checks that need no scenario; raises ConfigError naming the field."""
+    if spec.truths.samples < 1:
+        raise ConfigError("truths.samples: give at least one sampled truth")
+    for i, f in enumerate(spec.truths.fields):
+        _CheckRandomField(f"truths.fields[{i}]", f)
+    s = spec.search
+    if not (s.candidates >= 1 and 1 <= s.stage1_truths <= spec.truths.samples
+            and 1 <= s.finalists <= s.candidates + int(s.include_scenario_values)):
+        raise ConfigError(
+            f"search: candidates {s.candidates}, stage1_truths {s.stage1_truths}, finalists "
+            f"{s.finalists}; need candidates ≥ 1, 1 ≤ stage1_truths ≤ truths.samples "
+            f"({spec.truths.samples}), 1 ≤ finalists ≤ the candidates")
+    o = spec.objective
+    if not (o.position_scale > 0 and o.force_scale > 0 and 0 < o.percentile <= 100):
+        raise ConfigError("objective: position_scale and force_scale must be > 0, percentile "
+                          "in (0, 100]")
+    c = spec.constraints
+    if not (0 <= c.max_saturated_fraction <= 1 and c.max_torque_rate_rms > 0):
+        raise ConfigError("constraints: max_saturated_fraction in [0, 1], "
+                          "max_torque_rate_rms > 0")
+    if not spec.controllers:
+        raise ConfigError("controllers: give at least one controller to tune")
+    names = [c.name for c in spec.controllers]
+    for i, ctrl in enumerate(spec.controllers):
+        where = f"controllers[{i}]"
+        if not ctrl.name or names.index(ctrl.name) != i:
+            raise ConfigError(f"{where}.name: '{ctrl.name}' must be set and unique")
+        if len(ctrl.scenarios) != 2:
+            raise ConfigError(f"{where}.scenarios: give the motion scenario and the force "
+                              f"scenario (2 entries), got {len(ctrl.scenarios)}")
+        for j, sc in enumerate(ctrl.scenarios):
+            if "#" not in sc.scenario:
+                raise ConfigError(f"{where}.scenarios[{j}].scenario: '{sc.scenario}' must be "
+                                  f"path.yaml#name")
+            if sc.duration is not None and not sc.duration > 0:
+                raise ConfigError(f"{where}.scenarios[{j}].duration: must be > 0 s")
+        params = [p.name for p in ctrl.parameters]
+        for j, p in enumerate(ctrl.parameters):
+            pw = f"{where}.parameters[{j}]"
+            if not p.name or params.index(p.name) != j:
+                raise ConfigError(f"{pw}.name: '{p.name}' must be set and unique")
+            if p.distribution not in PARAMETER_DISTRIBUTIONS:
+                raise ConfigError(f"{pw}.distribution: '{p.distribution}'; valid: "
+                                  f"{', '.join(PARAMETER_DISTRIBUTIONS)}")
+            if p.distribution == "choice":
+                if len(p.choices) < 2:
+                    raise ConfigError(f"{pw}.choices: a choice needs at least two values")
+            elif not (p.low is not None and p.high is not None and math.isfinite(p.low)
+                      and math.isfinite(p.high) and p.low < p.high
+                      and (p.distribution == "uniform" or p.low > 0)):
+                raise ConfigError(f"{pw}: low < high finite (and > 0 for loguniform), got "
+                                  f"{p.low}, {p.high}")
+        for j, a in enumerate(ctrl.apply):
+            aw = f"{where}.apply[{j}]"
+            SplitPath(a.field)
+            if a.rule not in APPLY_RULES:
+                raise ConfigError(f"{aw}.rule: '{a.rule}'; valid: {', '.join(APPLY_RULES)}")
+            if a.rule != "pi_ratio" and a.source not in params:
+                raise ConfigError(f"{aw}.source: '{a.source}' is not a parameter of "
+                                  f"{ctrl.name} ({', '.join(params)})")
+            if a.rule in ("damping", "pi_ratio") and a.ratio not in params:
+                raise ConfigError(f"{aw}.ratio: '{a.ratio}' is not a parameter of {ctrl.name}")
+            if a.rule == "scale" and not a.base:
+                raise ConfigError(f"{aw}.base: a scale rule needs the base values")
+            if a.entries and (a.rule != "scale"
+                              or any(not 0 <= i < len(a.base) for i in a.entries)):
+                raise ConfigError(f"{aw}.entries: {a.entries}; a scale rule's indices into "
+                                  f"its base (0…{len(a.base) - 1})")
