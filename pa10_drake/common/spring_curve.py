@@ -14,6 +14,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from pa10_drake.common.config_check import CheckLength, CheckPositive, ConfigError
+from pa10_drake.common.pa10 import N_JOINTS
+
+# The config fields every spring curve is made from (`MakeSpringCurve`).
+SPRING_FIELDS = ("stiffness_k1", "stiffness_k2", "stiffness_k3", "stiffness_t1", "stiffness_t2")
+
 
 class SpringCurve(NamedTuple):
     """The catalogue three-segment torsional stiffness, as arrays (7,)."""
@@ -25,6 +31,17 @@ class SpringCurve(NamedTuple):
     T2: np.ndarray
     phi1: np.ndarray  # T1/K1 [rad]
     phi2: np.ndarray  # T1/K1 + (T2 − T1)/K2 [rad]
+
+
+def CheckSpringFields(config) -> None:
+    """Refuses a config whose `SPRING_FIELDS` are not 7 positive numbers each with T1 < T2,
+    naming the field (relative to the config)."""
+    for name in SPRING_FIELDS:
+        CheckLength("", name, getattr(config, name), N_JOINTS)
+        CheckPositive("", name, getattr(config, name))
+    for i, (t1, t2) in enumerate(zip(config.stiffness_t1, config.stiffness_t2)):
+        if not t1 < t2:
+            raise ConfigError(f"stiffness_t2[{i}]: {t2} must be > stiffness_t1[{i}] = {t1}")
 
 
 def MakeSpringCurve(config) -> SpringCurve:

@@ -21,26 +21,28 @@ Nothing here builds or reads the truth.
 import dataclasses
 from dataclasses import dataclass, field
 
-import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 from pydrake.systems.primitives import LogVectorOutput
 
-from pa10_drake.common.pa10 import ArmJoints
 from pa10_drake.control.multirate_osc import MultirateOsc
 from pa10_drake.hardware.client import CommandSender, StatusReceiver
 from pa10_drake.hardware.messages import lcmt_pa10_command, lcmt_pa10_status
 from pa10_drake.model.identified_model import IdentifiedModel
 from pa10_drake.scenario.scenario import JOINT_CONTROLLERS, Scenario
-from pa10_drake.simulation.diagram import MakeController, MakeReference
+from pa10_drake.simulation.diagram import (
+    JOINT_REFERENCE_LOGS,
+    SAFETY_SIGNALS,
+    TASK_REFERENCE_LOGS,
+    AddSafetyMonitor,
+    MakeController,
+    MakeReference,
+)
 from pa10_drake.simulation.safety import SafetyMonitor
 from pa10_drake.viewing.live_controls import PORTS as LIVE_PORTS
 
 STATUS_LOGS = ("measured_state", "measured_wrench", "commanded_torque", "applied_torque",
                "status_word", "status_utime")
-JOINT_REFERENCE_LOGS = ("desired_state",)
-TASK_REFERENCE_LOGS = ("pose_desired", "velocity_desired", "force_desired", "force_selection",
-                       "null_posture", "contact_time")
 
 
 def CommandPeriod(controller) -> float:
@@ -123,22 +125,12 @@ def MakeControllerStation(scenario: Scenario, lcm, q0, *,
 
     # Safety on what this side sees: the encoder state stands for the state, the wrist
     # wrench for the contact wrench.
-    joints = ArmJoints(model.plant, model.instance)
-    safety = builder.AddNamedSystem("safety", SafetyMonitor(
-        scenario.safety,
-        np.array([j.position_lower_limits()[0] for j in joints]),
-        np.array([j.position_upper_limits()[0] for j in joints]),
-        task_space=task_space, tip_position=lambda q: model.ToolTipPose(q).translation(),
-        effort_limit=model.effort_limit))
-    for safety_port, source in (("true_state", "measured_state"),
-                                ("measured_state", "measured_state"),
-                                ("measured_wrench", "measured_wrench"),
-                                ("contact_wrench", "measured_wrench")):
-        builder.Connect(status.GetOutputPort(source), safety.GetInputPort(safety_port))
-    builder.Connect(controller.GetOutputPort("actuation"), safety.GetInputPort("actuation"))
-    for name in ("desired_state", "pose_desired", "approach_failed"):
-        if safety.HasInputPort(name):
-            builder.Connect(reference.GetOutputPort(name), safety.GetInputPort(name))
+    sees = {"true_state": "measured_state", "measured_state": "measured_state",
+            "measured_wrench": "measured_wrench", "contact_wrench": "measured_wrench"}
+    safety = AddSafetyMonitor(
+        builder, scenario, model, (model.plant, model.instance), task_space,
+        {name: status.GetOutputPort(sees[name]) for name in SAFETY_SIGNALS}, controller,
+        reference)
 
     period = scenario.logging.period
     loggers = {name: LogVectorOutput(status.GetOutputPort(name), builder, period)

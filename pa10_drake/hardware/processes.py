@@ -38,6 +38,7 @@ from pa10_drake.simulation.runner import (
     PlotsFromLogs,
     Result,
     RunControl,
+    SimulatorFailure,
     SummaryHead,
     TaskOutcome,
     TipTrajectory,
@@ -268,13 +269,8 @@ def DriveByStatus(simulator, clock: StatusClock, *, u0: int, duration: float, of
                       f"{rate:.2f}× wall)", end="", file=sys.stderr, flush=True)
         if progress:
             print(file=sys.stderr)
-    except SensorFault as e:
-        status, message = "sensor_fault", str(e)
-    except RuntimeError as e:
-        text = str(e).strip().splitlines()
-        first = text[0] if text else "simulation error"
-        status = "sensor_fault" if "non-finite value" in first else "diverged"
-        message = f"{first} (stopped at t = {root.get_time():.4f} s)"
+    except (SensorFault, RuntimeError) as e:
+        status, message = SimulatorFailure(e, root.get_time())
     if stop() is not None:
         status, message = stop().status, stop().message
     return status, message, time.perf_counter() - wall0, np.array(response)

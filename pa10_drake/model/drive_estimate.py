@@ -8,8 +8,7 @@ and the catalogue's breakpoints. It gives the link-side estimate of the controll
 # No `from __future__ import annotations`: yaml_load_typed reads the field types as given.
 from dataclasses import dataclass, field
 
-from pa10_drake.common.config_check import CheckLength, CheckPositive, ConfigError
-from pa10_drake.common.pa10 import N_JOINTS
+from pa10_drake.common.spring_curve import CheckSpringFields
 
 # diagrams/fragments/drive_estimate_identified.yaml (scripts/identify_stiffness.py)
 IDENTIFIED_K1 = [53650.0, 53620.0, 25010.0, 25010.0, 3401.0, 3401.0, 3401.0]  # [N·m/rad]
@@ -32,10 +31,4 @@ class DriveStiffnessEstimateConfig:
     stiffness_t2: list[float] = field(default_factory=lambda: list(CATALOGUE_T2))
 
     def __post_init__(self):
-        for name in ("stiffness_k1", "stiffness_k2", "stiffness_k3", "stiffness_t1",
-                     "stiffness_t2"):
-            CheckLength("", name, getattr(self, name), N_JOINTS)
-            CheckPositive("", name, getattr(self, name))
-        for i, (t1, t2) in enumerate(zip(self.stiffness_t1, self.stiffness_t2)):
-            if not t1 < t2:
-                raise ConfigError(f"stiffness_t2[{i}]: {t2} must be > stiffness_t1[{i}] = {t1}")
+        CheckSpringFields(self)

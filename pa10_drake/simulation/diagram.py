@@ -100,6 +100,42 @@ def MakeReference(scenario: Scenario, model: IdentifiedModel):
     )
 
 
+# What the safety monitor watches besides the actuation and the reference
+# (`SafetyMonitor`'s inputs).
+SAFETY_SIGNALS = ("true_state", "measured_state", "measured_wrench", "contact_wrench")
+# The reference outputs every run logs.
+JOINT_REFERENCE_LOGS = ("desired_state",)
+TASK_REFERENCE_LOGS = ("pose_desired", "velocity_desired", "force_desired", "force_selection",
+                       "null_posture", "contact_time")
+
+
+def AddSafetyMonitor(builder, scenario: Scenario, model: IdentifiedModel, arm: tuple,
+                     task_space: bool, signals: dict, controller, reference) -> SafetyMonitor:
+    """Adds the `safety` system and wires it: the joint limits of `arm` = (plant, model
+    instance), the tool tip and effort limits of the identified `model`; each of
+    `SAFETY_SIGNALS` from the output port `signals[name]`, the controller's actuation, and
+    the reference's `desired_state`, `pose_desired`, `approach_failed` where it watches them.
+    """
+    joints = ArmJoints(*arm)
+    q_lo = np.array([j.position_lower_limits()[0] for j in joints])
+    q_hi = np.array([j.position_upper_limits()[0] for j in joints])
+    safety = builder.AddNamedSystem(
+        "safety",
+        SafetyMonitor(
+            scenario.safety, q_lo, q_hi, task_space=task_space,
+            tip_position=lambda q: model.ToolTipPose(q).translation(),
+            effort_limit=model.effort_limit,
+        ),
+    )
+    for name in SAFETY_SIGNALS:
+        builder.Connect(signals[name], safety.GetInputPort(name))
+    builder.Connect(controller.GetOutputPort("actuation"), safety.GetInputPort("actuation"))
+    for name in ("desired_state", "pose_desired", "approach_failed"):
+        if safety.HasInputPort(name):
+            builder.Connect(reference.GetOutputPort(name), safety.GetInputPort(name))
+    return safety
+
+
 def MakeDiagram(scenario: Scenario, meshcat=None) -> Station:
     """Builds the full diagram of a scenario (module docstring)."""
     builder = DiagramBuilder()
@@ -134,23 +170,9 @@ def MakeDiagram(scenario: Scenario, meshcat=None) -> Station:
         builder.Connect(robot.GetOutputPort("measured_wrench"),
                         reference.GetInputPort("measured_wrench"))
 
-    joints = ArmJoints(plant, instance)
-    q_lo = np.array([j.position_lower_limits()[0] for j in joints])
-    q_hi = np.array([j.position_upper_limits()[0] for j in joints])
-    safety = builder.AddNamedSystem(
-        "safety",
-        SafetyMonitor(
-            scenario.safety, q_lo, q_hi, task_space=task_space,
-            tip_position=lambda q: model.ToolTipPose(q).translation(),
-            effort_limit=model.effort_limit,
-        ),
-    )
-    for name in ("true_state", "measured_state", "measured_wrench", "contact_wrench"):
-        builder.Connect(robot.GetOutputPort(name), safety.GetInputPort(name))
-    builder.Connect(controller.GetOutputPort("actuation"), safety.GetInputPort("actuation"))
-    for name in ("desired_state", "pose_desired", "approach_failed"):
-        if safety.HasInputPort(name):
-            builder.Connect(reference.GetOutputPort(name), safety.GetInputPort(name))
+    safety = AddSafetyMonitor(
+        builder, scenario, model, (plant, instance), task_space,
+        {name: robot.GetOutputPort(name) for name in SAFETY_SIGNALS}, controller, reference)
 
     period = scenario.logging.period
     loggers = {}
@@ -158,13 +180,7 @@ def MakeDiagram(scenario: Scenario, meshcat=None) -> Station:
                  "applied_torque"):
         loggers[name] = LogVectorOutput(robot.GetOutputPort(name), builder, period)
     loggers["actuation"] = LogVectorOutput(controller.GetOutputPort("actuation"), builder, period)
-    ref_ports = (
-        ("desired_state",)
-        if not task_space
-        else ("pose_desired", "velocity_desired", "force_desired", "force_selection",
-              "null_posture", "contact_time")
-    )
-    for name in ref_ports:
+    for name in TASK_REFERENCE_LOGS if task_space else JOINT_REFERENCE_LOGS:
         loggers[name] = LogVectorOutput(reference.GetOutputPort(name), builder, period)
     if live is not None:  # the operator's inputs (the slider values as the controller saw them)
         for name in LIVE_PORTS:

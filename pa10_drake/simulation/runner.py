@@ -345,6 +345,18 @@ def _ProgressLine(label: str, t: float, duration: float, elapsed: float) -> str:
             f"{left:.1f} s left)")
 
 
+def SimulatorFailure(error: SensorFault | RuntimeError, t: float) -> tuple[str, str]:
+    """The status and message of a run its simulator ended by raising at time `t` [s]:
+    `sensor_fault` for a controller's `SensorFault` or Drake's non-finite-value check, else
+    `diverged`; the message is the error's first line and when."""
+    if isinstance(error, SensorFault):
+        return "sensor_fault", str(error)
+    text = str(error).strip().splitlines()
+    first = text[0] if text else "simulation error"
+    status = "sensor_fault" if "non-finite value" in first else "diverged"
+    return status, f"{first} (simulation stopped at t = {t:.4f} s)"
+
+
 def _Simulate(simulator, diagram, duration: float, stop: Callable, control: RunControl | None,
               progress: bool, label: str, buttons: RunButtons | None = None):
     """Advances to `duration` unless stopped (safety monitor, sensor fault, a `RunControl`
@@ -392,13 +404,8 @@ def _Simulate(simulator, diagram, duration: float, stop: Callable, control: RunC
     try:
         simulator.Initialize()
         simulator.AdvanceTo(duration)
-    except SensorFault as e:
-        status, message = "sensor_fault", str(e)
-    except RuntimeError as e:
-        text = str(e).strip().splitlines()
-        first = text[0] if text else "simulation error"
-        status = "sensor_fault" if "non-finite value" in first else "diverged"
-        message = f"{first} (simulation stopped at t = {root.get_time():.4f} s)"
+    except (SensorFault, RuntimeError) as e:
+        status, message = SimulatorFailure(e, root.get_time())
     finally:
         simulator.clear_monitor()
         if progress and tty:

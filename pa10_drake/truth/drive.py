@@ -22,8 +22,8 @@ from pa10_drake.common.config_check import (
     CheckLength,
     CheckNonNegative,
     CheckPositive,
-    ConfigError,
 )
+from pa10_drake.common.spring_curve import CheckSpringFields
 
 N_JOINTS = 7
 
@@ -76,13 +76,7 @@ class DriveConfig:
         CheckLength("", "torque_constant_gain", self.torque_constant_gain, N_JOINTS)
         CheckPositive("", "torque_constant_gain", self.torque_constant_gain)
         CheckNonNegative("", "amplifier_bandwidth_hz", self.amplifier_bandwidth_hz)
-        for name in ("stiffness_k1", "stiffness_k2", "stiffness_k3", "stiffness_t1",
-                     "stiffness_t2"):
-            CheckLength("", name, getattr(self, name), N_JOINTS)
-            CheckPositive("", name, getattr(self, name))
-        for i, (t1, t2) in enumerate(zip(self.stiffness_t1, self.stiffness_t2)):
-            if not t1 < t2:
-                raise ConfigError(f"stiffness_t2[{i}]: {t2} must be > stiffness_t1[{i}] = {t1}")
+        CheckSpringFields(self)
         CheckLength("", "transmission_damping", self.transmission_damping, N_JOINTS)
         CheckNonNegative("", "transmission_damping", self.transmission_damping)
         CheckPositive("", "motor_inertia_scale", self.motor_inertia_scale)
