@@ -138,6 +138,72 @@ def _Round(x: float, digits: int = 5) -> float:
     return float(f"{x:.{digits}g}") if math.isfinite(x) else x
 
 
+def _SweepPoint(bench: _Bench, config: IdentificationConfig, joint: int, v_command: float,
+                params: FrictionParams, gain: np.ndarray, A_row: np.ndarray) -> tuple[dict, float]:
+    """One constant-velocity sweep of `joint` at `v_command` [rad/s]: the friction the
+    encoders show over its window, with the truth's over the same samples (for the record);
+    returns (its point, the simulated time [s])."""
+    q_test = np.asarray(config.q_test, dtype=float)
+    plan = PlanSweep(config, v_command, q_test[joint])
+    q0 = q_test.copy()
+    q0[joint] = plan.q_start
+    log = RunSegment(
+        bench,
+        q0=q0,
+        reference=SweepReference(plan, q_test, joint),
+        torque_offset=_Constant(np.zeros(N)),
+        mask=np.ones(N),
+        duration=plan.window_end,
+    )
+    w = (log["t"] >= plan.window_start) & (log["t"] <= plan.window_end)
+    tau_f = FrictionSamples(log, joint, A_row)[w]
+    v_w = log["v_measured"][w, joint]
+    # Truth over the same samples: mean of the LuGre steady state where friction
+    # acts (the motor, θ, θ̇), at the transmitted load |τ_t| and the time t, in
+    # commanded-torque units (÷ k_t: what the command must add)
+    truth = np.mean(
+        [
+            LuGreSteadyState(vk, qk, tk, params, np.abs(tau_k))[1][joint]
+            for vk, qk, tk, tau_k in zip(log["theta_dot"][w], log["theta"][w],
+                                         log["t"][w], log["tau_transmission"][w])
+        ]
+    ) / gain[joint]
+    point = {
+        "v_command": v_command,
+        "v_mean": float(np.mean(v_w)),
+        "v_std": float(np.std(v_w)),
+        "tau_mean": float(np.mean(tau_f)),
+        "tau_std": float(np.std(tau_f)),
+        "truth_window_mean": float(truth),
+        "window_s": [plan.window_start, plan.window_end],
+        "q_window_rad": [float(log["q_measured"][w, joint][0]),
+                         float(log["q_measured"][w, joint][-1])],
+    }
+    return point, log["simulated_s"]
+
+
+def _Breakaway(bench: _Bench, config: IdentificationConfig, joint: int,
+               prior: float) -> tuple[float, float]:
+    """One slow torque ramp on `joint` from rest at q_test, the others held, scaled by the
+    friction `prior` [N·m] a sweep measured in that direction; returns (the breakaway torque
+    [N·m], the simulated time [s])."""
+    q_test = np.asarray(config.q_test, dtype=float)
+    mask = np.ones(N)
+    mask[joint] = 0.0
+    t, tau_r = RampProfile(config, prior)
+    log = RunSegment(
+        bench,
+        q0=q_test,
+        reference=_Constant(q_test),
+        torque_offset=RampTrajectory(t, tau_r, joint),
+        mask=mask,
+        duration=t[-1],
+        stop_joint=joint,
+        stop_angle=2.0 * config.breakaway_angle,
+    )
+    return BreakawayTorque(log, joint, config.breakaway_angle), log["simulated_s"]
+
+
 def IdentifyJoint(
     bench: _Bench,
     config: IdentificationConfig,
@@ -162,51 +228,14 @@ def IdentifyJoint(
             torque needs is τ_f / k_t).
     """
     q_test = np.asarray(config.q_test, dtype=float)
-    ones = np.ones(N)
-    zero_offset = _Constant(np.zeros(N))
     A_row = bench.model.MassMatrix(q_test)[joint].copy()
     points = []
     simulated = 0.0  # [s] over all runs of this joint
     for sign in (1.0, -1.0):
         for speed in sorted(config.speeds):
-            plan = PlanSweep(config, sign * speed, q_test[joint])
-            q0 = q_test.copy()
-            q0[joint] = plan.q_start
-            log = RunSegment(
-                bench,
-                q0=q0,
-                reference=SweepReference(plan, q_test, joint),
-                torque_offset=zero_offset,
-                mask=ones,
-                duration=plan.window_end,
-            )
-            simulated += log["simulated_s"]
-            w = (log["t"] >= plan.window_start) & (log["t"] <= plan.window_end)
-            tau_f = FrictionSamples(log, joint, A_row)[w]
-            v_w = log["v_measured"][w, joint]
-            # Truth over the same samples: mean of the LuGre steady state where friction
-            # acts (the motor, θ, θ̇), at the transmitted load |τ_t| and the time t, in
-            # commanded-torque units (÷ k_t: what the command must add)
-            truth = np.mean(
-                [
-                    LuGreSteadyState(vk, qk, tk, params, np.abs(tau_k))[1][joint]
-                    for vk, qk, tk, tau_k in zip(log["theta_dot"][w], log["theta"][w],
-                                                 log["t"][w], log["tau_transmission"][w])
-                ]
-            ) / gain[joint]
-            points.append(
-                {
-                    "v_command": sign * speed,
-                    "v_mean": float(np.mean(v_w)),
-                    "v_std": float(np.std(v_w)),
-                    "tau_mean": float(np.mean(tau_f)),
-                    "tau_std": float(np.std(tau_f)),
-                    "truth_window_mean": float(truth),
-                    "window_s": [plan.window_start, plan.window_end],
-                    "q_window_rad": [float(log["q_measured"][w, joint][0]),
-                                     float(log["q_measured"][w, joint][-1])],
-                }
-            )
+            point, seconds = _SweepPoint(bench, config, joint, sign * speed, params, gain, A_row)
+            points.append(point)
+            simulated += seconds
     v_pts = np.array([p["v_mean"] for p in points])
     tau_pts = np.array([p["tau_mean"] for p in points])
     fit = np.abs(v_pts) >= config.fit_min_speed
@@ -215,24 +244,11 @@ def IdentifyJoint(
     # Breakaway: one slow ramp per sign from rest at q_test, scaled by the friction the
     # slowest fitted sweep (|v| ≥ fit_min_speed) measured in that direction.
     slowest = min(v for v in config.speeds if v >= config.fit_min_speed)
-    mask = ones.copy()
-    mask[joint] = 0.0
     breakaway = {}
     for sign in (1.0, -1.0):
         prior = next(p["tau_mean"] for p in points if p["v_command"] == sign * slowest)
-        t, tau_r = RampProfile(config, prior)
-        log = RunSegment(
-            bench,
-            q0=q_test,
-            reference=_Constant(q_test),
-            torque_offset=RampTrajectory(t, tau_r, joint),
-            mask=mask,
-            duration=t[-1],
-            stop_joint=joint,
-            stop_angle=2.0 * config.breakaway_angle,
-        )
-        simulated += log["simulated_s"]
-        breakaway[sign] = BreakawayTorque(log, joint, config.breakaway_angle)
+        breakaway[sign], seconds = _Breakaway(bench, config, joint, prior)
+        simulated += seconds
 
     # Configured levels at q_test (v → 0⁺ / 0⁻ with the asymmetry; r(q_test); cold; the
     # load the drive transmits at rest, |g(q_test)|), in commanded-torque units (÷ k_t)

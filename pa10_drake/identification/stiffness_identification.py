@@ -31,6 +31,7 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -97,9 +98,18 @@ def _Round(x: float) -> float:
     return float(f"{x:.4g}")
 
 
-def RunStiffnessIdentification(config: StiffnessIdentificationConfig | None = None,
-                               out_dir: Path | None = None, truth=None) -> dict:
-    """The experiment (module docstring); writes the outputs to `out_dir` if given."""
+class _BrakedRun(NamedTuple):
+    """What the braked-motor experiment recorded (every 10 plant steps)."""
+
+    peak: np.ndarray  # the peak external torque per joint [N·m]
+    tau_spring: np.ndarray  # the torque the spring carries (samples × 7) [N·m]
+    phi: np.ndarray  # θ − q_ext, the deflection the gauge and the encoders show [rad]
+    theta: np.ndarray  # the motor encoders [rad]
+
+
+def _RunBraked(config: StiffnessIdentificationConfig, truth) -> _BrakedRun:
+    """The truth robot with its motors braked at q_test, each link loaded by the triangle
+    torque through `external_torque`, the link angle read by the external gauge."""
     from pydrake.multibody.plant import MultibodyPlantConfig
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
@@ -107,12 +117,9 @@ def RunStiffnessIdentification(config: StiffnessIdentificationConfig | None = No
     from pydrake.trajectories import PiecewisePolynomial
 
     from pa10_drake.model.identified_model import IdentifiedModel, IdentifiedModelConfig
-    from pa10_drake.truth.robot import MakeRobot, RobotConfig, WallConfig
+    from pa10_drake.truth.robot import MakeRobot, WallConfig
     from pa10_drake.truth.sensors import ForceSensorConfig
 
-    config = config or StiffnessIdentificationConfig()
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    truth = truth or RobotConfig()
     truth = dataclasses.replace(
         truth,
         plant=MultibodyPlantConfig(
@@ -156,22 +163,36 @@ def RunStiffnessIdentification(config: StiffnessIdentificationConfig | None = No
     # The spring carries the external torque less the gravity change (ĝ, the lab's model)
     g_now = np.array([model.Gravity(q) for q in q_ext])
     tau_spring = -(tau - (g_now - g_hat))
-    phi = theta - q_ext
+    return _BrakedRun(peak, tau_spring, theta - q_ext, theta)
+
+
+def _JointRecord(j: int, run: _BrakedRun, curve) -> dict:
+    """Joint j's fit against the truth's curve (the truth for the record only)."""
+    K1, K2, K3, rms = FitCompliances(run.tau_spring[:, j], run.phi[:, j], curve.T1[j],
+                                     curve.T2[j])
+    return {
+        "joint": f"joint{j + 1}", "peak_torque": float(run.peak[j]),
+        "truth": {"k1": float(curve.K1[j]), "k2": float(curve.K2[j]),
+                  "k3": float(curve.K3[j]), "t1": float(curve.T1[j]),
+                  "t2": float(curve.T2[j])},
+        "fit": {"k1": K1, "k2": K2, "k3": K3, "rms_deflection_error": rms},
+        "error": {"k1": K1 / curve.K1[j] - 1, "k2": K2 / curve.K2[j] - 1,
+                  "k3": K3 / curve.K3[j] - 1},
+        "motor_motion_rad": float(np.ptp(run.theta[:, j])),
+    }
+
+
+def RunStiffnessIdentification(config: StiffnessIdentificationConfig | None = None,
+                               out_dir: Path | None = None, truth=None) -> dict:
+    """The experiment (module docstring); writes the outputs to `out_dir` if given."""
+    from pa10_drake.truth.robot import RobotConfig
+
+    config = config or StiffnessIdentificationConfig()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    truth = truth or RobotConfig()
+    run = _RunBraked(config, truth)
     curve = MakeSpringCurve(truth.drive)
-    records = []
-    for j in range(N):
-        K1, K2, K3, rms = FitCompliances(tau_spring[:, j], phi[:, j], curve.T1[j],
-                                         curve.T2[j])
-        records.append({
-            "joint": f"joint{j + 1}", "peak_torque": float(peak[j]),
-            "truth": {"k1": float(curve.K1[j]), "k2": float(curve.K2[j]),
-                      "k3": float(curve.K3[j]), "t1": float(curve.T1[j]),
-                      "t2": float(curve.T2[j])},
-            "fit": {"k1": K1, "k2": K2, "k3": K3, "rms_deflection_error": rms},
-            "error": {"k1": K1 / curve.K1[j] - 1, "k2": K2 / curve.K2[j] - 1,
-                      "k3": K3 / curve.K3[j] - 1},
-            "motor_motion_rad": float(np.ptp(theta[:, j])),
-        })
+    records = [_JointRecord(j, run, curve) for j in range(N)]
     estimate = {"drive_estimate": {
         "enabled": True,
         "stiffness_k1": [_Round(r["fit"]["k1"]) for r in records],
@@ -184,7 +205,7 @@ def RunStiffnessIdentification(config: StiffnessIdentificationConfig | None = No
                            "(pa10_drake/identification/stiffness_identification.py)",
             "config": dataclasses.asdict(config), "joints": records,
             "drive_estimate": estimate["drive_estimate"],
-            "simulated_s": 4.0 * T, "wall_s": time.perf_counter() - wall0,
+            "simulated_s": 4.0 * config.ramp_time, "wall_s": time.perf_counter() - wall0,
             "cpu_s": time.process_time() - cpu0}
     if out_dir is not None:
         from pa10_drake.scenario.scenario_files import DumpYaml
@@ -196,7 +217,8 @@ def RunStiffnessIdentification(config: StiffnessIdentificationConfig | None = No
         (out_dir / "drive_estimate.yaml").write_text(
             "# Harmonic-drive stiffness identified by scripts/identify_stiffness.py (motors "
             "braked, links loaded)\n" + DumpYaml(estimate))
-        PlotStiffness(data, tau_spring, phi, curve, out_dir / "stiffness_identification.png")
+        PlotStiffness(data, run.tau_spring, run.phi, curve,
+                      out_dir / "stiffness_identification.png")
     return data
 
 

@@ -223,18 +223,9 @@ def _NoContactLoss(s):
     return ok, "contact_loss_fraction = 0", note
 
 
-def MakeClaims(results: Mapping) -> list[dict]:
-    """The claims of Section III, measured from the run summaries in `results`.
-
-    Args:
-        results: run key `"<file stem>/<scenario>"` → summary dict (`simulation.Run`'s
-            `summary`, or the device benchmark's); absent or `status: not_run` → unmeasured.
-
-    Returns:
-        One dict per id of `CLAIM_IDS`, in that order.
-    """
+def _Fig3cClaims(results: Mapping) -> list[dict]:
+    """Fig 3c: computed torque against IJC."""
     claims = []
-    # Fig 3c: CT vs IJC.
     claims.append(_RatioClaim(
         results, "fig3c_ct_over_ijc_rms_ratio", "3c",
         "computed torque with the identified model tracks the joint trajectory much better "
@@ -242,7 +233,12 @@ def MakeClaims(results: Mapping) -> list[dict]:
         "CT clearly better than IJC", "fig3c_joint_tracking/ijc",
         "fig3c_joint_tracking/computed_torque", ("joint_error_mrad", "rms"), FIG3C_MIN_RATIO,
         "mrad RMS"))
-    # Fig 4: conventional vs multi-rate on the line.
+    return claims
+
+
+def _Fig4Claims(results: Mapping) -> list[dict]:
+    """Fig 4: the conventional against the multi-rate OSC on the line."""
+    claims = []
     claims.append(_RatioClaim(
         results, "fig4_conventional_over_multirate_rms_ratio", "4",
         "the multi-rate OSC tracks the 0.2 m line much better than the conventional OSC "
@@ -258,7 +254,12 @@ def MakeClaims(results: Mapping) -> list[dict]:
         c["note"] = (f"aim {FIG4_AIM_MM:g} mm (the paper's figure): "
                      f"{'met' if c['measured'] <= FIG4_AIM_MM else 'not met'}")
     claims.append(c)
-    # Fig 5: star, low and high speed, same gains.
+    return claims
+
+
+def _Fig5Claims(results: Mapping) -> list[dict]:
+    """Fig 5: the star at low and high speed, the same gains."""
+    claims = []
     for speed in ("low", "high"):
         claims.append(_BoundClaim(
             results, f"fig5_{speed}_speed_max_mm", "5",
@@ -266,7 +267,12 @@ def MakeClaims(results: Mapping) -> list[dict]:
             f"({'2' if speed == 'low' else '1'} s per segment)",
             "≈ 0.1 mm even at ~0.1 m/s", f"fig5_star/multirate_{speed}_speed",
             ("position_error_mm", "max"), FIG5_MAX_MM, "mm"))
-    # Fig 6: two null-space trajectories.
+    return claims
+
+
+def _Fig6Claims(results: Mapping) -> list[dict]:
+    """Fig 6: two null-space trajectories."""
+    claims = []
     ka, kb = "fig6_null_space/multirate_null_a", "fig6_null_space/multirate_null_b"
     sa, sb = _Summary(results, ka), _Summary(results, kb)
     ra, rb = _Value(sa, "position_error_mm", "rms"), _Value(sb, "position_error_mm", "rms")
@@ -300,7 +306,12 @@ def MakeClaims(results: Mapping) -> list[dict]:
             "same order as Figs 4–5 (~0.1 mm)", m, "mm",
             bool(m <= FIG6_MAX_MM and _Valid(sa) and _Valid(sb)), crit, ev,
             f"null a {ma:.4g} mm, null b {mb:.4g} mm"))
-    # Fig 7: force regulation.
+    return claims
+
+
+def _Fig7Claims(results: Mapping) -> list[dict]:
+    """Fig 7: force regulation at 1 N and 10 N."""
+    claims = []
     claims.append(_BoundClaim(
         results, "fig7_1N_multirate_std_N", "7b",
         "the multi-rate OSC holds a light 1 N contact (std of the contact force)",
@@ -347,7 +358,12 @@ def MakeClaims(results: Mapping) -> list[dict]:
     elif not _Valid(s10m):
         c["holds"] = False
     claims.append(c)
-    # Fig 9: 20 N while moving, multi-rate vs the compliance device.
+    return claims
+
+
+def _Fig9Claims(results: Mapping) -> list[dict]:
+    """Fig 9: 20 N while moving, the multi-rate OSC against the compliance device."""
+    claims = []
     km, kd = "fig9_contour/multirate", "fig9_contour/compliance_device"
     sm, sd = _Summary(results, km), _Summary(results, kd)
     rm, rd = _Value(sm, "force_error_N", "rms"), _Value(sd, "force_error_N", "rms")
@@ -386,7 +402,12 @@ def MakeClaims(results: Mapping) -> list[dict]:
             "(20 N), similar to the multi-rate OSC's", "similar force tracking errors",
             rd, "N", holds, crit, ev,
             "" if rm is not None else "multi-rate run not measured: similarity not decided"))
-    # Sanity rows: exact model, no friction, ideal sensors.
+    return claims
+
+
+def _SanityClaims(results: Mapping) -> list[dict]:
+    """Sanity rows: exact model, no friction, ideal sensors."""
+    claims = []
     for name, key in (("multirate", "fig4_line/multirate_ideal"),
                       ("conventional", "fig4_line/conventional_ideal")):
         claims.append(_BoundClaim(
@@ -395,3 +416,18 @@ def MakeClaims(results: Mapping) -> list[dict]:
             "Fig 4 line (max position error)", "the double integrator of the paper: ~0",
             key, ("position_error_mm", "max"), SANITY_MAX_MM, "mm"))
     return claims
+
+
+def MakeClaims(results: Mapping) -> list[dict]:
+    """The claims of Section III, measured from the run summaries in `results`.
+
+    Args:
+        results: run key `"<file stem>/<scenario>"` → summary dict (`runner.Run`'s
+            `summary`, or the device benchmark's); absent or `status: not_run` → unmeasured.
+
+    Returns:
+        One dict per id of `CLAIM_IDS`, in that order.
+    """
+    return [*_Fig3cClaims(results), *_Fig4Claims(results), *_Fig5Claims(results),
+            *_Fig6Claims(results), *_Fig7Claims(results), *_Fig9Claims(results),
+            *_SanityClaims(results)]

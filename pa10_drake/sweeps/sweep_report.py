@@ -61,11 +61,10 @@ def MissingMetrics(plan: SweepPlan, rows: list[dict]) -> list[str]:
     return [m for m in plan.spec.metrics if ok and all(r["metrics"].get(m) is None for r in ok)]
 
 
-def WriteReport(plan: SweepPlan, rows: list[dict], out_dir: Path, spec_path: Path) -> list[str]:
-    """Writes the figures and report.md into `out_dir`; returns the file names."""
+def _Head(plan: SweepPlan, rows: list[dict], spec_path: Path) -> list[str]:
+    """The title, the spec, the runs by status and the metrics no ok run reported."""
     spec = plan.spec
     labels = [ref.label for ref in plan.refs]
-    files = []
     lines = [f"# Sweep: {spec_path.name}", "",
              f"{len(plan.cells)} cells × {len(labels)} scenarios ({', '.join(labels)}); "
              f"{len(rows)} runs recorded in `results.csv` / `results.jsonl`. Scenario file: "
@@ -85,6 +84,13 @@ def WriteReport(plan: SweepPlan, rows: list[dict], out_dir: Path, spec_path: Pat
     if missing:
         lines += ["", f"**No ok run reported {', '.join(missing)}**: check the key against a "
                   f"run's summary.json."]
+    return lines
+
+
+def _StabilitySection(plan: SweepPlan, rows: list[dict],
+                      out_dir: Path) -> tuple[list[str], list[str]]:
+    """The stability map of two grid axes (the figure and its legend), if the spec has one."""
+    lines, files = [], []
     crosses = StabilityMap(out_dir / "stability_map.png", plan, rows) if rows else None
     if crosses is not None:
         _, _, metric = MapAxes(plan)
@@ -97,6 +103,15 @@ def WriteReport(plan: SweepPlan, rows: list[dict], out_dir: Path, spec_path: Pat
                   "fields at the scenario's values): "
                   + "; ".join(f"{k}: {'drawn' if v else 'not crossed on this map'}"
                               for k, v in crosses.items()) + "."]
+    return lines, files
+
+
+def _MonteCarloSection(plan: SweepPlan, rows: list[dict],
+                       out_dir: Path) -> tuple[list[str], list[str]]:
+    """The distributions per scenario, the paired comparison and their figures."""
+    spec = plan.spec
+    labels = [ref.label for ref in plan.refs]
+    lines, files = [], []
     if spec.random.samples:
         lines += ["", "## Monte-Carlo", "",
                   "Per scenario over all cells (ok runs with a finite value):", ""]
@@ -134,6 +149,14 @@ def WriteReport(plan: SweepPlan, rows: list[dict], out_dir: Path, spec_path: Pat
             if MonteCarloFigure(out_dir / name, plan, rows, m):
                 files.append(name)
                 lines += ["", f"![{m}]({name})"]
+    return lines, files
+
+
+def _CellsSection(plan: SweepPlan, rows: list[dict]) -> list[str]:
+    """One row per cell of a small grid without draws: each scenario's first metric."""
+    spec = plan.spec
+    labels = [ref.label for ref in plan.refs]
+    lines = []
     if spec.grid and len(plan.cells) <= MAX_TABLE_ROWS and not spec.random.samples:
         lines += ["", "## Cells", "", f"Each scenario's {spec.metrics[0]} (or its status; and "
                   "the fraction of the force window out of contact when not 0):", ""]
@@ -145,6 +168,12 @@ def WriteReport(plan: SweepPlan, rows: list[dict], out_dir: Path, spec_path: Pat
                 row.append(_CellText(by_key.get((cell.index, label)), spec.metrics[0]))
             body.append(row)
         lines += _Table(["cell", *plan.grid_columns, *labels], body)
+    return lines
+
+
+def _FailedSection(rows: list[dict]) -> list[str]:
+    """The runs that did not finish ok, with their messages."""
+    lines = []
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
         lines += ["", "## Runs that did not finish ok", ""]
@@ -153,5 +182,15 @@ def WriteReport(plan: SweepPlan, rows: list[dict], out_dir: Path, spec_path: Pat
                           r["message"].replace("|", "/")] for r in failed[:MAX_MESSAGES]])
         if len(failed) > MAX_MESSAGES:
             lines += ["", f"… and {len(failed) - MAX_MESSAGES} more in results.csv."]
+    return lines
+
+
+def WriteReport(plan: SweepPlan, rows: list[dict], out_dir: Path, spec_path: Path) -> list[str]:
+    """Writes the figures and report.md into `out_dir`; returns the file names."""
+    lines = _Head(plan, rows, spec_path)
+    stability, files = _StabilitySection(plan, rows, out_dir)
+    montecarlo, mc_files = _MonteCarloSection(plan, rows, out_dir)
+    lines += stability + montecarlo + _CellsSection(plan, rows) + _FailedSection(rows)
+    files += mc_files
     (out_dir / "report.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     return ["report.md", *files]

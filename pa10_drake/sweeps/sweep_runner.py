@@ -267,6 +267,67 @@ def Execute(tasks: list[dict], client, on_row, progress: Progress) -> None:
             time.sleep(0.2)
 
 
+def _CheckOptions(workers, scheduler, samples, duration, limit) -> None:
+    """RunSweep's options, refused with the option's name (nothing has run)."""
+    if workers is not None and scheduler:
+        raise ConfigError("--workers: the cluster at --scheduler has its own workers; "
+                          "give one of --workers and --scheduler")
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers: {workers} must be >= 1")
+    if limit is not None and limit < 1:
+        raise ConfigError(f"--limit: {limit} must be >= 1")
+    if samples is not None and samples < 0:
+        raise ConfigError(f"--samples: {samples} must be >= 0")
+    if duration is not None and not duration > 0:
+        raise ConfigError(f"--duration: {duration} must be > 0 s")
+
+
+def _RecordedRows(plan: SweepPlan, out: Path, resume: bool, log: TextIO) -> list[dict]:
+    """The rows already in `out` (with `resume`); a folder with results refused without."""
+    if resume:
+        return ReadRecorded(plan, out, log)
+    if (out / "results.jsonl").exists():
+        raise ConfigError(f"--out: {out} already holds results.jsonl; pass --resume to "
+                          f"run its missing cells, or choose another --out")
+    return []
+
+
+def _RunTasks(plan: SweepPlan, tasks: list[dict], rows: list[dict], out: Path,
+              workers: int | None, scheduler: str | None, log: TextIO) -> tuple[float, float]:
+    """Writes sweep.json, runs `tasks` on the cluster appending each row to `rows` and to
+    the results files as it comes; returns (the cluster's start-up, the runs) [s, wall]."""
+    t0 = time.perf_counter()
+    client, cluster = _Client(workers, scheduler) if tasks else (None, None)
+    start_s = run_s = 0.0
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "sweep.json").write_text(DumpJson(SweepState(plan)))
+        writer = ResultsWriter(plan, out, rows)
+        try:
+            if tasks:
+                client.run(_WarmUp)
+                t1 = time.perf_counter()
+                start_s = t1 - t0
+                progress = Progress(log, tasks)
+                progress.Show(force=True)
+
+                def OnRow(row):
+                    rows.append(row)
+                    writer.Append(row)
+
+                Execute(tasks, client, OnRow, progress)
+                run_s = time.perf_counter() - t1
+                progress.Finish()
+        finally:
+            writer.Close()
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    return start_s, run_s
+
+
 def RunSweep(
     *,
     spec_path: str | Path,
@@ -298,30 +359,14 @@ def RunSweep(
     """
     from pa10_drake.sweeps.sweep_report import WriteReport
 
-    if workers is not None and scheduler:
-        raise ConfigError("--workers: the cluster at --scheduler has its own workers; "
-                          "give one of --workers and --scheduler")
-    if workers is not None and workers < 1:
-        raise ConfigError(f"--workers: {workers} must be >= 1")
-    if limit is not None and limit < 1:
-        raise ConfigError(f"--limit: {limit} must be >= 1")
-    if samples is not None and samples < 0:
-        raise ConfigError(f"--samples: {samples} must be >= 0")
-    if duration is not None and not duration > 0:
-        raise ConfigError(f"--duration: {duration} must be > 0 s")
+    _CheckOptions(workers, scheduler, samples, duration, limit)
     spec_path, out = Path(spec_path), Path(out_dir)
     spec = LoadSweepSpec(spec_path, samples=samples, duration=duration)
     try:
         plan = PlanSweep(spec)
     except ConfigError as e:
         raise ConfigError(f"{spec_path}: {e}") from None
-    if resume:
-        rows = ReadRecorded(plan, out, log)
-    else:
-        if (out / "results.jsonl").exists():
-            raise ConfigError(f"--out: {out} already holds results.jsonl; pass --resume to "
-                              f"run its missing cells, or choose another --out")
-        rows = []
+    rows = _RecordedRows(plan, out, resume, log)
     recorded = {(r["cell"], r["scenario"]) for r in rows}
     n_cells = min(len(plan.cells), limit) if limit else len(plan.cells)
     cells = [c for c in range(n_cells)
@@ -330,35 +375,7 @@ def RunSweep(
              if (t["cell"], t["scenario"]) not in recorded]
     print(f"sweep: {spec_path}: {len(plan.cells)} cells × {len(plan.refs)} scenarios; "
           f"{len(rows)} runs recorded, {len(tasks)} to run", file=log, flush=True)
-    t0 = time.perf_counter()
-    client, cluster = _Client(workers, scheduler) if tasks else (None, None)
-    start_s = run_s = 0.0
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "sweep.json").write_text(DumpJson(SweepState(plan)))
-        writer = ResultsWriter(plan, out, rows)
-        try:
-            if tasks:
-                client.run(_WarmUp)
-                t1 = time.perf_counter()
-                start_s = t1 - t0
-                progress = Progress(log, tasks)
-                progress.Show(force=True)
-
-                def OnRow(row):
-                    rows.append(row)
-                    writer.Append(row)
-
-                Execute(tasks, client, OnRow, progress)
-                run_s = time.perf_counter() - t1
-                progress.Finish()
-        finally:
-            writer.Close()
-    finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+    start_s, run_s = _RunTasks(plan, tasks, rows, out, workers, scheduler, log)
     labels = [ref.label for ref in plan.refs]
     rows.sort(key=lambda r: (r["cell"], labels.index(r["scenario"])))
     files = WriteReport(plan, rows, out, spec_path)

@@ -112,6 +112,12 @@ class ComplianceDevice:
     kind: ClassVar[str] = "compliance_device"  # the name in summaries and diagram names
 
     def __post_init__(self):
+        self._CheckFields()
+        self._CheckForces()
+        self._CheckWall()
+
+    def _CheckFields(self):
+        """Each field on its own: signs, choices, periods on the plant step."""
         CheckPositive(_OWNER, "time_step", self.time_step)
         CheckChoice(
             _OWNER,
@@ -157,6 +163,9 @@ class ComplianceDevice:
             CheckMultiple(
                 _OWNER, "load_cell.period", self.load_cell.period, self.time_step, "time_step"
             )
+
+    def _CheckForces(self):
+        """The forces and the stroke against each other."""
         if not (math.isfinite(self.force_min) and self.force_min < self.force_max):
             raise ConfigError(
                 f"force_min: {self.force_min} must be finite and < "
@@ -181,6 +190,9 @@ class ComplianceDevice:
                 f"stage_initial_extension: "
                 f"{self.stage_initial_extension} m must be in [0, stroke]"
             )
+
+    def _CheckWall(self):
+        """The wall faces the probe along +y, within the stroke."""
         if not self.wall.enabled:
             raise ConfigError("wall.enabled: the benchmark needs the wall; set true")
         a_W = X_WWall(self.wall).rotation().matrix()[:, 0]
@@ -198,6 +210,7 @@ class ComplianceDevice:
                 f"{gap * 1e3:.2f} mm; it must be in (0, {reach * 1e3:.2f}) mm, the "
                 "remaining stroke along the wall normal"
             )
+
 
 
 

@@ -54,6 +54,59 @@ class ComplianceDeviceHandles(NamedTuple):
     loggers: dict  # name → VectorLogSink
 
 
+def _AddDeviceActuators(plant: MultibodyPlant, config: ComplianceDevice, carrier_x,
+                        stage_y) -> None:
+    """The carrier's servo, the stage's pneumatic force and its seal friction (in that
+    order: `stage_pneumatic` is the stage's first actuator)."""
+    # Carrier servo: implicit PD + feed-forward (u = −K_p(x − x_d) − K_d(ẋ − ẋ_d) + u_ff)
+    servo = plant.AddJointActuator("carrier_servo", carrier_x, config.carrier_effort_limit)
+    servo.set_controller_gains(PdControllerGains(p=config.carrier_kp, d=config.carrier_kd))
+    # Pneumatic force (feed-forward only), then the implicit Coulomb seal friction
+    plant.AddJointActuator(
+        "stage_pneumatic", stage_y, max(abs(config.force_min), abs(config.force_max))
+    )
+    if config.coulomb_friction > 0.0:
+        friction = plant.AddJointActuator("stage_friction", stage_y, config.coulomb_friction)
+        friction.set_controller_gains(PdControllerGains(p=0.0, d=config.coulomb_damping))
+
+
+def _RegisterDeviceGeometry(plant: MultibodyPlant, carrier, stage, tool, tip) -> None:
+    """The probe tip's contact geometry and the device's visuals."""
+    # Probe tip: the PA10 probe's contact properties
+    props = ProximityProperties()
+    AddContactMaterial(
+        dissipation=0.0,
+        point_stiffness=TIP_STIFFNESS,
+        friction=CoulombFriction(TIP_FRICTION, TIP_FRICTION),
+        properties=props,
+    )
+    props.AddProperty("material", "relaxation_time", 0.0)
+    X_TP = tip.GetFixedPoseInBodyFrame()
+    plant.RegisterCollisionGeometry(tool, X_TP, Sphere(TIP_RADIUS), "tool_tip_collision", props)
+    # Visuals
+    plant.RegisterVisualGeometry(
+        carrier,
+        RigidTransform(),
+        Box(0.2, 0.15, 0.15),
+        "carrier_visual",
+        np.array([0.9, 0.55, 0.1, 1.0]),
+    )
+    plant.RegisterVisualGeometry(
+        stage,
+        RigidTransform([0.0, 0.0, 0.0]),
+        Box(0.08, 0.06, 0.08),
+        "stage_visual",
+        np.array([0.3, 0.3, 0.3, 1.0]),
+    )
+    rod = RigidTransform(RollPitchYaw(-math.pi / 2.0, 0.0, 0.0), [0.0, TIP_OFFSET / 2.0, 0.0])
+    plant.RegisterVisualGeometry(
+        tool, rod, Cylinder(0.008, TIP_OFFSET), "probe_visual", np.array([0.95, 0.5, 0.1, 1.0])
+    )
+    plant.RegisterVisualGeometry(
+        tool, X_TP, Sphere(TIP_RADIUS), "tip_visual", np.array([0.8, 0.1, 0.1, 1.0])
+    )
+
+
 def AddComplianceDevicePlant(plant: MultibodyPlant, config: ComplianceDevice):
     """Adds the carrier, the stage, the load-cell weld and the probe to `plant` (before
     Finalize; the wall is `robot.AddWall`).
@@ -118,84 +171,16 @@ def AddComplianceDevicePlant(plant: MultibodyPlant, config: ComplianceDevice):
             RigidTransform(),
         )
     )
-    # Carrier servo: implicit PD + feed-forward (u = −K_p(x − x_d) − K_d(ẋ − ẋ_d) + u_ff)
-    servo = plant.AddJointActuator("carrier_servo", carrier_x, config.carrier_effort_limit)
-    servo.set_controller_gains(PdControllerGains(p=config.carrier_kp, d=config.carrier_kd))
-    # Pneumatic force (feed-forward only), then the implicit Coulomb seal friction
-    plant.AddJointActuator(
-        "stage_pneumatic", stage_y, max(abs(config.force_min), abs(config.force_max))
-    )
-    if config.coulomb_friction > 0.0:
-        friction = plant.AddJointActuator("stage_friction", stage_y, config.coulomb_friction)
-        friction.set_controller_gains(PdControllerGains(p=0.0, d=config.coulomb_damping))
-    # Probe tip: the PA10 probe's contact properties
-    props = ProximityProperties()
-    AddContactMaterial(
-        dissipation=0.0,
-        point_stiffness=TIP_STIFFNESS,
-        friction=CoulombFriction(TIP_FRICTION, TIP_FRICTION),
-        properties=props,
-    )
-    props.AddProperty("material", "relaxation_time", 0.0)
-    X_TP = tip.GetFixedPoseInBodyFrame()
-    plant.RegisterCollisionGeometry(tool, X_TP, Sphere(TIP_RADIUS), "tool_tip_collision", props)
-    # Visuals
-    plant.RegisterVisualGeometry(
-        carrier,
-        RigidTransform(),
-        Box(0.2, 0.15, 0.15),
-        "carrier_visual",
-        np.array([0.9, 0.55, 0.1, 1.0]),
-    )
-    plant.RegisterVisualGeometry(
-        stage,
-        RigidTransform([0.0, 0.0, 0.0]),
-        Box(0.08, 0.06, 0.08),
-        "stage_visual",
-        np.array([0.3, 0.3, 0.3, 1.0]),
-    )
-    rod = RigidTransform(RollPitchYaw(-math.pi / 2.0, 0.0, 0.0), [0.0, TIP_OFFSET / 2.0, 0.0])
-    plant.RegisterVisualGeometry(
-        tool, rod, Cylinder(0.008, TIP_OFFSET), "probe_visual", np.array([0.95, 0.5, 0.1, 1.0])
-    )
-    plant.RegisterVisualGeometry(
-        tool, X_TP, Sphere(TIP_RADIUS), "tip_visual", np.array([0.8, 0.1, 0.1, 1.0])
-    )
+    _AddDeviceActuators(plant, config, carrier_x, stage_y)
+    _RegisterDeviceGeometry(plant, carrier, stage, tool, tip)
     carrier_x.set_default_translation(0.0)
     stage_y.set_default_translation(config.stage_initial_extension)
     return carrier_instance, device_instance
 
 
-def MakeComplianceDeviceDiagram(config: ComplianceDevice, meshcat=None):
-    """Builds the benchmark Diagram (module docstring).
-
-    Args:
-        config: the benchmark.
-        meshcat: a Meshcat to visualise on (created by the caller), or None.
-
-    Returns:
-        (diagram, ComplianceDeviceHandles). Exported outputs: contact_force,
-        measured_force, force_desired, force_command, actuator_force, carrier_state,
-        stage_state, contact_time.
-    """
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(
-            time_step=config.time_step,
-            discrete_contact_approximation=config.discrete_contact_approximation,
-            contact_model="point",
-        ),
-        builder,
-    )
-    plant.set_name("plant")
-    carrier_instance, device_instance = AddComplianceDevicePlant(plant, config)
-    AddWall(plant, config.wall)
-    plant.Finalize()
-
-    n_stage_actuators = plant.num_actuated_dofs(device_instance)
-    T = config.controller_period
-
-    # Carrier: interpolator → implicit PD desired state + feed-forward
+def _AddCarrierServo(builder: DiagramBuilder, plant: MultibodyPlant, config: ComplianceDevice,
+                     carrier_instance) -> CarrierServo:
+    """The arm's interpolator: the carrier's implicit-PD desired state and feed-forward."""
     moving_mass = config.carrier_mass + config.stage_mass + config.probe_mass
     servo = builder.AddNamedSystem(
         "carrier_servo",
@@ -214,8 +199,16 @@ def MakeComplianceDeviceDiagram(config: ComplianceDevice, meshcat=None):
     builder.Connect(
         servo.GetOutputPort("feedforward_force"), plant.get_actuation_input_port(carrier_instance)
     )
+    return servo
 
-    # Module: load cell → controller → pneumatic → [F_act; 0 (friction actuator)]
+
+def _AddForceModule(builder: DiagramBuilder, plant: MultibodyPlant, config: ComplianceDevice,
+                    device_instance, servo: CarrierServo) -> tuple:
+    """The module's loop: load cell → force controller → pneumatic actuator → the stage's
+    actuation; returns (load_cell, controller, pneumatic)."""
+    n_stage_actuators = plant.num_actuated_dofs(device_instance)
+    T = config.controller_period
+    # load cell → controller → pneumatic → [F_act; 0 (friction actuator)]
     load_cell = builder.AddNamedSystem("load_cell", LoadCell(plant, config.load_cell))
     builder.Connect(
         plant.get_reaction_forces_output_port(), load_cell.GetInputPort("reaction_forces")
@@ -251,6 +244,38 @@ def MakeComplianceDeviceDiagram(config: ComplianceDevice, meshcat=None):
         "stage_desired_state", ConstantVectorSource(np.zeros(2 * n_stage_actuators))
     )
     builder.Connect(zeros.get_output_port(), plant.get_desired_state_input_port(device_instance))
+    return load_cell, controller, pneumatic
+
+
+def MakeComplianceDeviceDiagram(config: ComplianceDevice, meshcat=None):
+    """Builds the benchmark Diagram (module docstring).
+
+    Args:
+        config: the benchmark.
+        meshcat: a Meshcat to visualise on (created by the caller), or None.
+
+    Returns:
+        (diagram, ComplianceDeviceHandles). Exported outputs: contact_force,
+        measured_force, force_desired, force_command, actuator_force, carrier_state,
+        stage_state, contact_time.
+    """
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=config.time_step,
+            discrete_contact_approximation=config.discrete_contact_approximation,
+            contact_model="point",
+        ),
+        builder,
+    )
+    plant.set_name("plant")
+    carrier_instance, device_instance = AddComplianceDevicePlant(plant, config)
+    AddWall(plant, config.wall)
+    plant.Finalize()
+
+    servo = _AddCarrierServo(builder, plant, config, carrier_instance)
+    load_cell, controller, pneumatic = _AddForceModule(builder, plant, config,
+                                                       device_instance, servo)
 
     # Truth: the force the probe exerts on the wall ("JR3 under the workpiece")
     truth = builder.AddNamedSystem("contact_wrench", ContactWrench(plant))
