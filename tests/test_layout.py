@@ -5,98 +5,54 @@ never imports the truth.
 identified model, the friction estimate); `pa10_drake/truth/` holds what it may not see.
 A controller importing the truth would let simulated knowledge leak into the control law.
 
-Above them the packages stand on floors (`FLOORS`, also docs/architecture.md): a module may
+Above them the packages stand on floors (`pa10_drake/layout.py`'s `FLOORS`, generated into
+docs/architecture.md): a module may
 import its own package and the floors below its own, never a sibling on its floor or anything
 above it — lazy imports inside functions included. So the `Scenario` sits above every config
 it aggregates and below everything that builds or runs one.
 """
 
-import ast
-from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "pa10_drake"
-SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+from pa10_drake import layout
+from pa10_drake.layout import FLOOR, ROOT_MODULES, Home, UpwardImports
 
-# The floors, bottom up: (package or module prefix, what it is for). A prefix names the
-# longest match: `hardware.lcm_config` (the scenario's `hardware:` section, a config) stands
-# below the `Scenario` that aggregates it, the rest of `hardware` above the simulation.
-FLOORS = (
-    (("common",), "shared by all, no physics"),
-    (("truth", "model", "references"),
-     "what the controllers may not see · what they may know · what they follow"),
-    (("control",), "the control laws and their systems"),
-    (("baselines", "viewing", "hardware.lcm_config"),
-     "the paper's baseline device · Meshcat scene and operator · the LCM boundary's config"),
-    (("scenario",), "the typed Scenario: every section of a run, loaded and checked"),
-    (("simulation",), "one run: diagram, simulate, stop, judge, write"),
-    (("hardware", "benchmarks"), "a run split over LCM · the speed measurements"),
-    (("paper", "sweeps"), "the paper's study · parameter sweeps on Dask"),
-    (("identification", "tuning"), "identifying friction and stiffness · choosing gains"),
-)
-FLOOR = {f"pa10_drake.{name}": level for level, (names, _) in enumerate(FLOORS)
-         for name in names}
+PACKAGE = layout.PACKAGE
+SCRIPTS = PACKAGE.parent / "scripts"
+_Imports = layout.Imports
+_Module = layout.Module
 
 
-def _Imports(path: Path) -> dict[str, int]:
-    """Every module `path` imports (at the top or inside a function) → its first line."""
-    tree = ast.parse(path.read_text())
-    out = {}
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.module and not node.level:
-            names = [node.module]
-            if node.module.startswith("pa10_drake"):  # `from pa10_drake.paper import claims`
-                names += [f"{node.module}.{a.name}" for a in node.names]
-            for name in names:
-                out.setdefault(name, node.lineno)
-        elif isinstance(node, ast.Import):
-            for a in node.names:
-                out.setdefault(a.name, node.lineno)
-    return out
-
-
-def _Module(path: Path) -> str:
-    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
-    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-
-
-def Home(module: str) -> str | None:
-    """The floor entry a module belongs to (the longest matching prefix), None outside."""
-    best = None
-    for prefix in FLOOR:
-        if (module == prefix or module.startswith(prefix + ".")) and \
-                (best is None or len(prefix) > len(best)):
-            best = prefix
-    return best
-
-
-def UpwardImports(path: Path, module: str | None = None) -> list[str]:
-    """`path`'s imports (as the module `module`, default its place in the package) of a
-    sibling on its floor or of a floor above its own."""
-    home = Home(module or _Module(path))
-    bad, seen = [], set()
-    for name, line in _Imports(path).items():
-        target = Home(name)
-        if home is None or target is None or target == home or (target, line) in seen:
-            continue
-        if FLOOR[target] >= FLOOR[home]:
-            seen.add((target, line))
-            bad.append(f"{name} (line {line}: floor {FLOOR[target]} from {FLOOR[home]})")
-    return bad
-
-
-MODULES = sorted(p for p in PACKAGE.rglob("*.py") if "pa10_lcmtypes" not in p.parts)
+MODULES = layout.SourceFiles()
 
 
 def test_every_package_stands_on_a_floor():
-    homeless = [_Module(p) for p in MODULES if _Module(p) != "pa10_drake" and
+    homeless = [_Module(p) for p in MODULES if _Module(p) not in ROOT_MODULES and
                 Home(_Module(p)) is None]
     assert not homeless, f"not on any floor of FLOORS: {homeless}"
 
 
-def test_the_root_package_imports_nothing():
-    assert not [m for m in _Imports(PACKAGE / "__init__.py") if m.startswith("pa10_drake")]
+@pytest.mark.parametrize("name", ROOT_MODULES)
+def test_the_root_modules_import_nothing_of_the_package(name):
+    path = PACKAGE / ("__init__.py" if name == "pa10_drake" else name.split(".")[-1] + ".py")
+    assert not [m for m in _Imports(path) if m.startswith("pa10_drake")]
+
+
+def test_the_architecture_doc_shows_the_current_tree_and_floors():
+    # docs/architecture.md's generated blocks (`python -m pa10_drake.layout` rewrites them)
+    text = layout.ARCHITECTURE.read_text(encoding="utf-8")
+    assert layout.Regenerated(text) == text, "run: python -m pa10_drake.layout"
+
+
+def test_the_generated_tree_names_every_module_and_floor():
+    tree, floors = layout.Tree(), layout.FloorsTable()
+    for path in MODULES:
+        if path.name != "__init__.py":
+            assert f" {path.name} " in f" {tree} ".replace("\n", " "), path
+    for names, _ in layout.FLOORS:
+        for name in names:
+            assert f"`{name.replace('.', '/')}`" in floors
 
 
 @pytest.mark.parametrize("path", MODULES, ids=_Module)

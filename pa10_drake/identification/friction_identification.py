@@ -363,6 +363,73 @@ def RunIdentification(*, config: IdentificationConfig, out_dir: Path,
     return data
 
 
+# The sweep direction's colour in the friction curves
+COLORS = {1.0: "tab:blue", -1.0: "tab:red"}
+
+
+def _PlotJoint(ax, record: dict, params, q_test: np.ndarray, fit_min: float,
+               speeds: np.ndarray) -> None:
+    """One joint's axes: the measured points and breakaway per direction, the truth's
+    steady state at q_test, the fit, and the symmetric Stribeck curve."""
+    j = int(record["joint"].removeprefix("joint")) - 1
+    # Measured τ − τ_model = τ_f/k_t + (g/k_t − ĝ)(q_test): shown without the latter
+    dg = record["gravity_model_error_at_q_test"]
+    for sign in (1.0, -1.0):
+        c = COLORS[sign]
+        pts = [p for p in record["points"] if np.sign(p["v_command"]) == sign]
+        ax.plot(
+            [abs(p["v_mean"]) for p in pts],
+            [sign * (p["tau_mean"] - dg) for p in pts],
+            "o",
+            ms=3.5,
+            color=c,
+        )
+        # Breakaway of the ramp in this direction (less the gravity-model error)
+        key = "breakaway_measured_positive" if sign > 0 else "breakaway_measured_negative"
+        ax.plot([BREAKAWAY_MARKER_SPEED], [record[key] - sign * dg], ">", ms=5, color=c)
+        # Truth: LuGre steady state at q_test (asymmetry, ripple r(q_test), cold, load
+        # |g(q_test)|), in commanded-torque units
+        load = np.full(N, record["load_at_q_test"])
+        truth = [
+            sign * LuGreSteadyState(np.full(N, sign * s), q_test, 0.0, params, load)[1][j]
+            / record["torque_constant_gain"]
+            for s in speeds
+        ]
+        ax.plot(speeds, truth, "-", lw=1.0, color=c, alpha=0.6)
+        # Fit: F̂c sign v + σ̂2 v + b, shown from the fit's minimum speed
+        vf = speeds[speeds >= fit_min]
+        ax.plot(
+            vf,
+            record["fit_coulomb"]
+            + record["fit_viscous"] * vf
+            + sign * (record["fit_offset"] - dg),
+            "--",
+            lw=1.0,
+            color=c,
+        )
+    # Symmetric Stribeck curve at the ripple-scaled levels (the odd part of the truth)
+    r = record["ripple_factor_at_q_test"]
+    extra = params.load_coefficient[j] * record["load_at_q_test"]
+    stribeck = StribeckCurve(
+        speeds,
+        (params.coulomb[j] + extra) * r,
+        (params.coulomb[j] + params.static_minus_coulomb[j] + extra) * r,
+        params.stribeck_velocity[j],
+        params.stribeck_exponent[j],
+        params.viscous[j],
+    ) / record["torque_constant_gain"]
+    ax.plot(speeds, stribeck, ":", lw=1.0, color="k")
+    ax.axvline(fit_min, color="0.8", lw=0.8, zorder=0)
+    ax.set_xscale("log")
+    ax.set_title(
+        f"{record['joint']}: F̂c {record['fit_coulomb']:.2f}, σ̂2 {record['fit_viscous']:.2f}",
+        fontsize=8,
+    )
+    ax.tick_params(labelsize=7)
+    ax.set_xlabel("|v| [rad/s]", fontsize=7)
+    ax.set_ylabel("|τ_f| [N·m]", fontsize=7)
+
+
 def PlotCurves(data: dict, params, path: Path) -> None:
     """Per joint: |τ| vs |v| (log), both directions: points, truth at q_test, fit."""
     import matplotlib
@@ -377,65 +444,8 @@ def PlotCurves(data: dict, params, path: Path) -> None:
     rows = math.ceil(len(records) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 2.5 * rows), squeeze=False)
     speeds = np.geomspace(4e-4, 1.0, 200)
-    colors = {1.0: "tab:blue", -1.0: "tab:red"}
     for ax, record in zip(axes.flat, records):
-        j = int(record["joint"].removeprefix("joint")) - 1
-        # Measured τ − τ_model = τ_f/k_t + (g/k_t − ĝ)(q_test): shown without the latter
-        dg = record["gravity_model_error_at_q_test"]
-        for sign in (1.0, -1.0):
-            c = colors[sign]
-            pts = [p for p in record["points"] if np.sign(p["v_command"]) == sign]
-            ax.plot(
-                [abs(p["v_mean"]) for p in pts],
-                [sign * (p["tau_mean"] - dg) for p in pts],
-                "o",
-                ms=3.5,
-                color=c,
-            )
-            # Breakaway of the ramp in this direction (less the gravity-model error)
-            key = "breakaway_measured_positive" if sign > 0 else "breakaway_measured_negative"
-            ax.plot([BREAKAWAY_MARKER_SPEED], [record[key] - sign * dg], ">", ms=5, color=c)
-            # Truth: LuGre steady state at q_test (asymmetry, ripple r(q_test), cold, load
-            # |g(q_test)|), in commanded-torque units
-            load = np.full(N, record["load_at_q_test"])
-            truth = [
-                sign * LuGreSteadyState(np.full(N, sign * s), q_test, 0.0, params, load)[1][j]
-                / record["torque_constant_gain"]
-                for s in speeds
-            ]
-            ax.plot(speeds, truth, "-", lw=1.0, color=c, alpha=0.6)
-            # Fit: F̂c sign v + σ̂2 v + b, shown from the fit's minimum speed
-            vf = speeds[speeds >= fit_min]
-            ax.plot(
-                vf,
-                record["fit_coulomb"]
-                + record["fit_viscous"] * vf
-                + sign * (record["fit_offset"] - dg),
-                "--",
-                lw=1.0,
-                color=c,
-            )
-        # Symmetric Stribeck curve at the ripple-scaled levels (the odd part of the truth)
-        r = record["ripple_factor_at_q_test"]
-        extra = params.load_coefficient[j] * record["load_at_q_test"]
-        stribeck = StribeckCurve(
-            speeds,
-            (params.coulomb[j] + extra) * r,
-            (params.coulomb[j] + params.static_minus_coulomb[j] + extra) * r,
-            params.stribeck_velocity[j],
-            params.stribeck_exponent[j],
-            params.viscous[j],
-        ) / record["torque_constant_gain"]
-        ax.plot(speeds, stribeck, ":", lw=1.0, color="k")
-        ax.axvline(fit_min, color="0.8", lw=0.8, zorder=0)
-        ax.set_xscale("log")
-        ax.set_title(
-            f"{record['joint']}: F̂c {record['fit_coulomb']:.2f}, σ̂2 {record['fit_viscous']:.2f}",
-            fontsize=8,
-        )
-        ax.tick_params(labelsize=7)
-        ax.set_xlabel("|v| [rad/s]", fontsize=7)
-        ax.set_ylabel("|τ_f| [N·m]", fontsize=7)
+        _PlotJoint(ax, record, params, q_test, fit_min, speeds)
     for ax in list(axes.flat)[len(records) :]:
         ax.axis("off")
     handles = [

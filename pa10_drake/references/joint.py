@@ -1,4 +1,4 @@
-"""Joint-space references (task-space references live in `task_references.py`).
+"""Joint-space references (task-space references live in `task.py`).
 
 Every reference source is a system whose output ports are named like the controller input
 ports they feed (`desired_state`, `desired_acceleration` here; `pose_desired`, … for task

@@ -227,6 +227,11 @@ class DriveUnits(LeafSystem):
             self._kernel(np.zeros(size), np.zeros(2 * N), np.zeros(N), np.zeros(N),
                          np.zeros(2 * N), 0.0, *self._kernel_args)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0, update=self._Update)
+        self._DeclareOutputs()
+
+    def _DeclareOutputs(self):
+        """The state output ports (τ_out, the encoders' reading) and the views of the private
+        state (motor state, applied and transmitted torque)."""
         L = self._L
         ticket = {self.xd_ticket()}
 
