@@ -1,4 +1,4 @@
-"""Scenario composition (pa10_drake/scenario_files.py) and each experiment's intent.
+"""Scenario composition (pa10_drake/scenario/scenario_files.py) and each experiment's intent.
 
 The loader's rule is the project's own: `inherit: [_a, _b]` deep-merges blocks in order,
 later ones overriding earlier ones key by key. These tests pin that rule on inline YAML

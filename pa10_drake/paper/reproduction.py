@@ -230,7 +230,7 @@ def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
         return _NotRun(exp.key, f"{path.relative_to(REPO)} does not exist"), {}
     names = ScenarioNames(path)
     if exp.name not in names:
-        what = (" (the Fig 9 baseline, pa10_drake/compliance_device.py, is not wired to a "
+        what = (" (the Fig 9 baseline, pa10_drake/baselines/compliance_device/, is not wired to a "
                 "scenario yet)" if exp.key == DEVICE_KEY else "")
         return _NotRun(exp.key, f"{path.relative_to(REPO)} has no scenario `{exp.name}`{what} "
                                 f"(it has: {', '.join(names)})"), {}
