@@ -9,7 +9,7 @@ Writes DIR/benchmark.json and DIR/benchmarks.md (a markdown report; docs/benchma
 the committed copy of a full run). Sections (`--sections`, default all):
 
 - `real_time_factor` — every PA10 scenario of the six paper-experiment files, default
-  fidelity, simulated s / wall s of `simulation.Run` (build excluded, Initialize included):
+  fidelity, simulated s / wall s of `simulation.runner.Run` (build excluded, Initialize included):
   median, min, max over `runs` runs, each of min(scenario duration, cap) simulated seconds.
 - `tick_us` — µs per update of every sampled system, in the running diagram (class methods
   wrapped by `pa10_drake.benchmarks.instrument.InstrumentMethods` before the build; inclusive of the

@@ -1,6 +1,6 @@
 """The Section III study: claims and report from synthetic summaries, and the quick study.
 
-The unit tests build summaries by hand (what `simulation.Run` writes) and check the claims'
+The unit tests build summaries by hand (what `simulation.runner.Run` writes) and check the claims'
 arithmetic and the report's 'why' paragraphs; the last test runs
 `scripts/reproduce_paper.py --quick` in a subprocess (a few minutes) and checks its outputs.
 """

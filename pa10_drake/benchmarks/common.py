@@ -213,7 +213,7 @@ def PaperExperiments() -> list[tuple[str, str]]:
 
 def TimedRun(scenario, duration: float) -> dict:
     """Builds (untimed) and simulates a scenario; wall and process CPU time of the
-    simulation (Initialize + AdvanceTo), status as `simulation.Run` reports it."""
+    simulation (Initialize + AdvanceTo), status as `simulation.runner.Run` reports it."""
     station, simulator, root = _Build(scenario)
     status = "ok"
     c0, t0 = time.process_time(), time.perf_counter()

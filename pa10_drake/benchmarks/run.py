@@ -11,7 +11,7 @@ the committed copy of a full run). Sections (`--sections`, default all):
   "plant_only_us_per_step"}` with its bare MultibodyPlant measured in the same run
   (`pa10_drake/benchmarks/truth.py`).
 - `real_time_factor` — every PA10 scenario of the six paper-experiment files, default
-  fidelity, simulated s / wall s of `simulation.Run` (build excluded, Initialize included):
+  fidelity, simulated s / wall s of `simulation.runner.Run` (build excluded, Initialize included):
   median, min, max over `runs` runs, each of min(scenario duration, cap) simulated seconds.
 - `tick_us` — µs per update of every sampled system, in the running diagram (class methods
   wrapped by `pa10_drake.benchmarks.instrument.InstrumentMethods` before the build; inclusive of the

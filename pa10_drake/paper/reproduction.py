@@ -1,12 +1,9 @@
 """The paper's study (Section III): the experiment table, one run per experiment through
 `simulation.runner.Run`, the claims and report (`reproduction_report.py`), the figures
 (`paper_figures.py`) and docs/reproduction.md. `scripts/reproduce_paper.py` is its command line.
-Runs, under one default truth (stated at the top of the report):
-Fig 3c (IJC vs computed torque), Fig 4 (line: conventional vs multi-rate), Fig 5 (star, low
-and high speed, both controllers), Fig 6 (two null-space sinusoids, both controllers),
-Fig 7 (1 N and 10 N, both controllers), Fig 9 (20 N while moving: multi-rate, conventional,
-and the 1-DOF compliance device), and two sanity rows (Fig 4 with an exact model, no
-friction and ideal sensors, both OSCs).
+What it runs (under one default truth, stated at the top of the report) is the table
+`paper_experiments.EXPERIMENTS`; the runs and the files it writes are listed in
+`scripts/reproduce_paper.py`'s docstring (its `--help`).
 
 Two studies (`truth`): "default" runs the scenario files as they are — the default
 (flexible-drive) truth and the gains `scripts/tune.py` found for it
@@ -15,13 +12,8 @@ Two studies (`truth`): "default" runs the scenario files as they are — the def
 the gains the first round tuned on it (`fragments/gains_rigid.yaml`). The sanity rows keep
 their ideal truth in both, with the study's gains. Every claim records its `truth`.
 
-Motion metrics are taken over the motion (from `task_reference.start_delay` to the end, via
-`metrics.motion_start`); the whole-run max, with the start-up transient, is kept as evidence.
-
-Writes into --out (default results/reproduction): `runs/<file>_<scenario>/` (each run's
-summary.json, log.npz, plots, replay.html), `fig3c.png`, `fig4.png`, `fig5.png`,
-`fig6.png`, `fig7.png`, `fig9.png`, `claims.json`, `report.md` and `study.json` (everything
-the report is built from).
+Motion metrics are taken over the motion (`metrics.motion_start`); the whole-run max, with the
+start-up transient, is kept as evidence.
 """
 
 from __future__ import annotations
@@ -220,7 +212,7 @@ def LogEvidence(summary: dict, logs: dict) -> dict:
 
 def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
                   truth: str = "default") -> tuple[dict, dict]:
-    """One scenario through `simulation.Run` (the compliance device too); returns
+    """One scenario through `simulation.runner.Run` (the compliance device too); returns
     (summary, logs)."""
     from pa10_drake.scenario.scenario import LoadScenario, ScenarioNames
     from pa10_drake.simulation.runner import Run
