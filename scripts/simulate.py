@@ -49,7 +49,7 @@ def run(*, scenario, meshcat=None, out_dir, label, duration=None, control=None):
                duration=duration, progress=True, control=control)
 
 
-def main(argv=None) -> int:
+def _Parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario_file", nargs="?", default=None,
@@ -69,7 +69,29 @@ def main(argv=None) -> int:
     parser.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=None,
                         help="pace the simulation to real time (simulator."
                              "target_realtime_rate: 1); default: on with --meshcat")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _PrintSummary(label: str, s: dict) -> None:
+    """The run's status, message, error metrics and worst-joint torque, one line each."""
+    keys = [k for k in ("joint_error_mrad", "position_error_mm", "orientation_error_mrad",
+                        "force_error_N") if k in s]
+    print(f"{label}: status={s['status']} simulated {s['simulated_s']:.2f} s in "
+          f"{s['wall_s']:.1f} s (real-time factor {s['real_time_factor']:.2f})")
+    if s["message"]:
+        print(f"  {s['message']}")
+    for k in keys:
+        print(f"  {k}: " + json.dumps({a: b for a, b in s[k].items()
+                                       if not isinstance(b, list)}))
+    if isinstance(s.get("torque"), dict) and s["torque"].get("worst"):
+        w = s["torque"]["worst"]
+        print(f"  torque (worst joint {w['joint']}): saturated "
+              f"{w['saturated_fraction'] * 100:.1f} % of samples, rate RMS "
+              f"{w['rate_rms']:.0f} N·m/s, sign flips {w['sign_flip_fraction'] * 100:.1f} %")
+
+
+def main(argv=None) -> int:
+    args = _Parser().parse_args(argv)
 
     from pa10_drake.scenario.scenario import LoadScenario
     from pa10_drake.simulation.results_folder import ResultsFolder
@@ -126,20 +148,7 @@ def main(argv=None) -> int:
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     s = result.summary
-    keys = [k for k in ("joint_error_mrad", "position_error_mm", "orientation_error_mrad",
-                        "force_error_N") if k in s]
-    print(f"{label}: status={s['status']} simulated {s['simulated_s']:.2f} s in "
-          f"{s['wall_s']:.1f} s (real-time factor {s['real_time_factor']:.2f})")
-    if s["message"]:
-        print(f"  {s['message']}")
-    for k in keys:
-        print(f"  {k}: " + json.dumps({a: b for a, b in s[k].items()
-                                       if not isinstance(b, list)}))
-    if isinstance(s.get("torque"), dict) and s["torque"].get("worst"):
-        w = s["torque"]["worst"]
-        print(f"  torque (worst joint {w['joint']}): saturated "
-              f"{w['saturated_fraction'] * 100:.1f} % of samples, rate RMS "
-              f"{w['rate_rms']:.0f} N·m/s, sign flips {w['sign_flip_fraction'] * 100:.1f} %")
+    _PrintSummary(label, s)
     print(f"results: {out}")
     if received:
         return SIGNAL_EXIT[received[0]]
