@@ -1,4 +1,4 @@
-"""Scenario composition (pa10_drake/scenario_files.py) and each experiment's intent.
+"""Scenario composition (pa10_drake/scenario/scenario_files.py) and each experiment's intent.
 
 The loader's rule is the project's own: `inherit: [_a, _b]` deep-merges blocks in order,
 later ones overriding earlier ones key by key. These tests pin that rule on inline YAML
@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.experiments.scenario import LoadScenario, ScenarioData, ScenarioNames
-from pa10_drake.experiments.scenario_files import DeepMerge, ResolveScenario, TaggedMapping
+from pa10_drake.scenario.scenario import LoadScenario, ScenarioData, ScenarioNames
+from pa10_drake.scenario.scenario_files import DeepMerge, ResolveScenario, TaggedMapping
 
 REPO = Path(__file__).resolve().parents[1]
 DIAGRAMS = REPO / "diagrams"
