@@ -37,7 +37,7 @@ from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.hardware.client import StatusReceiver
 from pa10_drake.hardware.controller_station import MakeControllerStation
 from pa10_drake.hardware.driver import CommandReceiver, DriverStep, InitialDriverState
-from pa10_drake.hardware.messages import lcmt_pa10_command, lcmt_pa10_status
+from pa10_drake.hardware.messages import LatestMessage, lcmt_pa10_command, lcmt_pa10_status
 from pa10_drake.hardware.run import (
     DriveByStatus,
     NoRobotError,
@@ -236,8 +236,9 @@ def test_the_controller_runs_on_the_robots_clock_and_stops_when_it_stops():
                             scenario_text="{hardware: {status_timeout: 0.2}}")
     lcm = DrakeLcm("memq://")
     clock = StatusClock(lcm, "PA10_STATUS")
-    commands = []
-    lcm.Subscribe("PA10_COMMAND", lambda data: commands.append(lcmt_pa10_command.decode(data)))
+    # No Python handler on an LCM the diagram pumps inside AdvanceTo (pydrake ≥ 1.58 runs it
+    # without the GIL): the commands are counted by a C++ subscriber of their own.
+    commands = LatestMessage(lcm, "PA10_COMMAND", lcmt_pa10_command)
     station = MakeControllerStation(scenario, lcm, Q)
     lcm.Publish("PA10_STATUS", _Status(7_000_000).encode())
     lcm.HandleSubscriptions(0)  # the status the controller starts from (u₀)
@@ -252,8 +253,10 @@ def test_the_controller_runs_on_the_robots_clock_and_stops_when_it_stops():
     assert simulator.get_context().get_time() == pytest.approx(1e-3 + 1e-5)
     assert len(response) >= 1
     lcm.HandleSubscriptions(0)
-    assert commands and commands[-1].status_utime == 7_001_000
-    assert commands[-1].num_joints == N and np.isfinite(commands[-1].joint_torque).all()
+    assert commands.Take() and commands.count >= 1
+    last = commands.message
+    assert last.status_utime == 7_001_000
+    assert last.num_joints == N and np.isfinite(last.joint_torque).all()
 
 
 # --- both sides in one diagram over memq:// ---------------------------------------------

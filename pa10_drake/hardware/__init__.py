@@ -8,7 +8,8 @@ has the message set, the rates, the measured latency and what a real driver must
 
     config.py              HardwareConfig: URL, channels, watchdog, start-up wait
     pa10_lcmtypes/         the messages (.lcm sources and the lcm-gen Python beside them)
-    messages.py            import them from here (cheap clones for Drake's AbstractValue)
+    messages.py            import them from here (cheap clones for Drake's AbstractValue);
+                           LatestMessage: the newest message of a channel, no Python handler
     driver.py              robot side: CommandReceiver (watchdog, hold), StatusSender
     client.py              controller side: StatusReceiver, CommandSender
     sim_robot.py           the simulated PA10 behind the boundary (truth robot + driver)

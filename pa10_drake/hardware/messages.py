@@ -7,11 +7,17 @@ whenever a subscriber, an abstract port or a publisher copies it: ~80 µs for on
 message. The messages hold only numbers, ints and tuples or lists of floats, so a copy
 that turns lists into tuples and shares the (immutable) tuples is a deep copy: ~2 µs.
 Import the types from here.
+
+`LatestMessage` keeps the newest message of one channel for Python code that runs between
+`Simulator.AdvanceTo` calls, without a Python handler on the `DrakeLcm` (see its docstring).
 """
+
+from pydrake.common.value import AbstractValue
+from pydrake.systems.lcm import LcmSubscriberSystem
 
 from pa10_drake.hardware.pa10_lcmtypes import lcmt_pa10_command, lcmt_pa10_status
 
-__all__ = ["lcmt_pa10_command", "lcmt_pa10_status"]
+__all__ = ["LatestMessage", "lcmt_pa10_command", "lcmt_pa10_status"]
 
 
 def _CopyNumbers(self, memo):
@@ -25,3 +31,39 @@ def _CopyNumbers(self, memo):
 
 for _type in (lcmt_pa10_status, lcmt_pa10_command):
     _type.__deepcopy__ = _CopyNumbers
+
+
+class LatestMessage:
+    """The newest message on `channel` of `lcm`, for Python code between `AdvanceTo` calls.
+
+    It holds an `LcmSubscriberSystem` of its own, outside any diagram, as Drake's
+    `LcmDrivenLoop` holds its driving subscriber: that subscriber's handler is C++ (it keeps
+    the bytes and counts them), so the `DrakeLcm` may be pumped anywhere — by a diagram's
+    `LcmInterfaceSystem` inside `AdvanceTo` too, where pydrake ≥ 1.58 runs without the GIL
+    and a Python handler (`DrakeLcm.Subscribe`) crashes the process. `Take` decodes the newest
+    message, in the caller's thread, once the subscriber's count has grown.
+
+    Args:
+        lcm: a DrakeLcmInterface (pumped by someone: `lcm.HandleSubscriptions`, or a diagram).
+        channel: the LCM channel.
+        lcm_type: the message class (lcm-gen Python).
+    """
+
+    def __init__(self, lcm, channel: str, lcm_type):
+        self.channel = channel
+        self._subscriber = LcmSubscriberSystem.Make(channel=channel, lcm_type=lcm_type,
+                                                    lcm=lcm)
+        self._value = AbstractValue.Make(lcm_type())
+        self.count = 0  # messages received when `message` was taken
+        self.message = None  # the newest message taken (None: none yet)
+
+    def Take(self) -> bool:
+        """Takes the newest message if any arrived since the last Take; True if one did."""
+        # WaitForMessage returns at once when the count exceeds ours (copying the newest
+        # message into the value), and after a nanosecond otherwise.
+        count = self._subscriber.WaitForMessage(self.count, self._value, 1e-9)
+        if count <= self.count:
+            return False
+        self.count = count
+        self.message = self._value.get_value()
+        return True

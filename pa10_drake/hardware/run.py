@@ -42,7 +42,7 @@ from pa10_drake.experiments.run import (
 )
 from pa10_drake.experiments.scenario import Scenario
 from pa10_drake.hardware.controller_station import ControllerStation, MakeControllerStation
-from pa10_drake.hardware.messages import lcmt_pa10_status
+from pa10_drake.hardware.messages import LatestMessage, lcmt_pa10_status
 from pa10_drake.hardware.sim_robot import MakeSimRobot, SimRobot
 
 N = 7
@@ -187,29 +187,35 @@ ROBOT_CHUNK = 0.05  # [s] the robot looks at its RunControl this often (of its o
 class StatusClock:
     """The robot's clock as the controller side hears it: the utime of the newest status.
 
-    Subscribes its own handler on `lcm` (pydrake cannot unsubscribe; it keeps one stamp);
-    `lcm.HandleSubscriptions` feeds it and the diagram's subscriber alike."""
+    A `LatestMessage` on the status channel (a C++ subscriber of its own, no Python handler
+    on `lcm`: the diagram's `LcmInterfaceSystem` pumps the same `lcm` inside `AdvanceTo`).
+    Between `AdvanceTo` calls `WaitForNewer` pumps `lcm` from Python until a newer status has
+    arrived, as Drake's `LcmDrivenLoop` waits on its driving subscriber's message count."""
 
     def __init__(self, lcm, channel: str):
         self.lcm = lcm
         self.channel = channel
-        self.latest: lcmt_pa10_status | None = None
-        lcm.Subscribe(channel, self._Keep)
+        self._status = LatestMessage(lcm, channel, lcmt_pa10_status)
 
-    def _Keep(self, data: bytes) -> None:
-        self.latest = lcmt_pa10_status.decode(data)
+    @property
+    def latest(self) -> lcmt_pa10_status | None:
+        """The newest status taken (None: none yet)."""
+        return self._status.message
 
     def WaitForNewer(self, utime: int, timeout: float,
                      control: RunControl | None = None) -> int | None:
         """The newest status utime once it is > `utime`, waiting up to `timeout` [s, wall];
         None on timeout or a `control` request."""
         deadline = time.monotonic() + timeout
+        self._status.Take()  # what arrived while the diagram advanced
         while self.latest is None or self.latest.utime <= utime:
             remaining = deadline - time.monotonic()
             if remaining <= 0 or (control is not None and control.status is not None):
                 return None
             self.lcm.HandleSubscriptions(timeout_millis=max(1, min(50, int(remaining * 1e3))))
+            self._status.Take()
         self.lcm.HandleSubscriptions(timeout_millis=0)  # and any that queued behind it
+        self._status.Take()
         return self.latest.utime
 
 
