@@ -1,7 +1,9 @@
 """The compiled controller ticks (`control/osc_kernel.py`, `control/multirate_kernel.py`)
 against the NumPy laws they compile (`opspace`, `osc_law`, `multirate_law`): the same
 discrete-state update from the same inputs, to round-off, over random states, references,
-selections, contact-loss policies and options, near-singular poses included."""
+selections, contact-loss policies and options, near-singular poses included. Each path is
+a fresh evaluation (`_Update`); the parity tests are marked so that
+`tests/test_parity_can_fail.py` proves each fails when the NumPy path is perturbed."""
 
 import numpy as np
 import pytest
@@ -30,7 +32,11 @@ MODEL = IdentifiedModel(IdentifiedModelConfig())
 
 
 def _Update(system, context, compiled: bool) -> list[np.ndarray]:
+    """The system's periodic update on `context` by the compiled tick or the NumPy laws, a
+    fresh evaluation each time: the switch is no context change, so without the SetTime
+    Drake's cache would hand the second call the first path's result."""
     system.use_compiled_tick(compiled)
+    context.SetTime(context.get_time())
     values = system.EvalUniquePeriodicDiscreteUpdate(context)
     return [values.get_vector(i).CopyToVector() for i in range(values.num_groups())]
 
@@ -79,6 +85,7 @@ def _RandomCase(rng, k, near_singular=False):
     return np.concatenate([q, v]), F, refs
 
 
+@pytest.mark.parity
 @pytest.mark.parametrize("policy", ["integrate", "reset", "freeze", "leak"])
 @pytest.mark.parametrize("improved", [True, False])
 def test_compiled_outer_tick_equals_the_numpy_laws(policy, improved):
@@ -99,6 +106,7 @@ def test_compiled_outer_tick_equals_the_numpy_laws(policy, improved):
         assert sample.sampled and sample.force_active == bool(refs["force_selection"].any())
 
 
+@pytest.mark.parity
 @pytest.mark.parametrize("friction_velocity", ["measured", "trajectory"])
 @pytest.mark.parametrize("velocity_cutoff_hz", [0.0, 100.0])
 @pytest.mark.parametrize("friction", [True, False])
@@ -132,6 +140,7 @@ def _Sample(rng, force_active: bool) -> np.ndarray:
                        0.2 * rng.standard_normal(N)).ToVector()
 
 
+@pytest.mark.parity
 @pytest.mark.parametrize("options", [
     {}, {"reference_mode": "interpolate", "friction_velocity": "measured"},
     {"friction_velocity": "trajectory", "friction_compensation_scale": 0.5},
@@ -202,6 +211,7 @@ def test_compiled_ticks_name_a_non_finite_input():
         _Update(inner, ctx, True)
 
 
+@pytest.mark.parity
 @pytest.mark.parametrize("sigma_min", [1.0, 1e-4, 1e-6, 1e-9, 0.0])
 def test_compiled_task_inertia_equals_the_damped_inverse(sigma_min):
     """Λ from Λ⁻¹ = V diag(σ) Vᵀ with a chosen σ_min: the compiled route (Cholesky, or
@@ -227,6 +237,7 @@ def test_compiled_task_inertia_refuses_an_indefinite_matrix():
         osc_kernel.NOT_POSITIVE_DEFINITE
 
 
+@pytest.mark.parity
 @pytest.mark.parametrize("controller", ["joint_pid", "computed_torque"])
 def test_compiled_joint_ticks_equal_the_numpy_laws(controller):
     from pa10_drake.control.computed_torque import ComputedTorque, ComputedTorqueController
@@ -255,6 +266,7 @@ def test_compiled_joint_ticks_equal_the_numpy_laws(controller):
         _Update(dut, context, True)
 
 
+@pytest.mark.parity
 def test_compiled_link_estimate_equals_the_numpy_step():
     from pa10_drake.control.link_estimate import IdentifiedModelLike, LinkStateEstimator
     from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
@@ -276,6 +288,7 @@ def test_compiled_link_estimate_equals_the_numpy_step():
         assert np.abs(compiled[:N] - x[:N]).max() > 1e-5  # the deflection is there
 
 
+@pytest.mark.parity
 @pytest.mark.parametrize("s", [0.36, 2.25])
 @pytest.mark.parametrize("controller", ["outer", "conventional"])
 def test_compiled_ticks_honour_the_stiffness_scale(controller, s):

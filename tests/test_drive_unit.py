@@ -480,6 +480,7 @@ def test_controller_latency_maps_to_command_delay():
                      scenario_text="{controller: {latency: 0.0}}")
 
 
+@pytest.mark.parity
 @pytest.mark.parametrize("case", ["default", "delay2", "ideal_encoders", "friction_off"])
 def test_compiled_kernel_equals_the_numpy_step(case):
     """`drive_kernel.DriveStep` (numba) and `DriveUnits._StepNumPy` give the same state from

@@ -417,6 +417,7 @@ def test_ft_bias_drift_is_a_random_walk_of_the_documented_rate():
     np.testing.assert_array_equal(electronics.Next(y, x), readings[0])
 
 
+@pytest.mark.parity
 def test_compiled_ft_sample_equals_the_numpy_path():
     """Pushing on a wall (rotated sensor, contact wrench non-zero), with noise, drift,
     quantisation and filter: the compiled `sensor_kernel` wrench and electronics read
@@ -437,6 +438,7 @@ def test_compiled_ft_sample_equals_the_numpy_path():
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parity
 def test_sensor_rotation_from_the_joint_angles_equals_the_plant_body_pose():
     """R_WS(q) of the wrist sensor's kinematic chain (NumPy and compiled) is the plant's
     own pose of the sensor body, to round-off, at random joint angles."""
