@@ -2,12 +2,15 @@
 oracles (they are not on any hot path, so they live here and not in the package).
 
 - `TaskSpaceInertia`, `DynamicallyConsistentInverse`: Λ and J̄ by a Cholesky factor of A and
-  triangular solves, against `opspace.OpspaceTerms`' single LU solve.
+  triangular solves, against `opspace.OpspaceTerms`' single LU solve; Λ from Λ⁻¹ by a
+  singular value decomposition and the damping law written out here (exact: a linear
+  solve), against `opspace`'s eigen-decomposition. Nothing of the package's arithmetic is
+  reused, so a comparison with them is one of two routes.
 """
 
 import numpy as np
 
-from pa10_drake.control.opspace import TaskSpaceInertiaConfig, _DampedSymmetricInverse
+from pa10_drake.control.opspace import TaskSpaceInertiaConfig
 
 Array = np.ndarray
 
@@ -56,8 +59,22 @@ def TaskSpaceInertia(
     # Inverse task-space inertia Λ⁻¹ = J A⁻¹ Jᵀ = Yᵀ Y   (3)
     Lambda_inv = Y.T @ Y
     # Task-space inertia Λ = (Λ⁻¹)⁻¹, damped near singularities   (3)
-    Lambda, _, _ = _DampedSymmetricInverse(Lambda_inv, config.singular_threshold, config.damping)
-    return Lambda
+    return _BoundedInverse(Lambda_inv, config.singular_threshold, config.damping)
+
+
+def _BoundedInverse(Lambda_inv: Array, kappa_max: float, damping: float) -> Array:
+    """Λ from the symmetric PSD Λ⁻¹ by the policy of opspace's docstring, a second route:
+    Λ⁻¹ = U diag(s) Uᵀ by an SVD (s descending); exact below κ_max (a linear solve), else
+    Λ = U diag(s / (s² + λ²)) Uᵀ with λ² = (damping·s_max)² (1 − (s_min/ε)²), ε = s_max/κ_max."""
+    U, s, _ = np.linalg.svd(Lambda_inv)
+    s_max, s_min = s[0], s[-1]
+    if s_max <= 0.0:  # no task authority
+        return np.zeros_like(Lambda_inv)
+    if s_min > 0.0 and s_max / s_min <= kappa_max:
+        return np.linalg.solve(Lambda_inv, np.eye(len(s)))
+    epsilon = s_max / kappa_max
+    lambda_sq = (damping * s_max) ** 2 * (1.0 - (s_min / epsilon) ** 2)
+    return (U * (s / (s * s + lambda_sq))) @ U.T
 
 
 def DynamicallyConsistentInverse(A: Array, J: Array, Lambda: Array) -> Array:

@@ -80,6 +80,12 @@ def DirectTerms(A, J, C, g, Jdot_qdot):
     return Lambda, J_bar, mu, p, N
 
 
+def PackageLambda(A, J, config=CONFIG):
+    """Λ as the package computes it (`OpspaceTerms`, the law's route), at rest."""
+    n, m = A.shape[0], J.shape[0]
+    return OpspaceTerms(A, J, np.zeros(n), np.zeros(n), np.zeros(m), config=config).Lambda
+
+
 def RandomProblem(seed: int, m: int = 6, n: int = 7):
     rng = np.random.default_rng(seed)
     A = RandomMassMatrix(rng, n)
@@ -230,7 +236,7 @@ def test_damped_inverse_is_exact_when_well_conditioned():
     J = JacobianFromSvd(rng, [5.0, 3.0, 2.0, 1.0, 0.8, 0.5])
     Lambda_inv = J @ np.linalg.solve(A, J.T)
     assert np.linalg.cond(Lambda_inv) < CONFIG.singular_threshold
-    np.testing.assert_allclose(TaskSpaceInertia(A, J), np.linalg.inv(Lambda_inv), rtol=1e-9)
+    np.testing.assert_allclose(PackageLambda(A, J), np.linalg.inv(Lambda_inv), rtol=1e-9)
 
 
 def test_task_space_inertia_is_continuous_at_the_threshold():
@@ -238,7 +244,8 @@ def test_task_space_inertia_is_continuous_at_the_threshold():
     def LambdaFor(condition_number):
         sigma = np.array([1.0 / condition_number, 0.1, 0.3, 0.5, 0.8, 1.0])
         J = np.hstack((np.diag(np.sqrt(sigma)), np.zeros((6, 1))))
-        return TaskSpaceInertia(np.eye(7), J, singular_threshold=1e3, damping=1e-2)
+        return PackageLambda(np.eye(7), J, TaskSpaceInertiaConfig(singular_threshold=1e3,
+                                                                  damping=1e-2))
 
     below, above = LambdaFor(1e3 * (1 - 1e-9)), LambdaFor(1e3 * (1 + 1e-9))
     # Exact side: Λ₁₁ = κ = 1e3. Damped side: λ² = 1e-4 (1 − (1 − 1e-9)⁻²) → 0, Λ₁₁ → 1e3
@@ -258,8 +265,24 @@ def test_task_space_inertia_scales_with_mass_even_when_damped():
     # Λ(s A, J) = s Λ(A, J): λ_max and ε are relative to σ_max. (rtol: σ_min ≈ 1e-12 σ_max
     # is known only to ~1e-16 σ_max, and enters Λ as σ_min/λ_max²)
     np.testing.assert_allclose(
-        TaskSpaceInertia(7.0 * A, J), 7.0 * TaskSpaceInertia(A, J), rtol=1e-5, atol=0
+        PackageLambda(7.0 * A, J), 7.0 * PackageLambda(A, J), rtol=1e-5, atol=0
     )
+
+
+@pytest.mark.parametrize("sigma_min", [1e-3, 1e-5, 1e-6, 1e-8])
+def test_damped_task_inertia_equals_the_second_route(sigma_min):
+    """Near a singularity (κ(Λ⁻¹) from ~1e6 to ~1e16 ≫ κ_max = 1e5) the package's damped Λ
+    (eigen-decomposition) equals the oracle's (SVD and the damping law written out again)."""
+    rng = np.random.default_rng(int(-np.log10(sigma_min)))
+    A = RandomMassMatrix(rng)
+    J = JacobianFromSvd(rng, [2.0, 1.5, 1.0, 0.8, 0.5, sigma_min])
+    terms = OpspaceTerms(A, J, np.zeros(7), np.zeros(7), np.zeros(6), config=CONFIG)
+    assert terms.damped
+    expected = TaskSpaceInertia(A, J)
+    # (rtol: σ_min of Λ⁻¹ is known to ~1e-16 σ_max by either route and enters Λ as
+    # σ_min/λ², λ² ≈ 1e-10 σ_max²: ~1e-6 of Λ; seen 5e-10 – 4e-8)
+    np.testing.assert_allclose(terms.Lambda, expected, rtol=1e-6,
+                               atol=1e-8 * np.abs(expected).max())
 
 
 @pytest.mark.parametrize("where", ["A", "J"])
