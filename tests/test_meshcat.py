@@ -147,6 +147,7 @@ def test_force_slider_reaches_the_controller_within_one_outer_period():
     simulator.AdvanceTo(0.05)
     assert ForceTargetSeen() == pytest.approx(20.0)
     meshcat.SetSliderValue(_SliderLabel(station, "force_target"), 12.0)
+    root.SetTime(root.get_time())  # a fresh evaluation (the slider is no context change)
     assert ForceTargetSeen() == pytest.approx(20.0)  # sampled, not read at any time
     simulator.AdvanceTo(root.get_time() + scenario.controller.outer_period)
     assert ForceTargetSeen() == pytest.approx(12.0)
