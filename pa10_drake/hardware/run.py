@@ -202,6 +202,14 @@ class StatusClock:
         """The newest status taken (None: none yet)."""
         return self._status.message
 
+    def Flush(self) -> int:
+        """Hands what `lcm` has queued to its subscribers and returns the newest utime taken
+        (−1: none). After the caller was busy this is stale: LCM keeps the first message that
+        arrived on a channel since the last pump (a queue of one) and drops the later ones."""
+        self.lcm.HandleSubscriptions(timeout_millis=0)
+        self._status.Take()
+        return -1 if self.latest is None else self.latest.utime
+
     def WaitForNewer(self, utime: int, timeout: float,
                      control: RunControl | None = None) -> int | None:
         """The newest status utime once it is > `utime`, waiting up to `timeout` [s, wall];
@@ -387,14 +395,15 @@ def _RunController(scenario, folder, label, lcm, progress, control) -> Result:
     first = WaitForFirstStatus(clock, hw.startup_timeout, control)
     q0 = np.array(first.joint_position_measured)
     station = MakeControllerStation(scenario, lcm, q0)
-    # The controller's t = 0 is the newest status once it is built (its subscriber has it).
-    u0 = clock.WaitForNewer(first.utime, hw.status_timeout, control)
-    if u0 is None:
-        raise NoRobotError(f"the robot stopped publishing on {hw.status_channel} while the "
-                           "controller was being built")
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     simulator.set_target_realtime_rate(0.0)  # the robot's status paces this side
+    # The controller's t = 0 is the first status that arrives once it is built (its
+    # subscriber has it); the one LCM queued while it was being built is stale (`Flush`).
+    u0 = clock.WaitForNewer(clock.Flush(), hw.status_timeout, control)
+    if u0 is None:
+        raise NoRobotError(f"the robot stopped publishing on {hw.status_channel} while the "
+                           "controller was being built")
     root = simulator.get_mutable_context()
     status, message, wall, response = DriveByStatus(
         simulator, clock, u0=u0, duration=scenario.duration, offset=hw.publish_offset,
