@@ -28,7 +28,7 @@ from pa10_drake.common.jsonable import DumpJson
 from pa10_drake.common.provenance import Versions
 from pa10_drake.control.sampled import SensorFault
 from pa10_drake.hardware.controller_station import ControllerStation, MakeControllerStation
-from pa10_drake.hardware.messages import lcmt_pa10_status
+from pa10_drake.hardware.messages import LatestMessage, lcmt_pa10_status
 from pa10_drake.hardware.sim_robot import MakeSimRobot, SimRobot
 from pa10_drake.scenario.scenario import Scenario
 from pa10_drake.simulation.results_folder import ResultsFolder
@@ -188,29 +188,43 @@ ROBOT_CHUNK = 0.05  # [s] the robot looks at its RunControl this often (of its o
 class StatusClock:
     """The robot's clock as the controller side hears it: the utime of the newest status.
 
-    Subscribes its own handler on `lcm` (pydrake cannot unsubscribe; it keeps one stamp);
-    `lcm.HandleSubscriptions` feeds it and the diagram's subscriber alike."""
+    A `LatestMessage` on the status channel (a C++ subscriber of its own, no Python handler
+    on `lcm`: the diagram's `LcmInterfaceSystem` pumps the same `lcm` inside `AdvanceTo`).
+    Between `AdvanceTo` calls `WaitForNewer` pumps `lcm` from Python until a newer status has
+    arrived, as Drake's `LcmDrivenLoop` waits on its driving subscriber's message count."""
 
     def __init__(self, lcm, channel: str):
         self.lcm = lcm
         self.channel = channel
-        self.latest: lcmt_pa10_status | None = None
-        lcm.Subscribe(channel, self._Keep)
+        self._status = LatestMessage(lcm, channel, lcmt_pa10_status)
 
-    def _Keep(self, data: bytes) -> None:
-        self.latest = lcmt_pa10_status.decode(data)
+    @property
+    def latest(self) -> lcmt_pa10_status | None:
+        """The newest status taken (None: none yet)."""
+        return self._status.message
+
+    def Flush(self) -> int:
+        """Hands what `lcm` has queued to its subscribers and returns the newest utime taken
+        (−1: none). After the caller was busy this is stale: LCM keeps the first message that
+        arrived on a channel since the last pump (a queue of one) and drops the later ones."""
+        self.lcm.HandleSubscriptions(timeout_millis=0)
+        self._status.Take()
+        return -1 if self.latest is None else self.latest.utime
 
     def WaitForNewer(self, utime: int, timeout: float,
                      control: RunControl | None = None) -> int | None:
         """The newest status utime once it is > `utime`, waiting up to `timeout` [s, wall];
         None on timeout or a `control` request."""
         deadline = time.monotonic() + timeout
+        self._status.Take()  # what arrived while the diagram advanced
         while self.latest is None or self.latest.utime <= utime:
             remaining = deadline - time.monotonic()
             if remaining <= 0 or (control is not None and control.status is not None):
                 return None
             self.lcm.HandleSubscriptions(timeout_millis=max(1, min(50, int(remaining * 1e3))))
+            self._status.Take()
         self.lcm.HandleSubscriptions(timeout_millis=0)  # and any that queued behind it
+        self._status.Take()
         return self.latest.utime
 
 
@@ -377,14 +391,15 @@ def _RunController(scenario, folder, label, lcm, progress, control) -> Result:
     first = WaitForFirstStatus(clock, hw.startup_timeout, control)
     q0 = np.array(first.joint_position_measured)
     station = MakeControllerStation(scenario, lcm, q0)
-    # The controller's t = 0 is the newest status once it is built (its subscriber has it).
-    u0 = clock.WaitForNewer(first.utime, hw.status_timeout, control)
-    if u0 is None:
-        raise NoRobotError(f"the robot stopped publishing on {hw.status_channel} while the "
-                           "controller was being built")
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     simulator.set_target_realtime_rate(0.0)  # the robot's status paces this side
+    # The controller's t = 0 is the first status that arrives once it is built (its
+    # subscriber has it); the one LCM queued while it was being built is stale (`Flush`).
+    u0 = clock.WaitForNewer(clock.Flush(), hw.status_timeout, control)
+    if u0 is None:
+        raise NoRobotError(f"the robot stopped publishing on {hw.status_channel} while the "
+                           "controller was being built")
     root = simulator.get_mutable_context()
     status, message, wall, response = DriveByStatus(
         simulator, clock, u0=u0, duration=scenario.duration, offset=hw.publish_offset,
