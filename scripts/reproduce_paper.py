@@ -26,7 +26,10 @@ Motion metrics are taken over the motion (from `task_reference.start_delay` to t
 Writes into --out (default results/reproduction): `runs/<file>_<scenario>/` (each run's
 summary.json, log.npz, plots, replay.html), `fig3c.png`, `fig4.png`, `fig5.png`,
 `fig6.png`, `fig7.png`, `fig9.png`, `claims.json`, `report.md` and `study.json` (everything
-the report is built from).
+the report is built from). Bad input (an --out that is a file, --report-only without a
+study.json there): one line naming it, exit 2. One study owns --out at a time. SIGINT /
+SIGTERM: the run in progress stops and keeps its results, the study ends there (exit 130 /
+143; the finished runs are in runs/).
 """
 
 from __future__ import annotations
@@ -39,20 +42,16 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from pa10_drake.common import interrupts  # noqa: E402
+from pa10_drake.common.config_check import ConfigError  # noqa: E402
 from pa10_drake.common.jsonable import Jsonable  # noqa: E402
-from pa10_drake.paper import reproduction_report  # noqa: E402
-from pa10_drake.paper.paper_figures import LoadLogs, MakeFigures  # noqa: E402
-from pa10_drake.paper.reproduction import (  # noqa: E402
-    TRUTHS,
-    DefaultOut,
-    LogEvidence,
-    RunStudy,
-    WriteDocs,
-    WriteOutputs,
-)
 
 
 def main(argv=None) -> int:
+    interrupts.Install()  # before the imports of pydrake and matplotlib: ends it at once
+    from pa10_drake.paper.reproduction import TRUTHS, DefaultOut
+    from pa10_drake.simulation.results_folder import ResultsFolder
+
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="shortened runs (for the test)")
@@ -70,8 +69,55 @@ def main(argv=None) -> int:
     parser.add_argument("--no-meshcat", action="store_true", help="skip the replays")
     args = parser.parse_args(argv)
     out = Path(args.out).resolve() if args.out else DefaultOut(args.truth)
+    try:
+        if args.report_only:
+            study = ReadStudy(out)
+        ResultsFolder(out).Check()
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    import pa10_drake.paper.paper_figures  # noqa: F401  (every import before Arm)
+
+    interrupts.Arm()  # from here a signal raises Interrupted, or stops the run in progress
+    folder = ResultsFolder(out)
+    try:
+        folder.Acquire("reproduce_paper", clear=False)  # one study per folder
+        return _Study(args, out, study if args.report_only else None)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except BaseException as e:
+        cause = interrupts.Cause(e)
+        if cause is None:
+            raise
+        print(f"\ninterrupted by {cause.name}: the finished runs are in {out / 'runs'}",
+              file=sys.stderr, flush=True)
+        return cause.exit_code
+    finally:
+        folder.Release()
+
+
+def ReadStudy(out: Path) -> dict:
+    """OUT/study.json for --report-only; ConfigError naming it when missing or unreadable."""
+    path = out / "study.json"
+    if not path.is_file():
+        raise ConfigError(f"--report-only: {path}: no such file; run the study into "
+                          f"{out} first (without --report-only)")
+    try:
+        study = json.loads(path.read_text())
+        study["runs"], study["wall_s"]
+    except (OSError, ValueError, TypeError, KeyError) as e:
+        raise ConfigError(f"--report-only: {path}: not a study record ({e})") from None
+    return study
+
+
+def _Study(args, out: Path, study: dict | None) -> int:
+    """The study (or, with --report-only, its record `study`) into `out`, then the report."""
+    from pa10_drake.paper import reproduction_report
+    from pa10_drake.paper.paper_figures import LoadLogs, MakeFigures
+    from pa10_drake.paper.reproduction import LogEvidence, RunStudy, WriteDocs, WriteOutputs
+
     if args.report_only:
-        study = json.loads((out / "study.json").read_text())
         logs = LoadLogs(out)
         for s in study["runs"]:
             s.update(LogEvidence(s, logs.get(s["run"], {})))
@@ -97,4 +143,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    interrupts.Exit(main())

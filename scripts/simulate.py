@@ -7,9 +7,12 @@
 Writes scenario.yaml, summary.json, log.npz, PNG plots and replay.html into --out (default
 results/<file>/<scenario>/), each file atomically. Bad input (a scenario field, an option, an
 unusable --out) is refused with one line naming it, exit code 2, before anything runs.
-SIGINT / SIGTERM end the run cleanly (status "interrupted", results up to then; exit codes
-130 / 143). Exit code 1: the run ended with a status other than "ok" (Meshcat's Stop button
-gives "stopped").
+SIGINT / SIGTERM end every phase within a second, without a traceback (exit codes 130 /
+143): while loading or building, nothing is written; while simulating, the run stops at the
+next step (status "interrupted", results up to then); while writing, the plots and the
+replay are skipped (summary.json says so); while Meshcat serves (--wait, or the Enter
+prompt), the process ends. Exit code 1: the run ended with a status other than "ok"
+(Meshcat's Stop button gives "stopped").
 
 With --meshcat the run is paced to real time (--no-realtime: as fast as it goes) and can be
 steered from the page (docs/meshcat.md): sliders for the force target, a stiffness scale on
@@ -21,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import signal
 import sys
 import time
 import warnings
@@ -30,11 +32,11 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from pa10_drake.common import interrupts  # noqa: E402
 from pa10_drake.common.config_check import ConfigError  # noqa: E402
 
 DEFAULT_FILE = REPO / "diagrams" / "fig9_contour.yaml"
 DEFAULT_NAME = "multirate"
-SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 def DefaultScenario() -> tuple[Path, str]:
@@ -43,6 +45,7 @@ def DefaultScenario() -> tuple[Path, str]:
 
 
 def run(*, scenario, meshcat=None, out_dir, label, duration=None, control=None):
+    """Runs the scenario; a signal stops it (`common/interrupts.py`, `runner.Run`)."""
     from pa10_drake.simulation.runner import Run
 
     return Run(scenario=scenario, meshcat=meshcat, out_dir=out_dir, label=label,
@@ -50,6 +53,18 @@ def run(*, scenario, meshcat=None, out_dir, label, duration=None, control=None):
 
 
 def main(argv=None) -> int:
+    interrupts.Install()  # first: a signal while loading ends the process at once
+    try:
+        return _Main(argv)
+    except BaseException as e:  # a signal while building, or while Meshcat serves
+        cause = interrupts.Cause(e)
+        if cause is None:
+            raise
+        print(f"interrupted by {cause.name}", file=sys.stderr, flush=True)
+        return cause.exit_code
+
+
+def _Main(argv) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario_file", nargs="?", default=None,
@@ -85,6 +100,10 @@ def main(argv=None) -> int:
                                               args.duration > 0):
             raise ConfigError(f"--duration: {args.duration} must be a finite number of "
                               f"seconds > 0")
+        if args.wait is not None and not (math.isfinite(args.wait) and args.wait >= 0):
+            raise ConfigError(f"--wait: {args.wait} must be a finite number of seconds >= 0")
+        if args.wait is not None and not args.meshcat:
+            raise ConfigError("--wait: serves Meshcat after the run; give it with --meshcat")
         scenario = LoadScenario(filename=path, scenario_name=name,
                                 scenario_text=args.scenario_text)
         scenario = Paced(scenario, args.realtime, meshcat=args.meshcat)
@@ -96,33 +115,32 @@ def main(argv=None) -> int:
         return 2
     label = f"{path.stem}/{name}"
 
-    from pa10_drake.simulation.runner import RunControl
-
-    control = RunControl()
-
-    def OnSignal(signum, frame):
-        control.Request("interrupted", f"interrupted by {signal.Signals(signum).name}")
-        signal.signal(signum, signal.SIG_DFL)  # a second one ends the process at once
-        received.append(signum)
-
-    received: list[int] = []
-    for sig in SIGNAL_EXIT:
-        signal.signal(sig, OnSignal)
-
     from pydrake.geometry import Meshcat, MeshcatParams
+
+    import pa10_drake.simulation.runner  # noqa: F401  (every import before Arm: see below)
 
     # One Meshcat per run, created here: live view with --meshcat, always the replay.
     meshcat = Meshcat(MeshcatParams() if args.meshcat else MeshcatParams(port=0))
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    # From here a signal raises Interrupted (the run's folder is taken next) or, while
+    # simulating, stops the run at its next step (runner.Run).
+    interrupts.Arm()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             result = run(scenario=scenario, meshcat=meshcat, out_dir=out, label=label,
-                         duration=args.duration, control=control)
+                         duration=args.duration)
         except ConfigError as e:  # e.g. another live run holds --out
             print(f"error: {e}", file=sys.stderr)
             return 2
+        except BaseException as e:
+            cause = interrupts.Cause(e)
+            if cause is None:
+                raise
+            print(f"interrupted by {cause.name} while building {label}: nothing was "
+                  f"simulated", file=sys.stderr, flush=True)
+            return cause.exit_code
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     s = result.summary
@@ -132,6 +150,8 @@ def main(argv=None) -> int:
           f"{s['wall_s']:.1f} s (real-time factor {s['real_time_factor']:.2f})")
     if s["message"]:
         print(f"  {s['message']}")
+    if s.get("interrupted"):
+        print(f"  interrupted {s['interrupted']}")
     for k in keys:
         print(f"  {k}: " + json.dumps({a: b for a, b in s[k].items()
                                        if not isinstance(b, list)}))
@@ -140,15 +160,19 @@ def main(argv=None) -> int:
         print(f"  torque (worst joint {w['joint']}): saturated "
               f"{w['saturated_fraction'] * 100:.1f} % of samples, rate RMS "
               f"{w['rate_rms']:.0f} N·m/s, sign flips {w['sign_flip_fraction'] * 100:.1f} %")
-    print(f"results: {out}")
-    if received:
-        return SIGNAL_EXIT[received[0]]
+    print(f"results: {out}", flush=True)
+    if interrupts.Received():
+        return interrupts.Received().exit_code
     if args.meshcat:
+        # A signal raises Interrupted out of the sleep or the prompt (main returns 130/143).
         if args.wait is not None:
+            print(f"Meshcat is serving for {args.wait:g} s (Ctrl-C ends it sooner)",
+                  file=sys.stderr, flush=True)
             time.sleep(args.wait)
         else:
+            print("Meshcat is serving; press Enter to quit.", file=sys.stderr, flush=True)
             try:
-                input("Meshcat is serving; press Enter to quit. ")
+                input()
             except EOFError:
                 pass
     return 0 if s["status"] == "ok" else 1
@@ -178,4 +202,4 @@ def _FirstScenario(path: Path) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    interrupts.Exit(main())

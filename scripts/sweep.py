@@ -6,7 +6,9 @@
     python scripts/sweep.py SPEC.yaml --out DIR --resume                # the missing cells
 
 Writes DIR/results.csv, DIR/results.jsonl, DIR/sweep.json, the PNG figures and DIR/report.md
-(default DIR: results/sweeps/<spec name>/).
+(default DIR: results/sweeps/<spec name>/). Bad input: one line naming it, exit 2, before any
+work. SIGINT / SIGTERM: the workers are stopped, results.jsonl keeps every finished run
+(--resume runs the rest), exit 130 / 143. One sweep owns DIR at a time.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from pa10_drake.common import interrupts  # noqa: E402
 from pa10_drake.common.config_check import ConfigError  # noqa: E402
 
 
@@ -32,6 +35,7 @@ def run(*, spec, out, workers=None, scheduler=None, resume=False, keep_runs=Fals
 
 
 def main(argv=None) -> int:
+    interrupts.Install()  # a signal before the sweep takes its folder ends it at once
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("spec", help="a sweep spec (YAML), e.g. diagrams/sweeps/montecarlo.yaml")
@@ -61,10 +65,13 @@ def main(argv=None) -> int:
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: {out}/results.jsonl holds the finished runs; --resume runs the "
-              f"rest", file=sys.stderr)
-        return 130
+    except BaseException as e:
+        cause = interrupts.Cause(e)
+        if cause is None:
+            raise
+        print(f"\ninterrupted by {cause.name}: {out}/results.jsonl holds the finished runs; "
+              f"--resume runs the rest", file=sys.stderr, flush=True)
+        return cause.exit_code
     counts = Counter(r["status"] for r in outcome.rows)
     print(f"{spec}: {len(outcome.rows)} runs recorded ({outcome.ran} now) over "
           f"{outcome.total_cells} cells: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
@@ -72,8 +79,9 @@ def main(argv=None) -> int:
         print(f"ran {outcome.ran} runs in {outcome.run_s:.1f} s ({outcome.ran / outcome.run_s:.2f}"
               f" runs/s) after {outcome.start_s:.1f} s to start and warm the workers")
     print(f"results: {out}/results.csv, report: {out}/report.md")
-    return 0
+    received = interrupts.Received()  # a signal that came as the last runs finished
+    return received.exit_code if received else 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    interrupts.Exit(main())

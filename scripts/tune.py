@@ -11,6 +11,9 @@ Dask runner (local workers, or --scheduler of an existing cluster).
 Writes DIR/tuning.json (every candidate, run and score), DIR/tuned_gains.yaml, DIR/report.md
 and DIR/objective_<controller>.png; --write-fragment also copies tuned_gains.yaml to
 diagrams/fragments/tuned_gains.yaml (the scenario files' controller blocks inherit it).
+Bad input (the spec, --candidates, --truths, --controllers, --workers): one line naming it,
+exit 2, before a cluster starts. SIGINT / SIGTERM: the workers are stopped, tuning.json keeps
+the controllers already done, exit 130 / 143. One tuning owns --out at a time.
 """
 
 from __future__ import annotations
@@ -23,14 +26,17 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from pa10_drake.common import interrupts  # noqa: E402
 from pa10_drake.common.config_check import ConfigError  # noqa: E402
-from pa10_drake.tuning.tuning_search import RunTuning  # noqa: E402
-from pa10_drake.tuning.tuning_spec import LoadTuneSpec  # noqa: E402
 
 FRAGMENT = REPO / "diagrams" / "fragments" / "tuned_gains.yaml"
 
 
 def main(argv=None) -> int:
+    interrupts.Install()  # before the imports of pydrake and dask: a signal ends it at once
+    from pa10_drake.tuning.tuning_search import RunTuning
+    from pa10_drake.tuning.tuning_spec import LoadTuneSpec
+
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("spec", help="a tuning spec (YAML), e.g. diagrams/tuning/tune.yaml")
@@ -52,13 +58,7 @@ def main(argv=None) -> int:
             raise ConfigError(f"--workers: {args.workers}; must be >= 1")
         if args.workers is not None and args.scheduler:
             raise ConfigError("--workers and --scheduler: give one (the cluster has its own)")
-        spec = LoadTuneSpec(args.spec)
-        if args.candidates is not None:
-            spec.search.candidates = args.candidates
-            spec.search.finalists = min(spec.search.finalists, args.candidates + 1)
-        if args.truths is not None:
-            spec.truths.samples = args.truths
-            spec.search.stage1_truths = min(spec.search.stage1_truths, args.truths)
+        spec = LoadTuneSpec(args.spec, candidates=args.candidates, truths=args.truths)
         controllers = args.controllers.split(",") if args.controllers else None
         records = RunTuning(spec=spec, spec_path=args.spec, out_dir=Path(args.out),
                             workers=args.workers, scheduler=args.scheduler,
@@ -66,9 +66,13 @@ def main(argv=None) -> int:
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except BaseException as e:
+        cause = interrupts.Cause(e)
+        if cause is None:
+            raise
+        print(f"\ninterrupted by {cause.name}: {args.out}/tuning.json holds the controllers "
+              f"already tuned", file=sys.stderr, flush=True)
+        return cause.exit_code
     for rec in records:
         w = rec["winner_score"]
         print(f"{rec['name']}: winner candidate {rec['winner']}, score {w['score']:.3g} "
@@ -82,4 +86,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    interrupts.Exit(main())

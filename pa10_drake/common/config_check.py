@@ -4,16 +4,37 @@
 ``could not convert string to float`` for a string where a float belongs. `CheckYamlTypes`
 walks the parsed YAML against the dataclass schema first, so every error names the dotted
 field path (``controller.gains.kp_motion``) and what would be valid; non-finite numbers are
-refused wherever a number belongs.
+refused wherever a number belongs. Numbers are checked as numbers: an integer too large for a
+float (a 400-digit literal) or outside the 64-bit range of an integer field is refused, and
+so is a ratio of periods that overflows (`time_step: 5e-324`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import types
 import typing
 from collections.abc import Sequence
+
+# An integer field's range (what numpy, Drake and the OS take as a seed, a count or an index).
+INT_RANGE = (-(2**63), 2**63 - 1)
+# The largest period ratio `CheckMultiple` takes: more steps per period than this is a
+# vanishing base step (a denormal such as 5e-324 makes the ratio infinite).
+MAX_RATIO = 1e9
+
+
+def ShowNumber(x) -> str:
+    """A number as an error message shows it: itself, or "an integer of 400 digits"."""
+    if isinstance(x, int) and not isinstance(x, bool) and x.bit_length() > 64:
+        return f"an integer of about {int(x.bit_length() * math.log10(2)) + 1} digits"
+    return repr(x) if isinstance(x, str) else f"{x}"
+
+
+def FitsFloat(x) -> bool:
+    """True unless `x` is an integer too large to convert to a float."""
+    return not isinstance(x, int) or abs(x) <= sys.float_info.max
 
 
 class ConfigError(ValueError):
@@ -57,6 +78,9 @@ def CheckFinite(owner: str, name: str, values) -> None:
         except (TypeError, ValueError):
             raise ConfigError(f"{FieldPath(owner, name)}{suffix}: {x!r} is not a number") \
                 from None
+        except OverflowError:
+            raise ConfigError(f"{FieldPath(owner, name)}{suffix}: {ShowNumber(x)} is too "
+                              f"large for a number; give a finite number") from None
         if not finite:
             raise ConfigError(f"{FieldPath(owner, name)}{suffix}: {x} is not finite; give a "
                               f"finite number")
@@ -89,6 +113,15 @@ def CheckRange(owner: str, name: str, values, low: float, high: float, *,
                               f"{lo}{low:g}, {high:g}{hi}")
 
 
+def CheckSeed(owner: str, name: str, value) -> None:
+    """Raises ConfigError unless ``value`` is an integer in [0, 2^63) (numpy's generators
+    refuse a negative seed, and only when the run builds them)."""
+    if isinstance(value, bool) or not isinstance(value, int) or \
+            not 0 <= value <= INT_RANGE[1]:
+        raise ConfigError(f"{FieldPath(owner, name)}: {ShowNumber(value)}; a seed is an "
+                          f"integer >= 0 (below 2^63)")
+
+
 def CheckChoice(owner: str, name: str, value: str, choices: Sequence[str]) -> None:
     """Raises ConfigError unless ``value`` is one of ``choices``."""
     if value not in choices:
@@ -96,8 +129,13 @@ def CheckChoice(owner: str, name: str, value: str, choices: Sequence[str]) -> No
 
 
 def CheckMultiple(owner: str, name: str, period: float, base: float, base_name: str) -> int:
-    """Returns period/base as an int; raises ConfigError unless it is an integer >= 1."""
+    """Returns period/base as an int; raises ConfigError unless it is an integer >= 1 (and
+    at most MAX_RATIO: a vanishing base would make it overflow)."""
     ratio = period / base
+    if not ratio <= MAX_RATIO:  # inf (a denormal base), nan, or absurdly many steps
+        raise ConfigError(
+            f"{FieldPath(owner, name)}: {period:g} s is more than {MAX_RATIO:g} steps of "
+            f"{base_name} ({base:g} s); give a {base_name} that is not vanishingly small")
     k = int(round(ratio))
     if k < 1 or abs(ratio - k) > 1e-6 * max(1.0, ratio):
         raise ConfigError(
@@ -197,12 +235,18 @@ def _CheckValue(value, hint, path: str) -> None:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{path}: expected a number, got {value!r}")
+        if not FitsFloat(value):
+            raise ConfigError(f"{path}: {ShowNumber(value)} is too large for a number; give "
+                              f"a finite number")
         if not math.isfinite(value):
             raise ConfigError(f"{path}: {value} is not finite; give a finite number")
         return
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{path}: expected an integer, got {value!r}")
+        if not INT_RANGE[0] <= value <= INT_RANGE[1]:
+            raise ConfigError(f"{path}: {ShowNumber(value)} is out of range for an integer "
+                              f"(-2^63 … 2^63 - 1)")
         return
     if hint is bool:
         if not isinstance(value, bool):

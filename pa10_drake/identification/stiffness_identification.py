@@ -60,12 +60,14 @@ class StiffnessIdentificationConfig:
             CheckNonNegative,
             CheckPositive,
             CheckRange,
+            CheckSeed,
         )
         CheckPositive("", "time_step", self.time_step)
         CheckLength("", "q_test", self.q_test, N)
         CheckRange("", "peak_fraction", self.peak_fraction, 0.0, 1.0, low_open=True)
         CheckPositive("", "ramp_time", self.ramp_time)
         CheckNonNegative("", "sensor_noise", self.sensor_noise)
+        CheckSeed("", "seed", self.seed)
 
 
 def TriangleTorque(t: np.ndarray, peak: np.ndarray, T: float) -> np.ndarray:

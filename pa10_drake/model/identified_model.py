@@ -24,6 +24,7 @@ from pa10_drake.common.config_check import (
     CheckLength,
     CheckNonNegative,
     CheckPositive,
+    CheckSeed,
 )
 from pa10_drake.common.pa10 import LINK_NAMES, N_JOINTS, ArmJoints, ParsePa10
 
@@ -67,6 +68,7 @@ class IdentifiedModelConfig:
         CheckPositive("", "rotor_inertia_scale", self.rotor_inertia_scale)
         CheckNonNegative("", "random_mass_std", self.random_mass_std)
         CheckNonNegative("", "random_com_std", self.random_com_std)
+        CheckSeed("", "seed", self.seed)
 
 
 @dataclass(frozen=True)

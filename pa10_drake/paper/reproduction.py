@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pa10_drake.common import interrupts
 from pa10_drake.common.jsonable import Jsonable
 from pa10_drake.common.pa10 import REPO_DIR as REPO
 from pa10_drake.paper import claims as claims_module
@@ -442,6 +443,7 @@ def RunStudy(*, quick: bool, out: Path, meshcat=None, truth: str = "default",
         summaries[exp.key], logs[exp.key] = s, lg
         print(f"[{i + 1:2d}/{len(selected)}] {exp.key:42s} {s['status']:12s} "
               f"{time.perf_counter() - t0:6.1f} s  {reproduction_report.Headline(s)}", flush=True)
+        interrupts.Check()  # a signal stopped that run (results kept): the study ends here
     figures = MakeFigures(out, logs, summaries)
     study = {
         "command": "python scripts/reproduce_paper.py" + (" --quick" if quick else "")

@@ -17,6 +17,7 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from pa10_drake.baselines.compliance_device.device_config import ComplianceDevice
 from pa10_drake.common.config_check import (
+    MAX_RATIO,
     CheckMultiple,
     CheckNonNegative,
     CheckPositive,
@@ -168,8 +169,8 @@ def CommandDelaySteps(scenario: Scenario) -> int:
     h = scenario.robot.plant.time_step
     base = InherentLatency(scenario)
     extra = (latency - base) / h
-    k = int(round(extra))
-    if extra < -1e-9 or abs(extra - k) > 1e-6 * max(1.0, extra):
+    k = int(round(extra)) if abs(extra) <= MAX_RATIO else 0  # inf: a vanishing step
+    if not abs(extra) <= MAX_RATIO or extra < -1e-9 or abs(extra - k) > 1e-6 * max(1.0, extra):
         raise ConfigError(
             f"controller.latency: {latency:g} s; must be the sensors' sample-and-hold "
             f"({base:g} s) plus a whole number of plant steps ({h:g} s), e.g. "

@@ -46,6 +46,7 @@ from pathlib import Path
 import yaml
 
 from pa10_drake.common.config_check import ConfigError
+from pa10_drake.common.input_files import ReadInputFile
 
 INHERIT_KEY = "inherit"
 
@@ -145,16 +146,62 @@ def _RepresentTagged(dumper: _Dumper, data: TaggedMapping):
 _Dumper.add_representer(TaggedMapping, _RepresentTagged)
 
 
+# The deepest nesting of mappings and lists a file or --scenario-text may have (the schema's
+# deepest field, robot.friction.ripple[i].amplitude[j], is 6 levels down), and the most
+# values it may expand to through aliases (a "billion laughs" is refused, not built).
+MAX_DEPTH = 32
+MAX_VALUES = 1_000_000
+
+
+def _CheckNodeTree(root, name: str) -> None:
+    """Refuses a YAML node tree nested deeper than MAX_DEPTH (or an alias inside itself) or
+    expanding to more than MAX_VALUES values; iterative, each shared node visited once."""
+    depth, size = {}, {}  # id(node) → its subtree's depth and expanded size
+    stack = [(root, False)]
+    active = set()
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        children = ([n for pair in node.value for n in pair]
+                    if isinstance(node, yaml.MappingNode)
+                    else node.value if isinstance(node, yaml.SequenceNode) else [])
+        if done:
+            active.discard(key)
+            depth[key] = 1 + max((depth[id(c)] for c in children), default=0)
+            size[key] = 1 + sum(size[id(c)] for c in children)
+            if depth[key] > MAX_DEPTH:
+                raise ConfigError(f"{name}: {_Where(node)}: nested more than {MAX_DEPTH} "
+                                  f"levels deep; a scenario is a few levels of mappings")
+            if size[key] > MAX_VALUES:
+                raise ConfigError(f"{name}: {_Where(node)}: expands to more than "
+                                  f"{MAX_VALUES:,} values (through aliases)")
+            continue
+        if key in depth:
+            continue
+        if key in active or len(active) > MAX_DEPTH:
+            raise ConfigError(f"{name}: {_Where(node)}: nested more than {MAX_DEPTH} levels "
+                              f"deep (or an alias inside its own anchor)")
+        active.add(key)
+        stack.append((node, True))
+        stack.extend((c, False) for c in children if id(c) not in depth)
+
+
 def ParseYaml(text: str, name: str = "<text>"):
     """Parses YAML text with the project's rules (module docstring). Raises ConfigError."""
     loader = _Loader(text)
     loader.name = name
     try:
-        return loader.get_single_data()
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _CheckNodeTree(node, name)
+        return loader.construct_document(node)
     except yaml.YAMLError as e:
         raise ConfigError(f"{name}: not valid YAML: {' '.join(str(e).split())}") from None
     except (ValueError, TypeError, OverflowError) as e:  # e.g. an int too large to convert
         raise ConfigError(f"{name}: cannot read a value: {e}") from None
+    except RecursionError:  # the pure-Python parser on deep nesting (LibYAML stops at 1000)
+        raise ConfigError(f"{name}: nested too deeply to read") from None
     finally:
         loader.dispose()
 
@@ -167,20 +214,21 @@ def DumpYaml(data) -> str:
 
 def ReadScenarioFile(path: str | Path) -> dict:
     """The top-level mapping of a scenario or fragment file. Raises ConfigError naming the
-    file on: missing, a directory, not UTF-8, empty, not a mapping, a non-string key."""
+    file on: missing, a directory or another file that is not a regular one (a FIFO,
+    /dev/zero), larger than `input_files.MAX_INPUT_BYTES`, not UTF-8, empty, not a mapping,
+    a non-string key, nested deeper than `MAX_DEPTH`."""
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"scenario file not found: {path}")
     if path.is_dir():
         raise ConfigError(f"{path}: is a directory; give a scenario YAML file (e.g. "
                           f"diagrams/fig4_line.yaml)")
+    raw = ReadInputFile(path, "a scenario YAML file")  # a regular file, of a bounded size
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise ConfigError(f"{path}: is not UTF-8 text (byte {e.start}); save it as UTF-8 "
                           f"YAML") from None
-    except OSError as e:
-        raise ConfigError(f"{path}: cannot be read: {e.strerror}") from None
     data = ParseYaml(text, str(path))
     if data is None:
         raise ConfigError(f"{path}: is empty; a scenario file is a mapping of scenario names "
@@ -255,8 +303,13 @@ class _Resolver:
             path, key, data = file_path, ref, file_data
         else:
             name, _, key = ref.partition("#")
-            path = (base_dir / name).resolve()
-            if not path.exists():
+            try:
+                path = (base_dir / name).resolve()
+                found = path.exists()
+            except (OSError, ValueError) as e:  # a name too long, a NUL byte
+                raise ConfigError(f"{where}.{INHERIT_KEY}: '{ref[:80]}': not a usable file "
+                                  f"name ({e.__class__.__name__})") from None
+            if not found:
                 raise ConfigError(f"{where}.{INHERIT_KEY}: '{ref}': no file {path}")
             data = self.File(path)
             key = key or None

@@ -2,20 +2,28 @@
 atomically.
 
 - `ResultsFolder(path).Acquire(label)` refuses, naming the path, a folder that is an existing
-  file, cannot be created or is not writable; refuses a second live run into the same folder
-  (a lock file `.run.lock` holds the owner's pid, label and start time; a lock whose pid is
-  gone is taken over); and clears the previous run's result files, so that a stale
-  `summary.json` can never sit beside a new, truncated `log.npz`.
-- Every file is written to a temporary name in the folder and renamed into place
-  (`os.replace` is atomic on one file system): a reader sees the old file or the new one,
-  never half of one. `summary.json` is written last.
+  file, cannot be created or is not writable; refuses a second live owner (simulate, a sweep,
+  a tuning or the reproduction) of the same folder; removes the temporaries a killed writer
+  left; and clears the previous run's result files (`clear=False`: a sweep's or a study's
+  folder keeps them), so that a stale `summary.json` can never sit beside a new, truncated
+  `log.npz`.
+- Ownership is an exclusive `fcntl.flock` on the lock file `.run.lock`, held for the owner's
+  life: the kernel drops it when the owner dies, so a lock file left by a dead process is
+  taken over, and taking it is one atomic call, so any number of racers get one owner. The
+  file records the owner (pid, host, label, start) for the refusal's message.
+- Every file is written to a temporary name in the folder (`.<stem>-<8 hex>.tmp<suffix>`,
+  created with the user's umask) and renamed into place (`os.replace` is atomic on one file
+  system): a reader sees the old file or the new one, never half of one. `summary.json` is
+  written last.
 """
 
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import json
 import os
+import secrets
 import socket
 import tempfile
 import time
@@ -29,16 +37,10 @@ LOCK_NAME = ".run.lock"
 # What a run writes (and so what the next run into the same folder clears first).
 RESULT_FILES = ("summary.json", "log.npz", "scenario.yaml", "replay.html")
 RESULT_GLOBS = ("*.png",)
-
-
-def _PidAlive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+# Temporaries a killed writer may leave: this module's (any name), and the mkstemp names of
+# earlier versions (`.log-k2j4_x9a.npz`) for the files a run writes.
+TEMPORARY_GLOBS = (".*-????????.tmp.*", ".write-test-*", ".*-*.png",
+                   *(f".{Path(n).stem}-*{Path(n).suffix}" for n in RESULT_FILES))
 
 
 class ResultsFolder:
@@ -46,7 +48,7 @@ class ResultsFolder:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self._locked = False
+        self._lock_fd: int | None = None
 
     def Check(self) -> None:
         """Raises ConfigError (naming the path) unless the folder exists or can be created,
@@ -67,42 +69,52 @@ class ResultsFolder:
             raise ConfigError(f"--out {p}: is not writable ({e.strerror}); give a writable "
                               f"folder") from None
 
-    def Acquire(self, label: str) -> None:
-        """Check, take the lock (refusing a live owner) and clear the previous results."""
-        if self._locked:
+    def Acquire(self, label: str, *, clear: bool = True) -> None:
+        """Check, take the lock (refusing a live owner), remove stale temporaries and (if
+        `clear`) the previous results."""
+        if self._lock_fd is not None:
             return
         self.Check()
         lock = self.path / LOCK_NAME
+        while True:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                other = _ReadOwner(lock)
+                raise ConfigError(
+                    f"--out {self.path}: another run is writing there (pid "
+                    f"{other.get('pid', '?')}, {other.get('label', '?')}, started "
+                    f"{other.get('started', '?')}); wait for it or choose another "
+                    f"folder") from None
+            except OSError as e:
+                os.close(fd)
+                raise ConfigError(f"--out {self.path}: cannot take the lock {lock} "
+                                  f"({e.strerror})") from None
+            # Locked; but the owner before may have removed the file (Release) between our
+            # open and our flock: then the lock is on a file no one else will open. Retry.
+            try:
+                if os.stat(lock).st_ino == os.fstat(fd).st_ino:
+                    break
+            except FileNotFoundError:
+                pass
+            os.close(fd)
         record = {"pid": os.getpid(), "host": socket.gethostname(), "label": label,
                   "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
-        for _ in range(2):
-            try:
-                fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                try:
-                    other = json.loads(lock.read_text())
-                except (OSError, ValueError):
-                    other = {}
-                pid = int(other.get("pid", -1)) if str(other.get("pid", "")).isdigit() else -1
-                if pid > 0 and pid != os.getpid() and _PidAlive(pid):
-                    raise ConfigError(
-                        f"--out {self.path}: another run is writing there (pid {pid}, "
-                        f"{other.get('label', '?')}, started {other.get('started', '?')}); "
-                        f"wait for it or choose another folder") from None
-                lock.unlink(missing_ok=True)  # a stale lock: its owner is gone
-                continue
-            with os.fdopen(fd, "w") as f:
-                json.dump(record, f)
-            self._locked = True
-            break
-        else:
-            raise ConfigError(f"--out {self.path}: cannot take the lock {lock}")
-        self.ClearPrevious()
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(record).encode(), 0)
+        self._lock_fd = fd
+        self.RemoveTemporaries()
+        if clear:
+            self.ClearPrevious()
 
     def Release(self) -> None:
-        if self._locked:
+        """Removes the lock file, then lets go of the lock (the order keeps one owner)."""
+        if self._lock_fd is not None:
             (self.path / LOCK_NAME).unlink(missing_ok=True)
-            self._locked = False
+            os.close(self._lock_fd)
+            self._lock_fd = None
 
     def ClearPrevious(self) -> None:
         """Removes what an earlier run wrote here (only the result files, nothing else)."""
@@ -112,14 +124,28 @@ class ResultsFolder:
             for f in self.path.glob(pattern):
                 f.unlink(missing_ok=True)
 
+    def RemoveTemporaries(self) -> None:
+        """Removes the temporaries of writers that were killed (the lock is held: no live
+        writer has any here)."""
+        for pattern in TEMPORARY_GLOBS:
+            for f in self.path.glob(pattern):
+                if f.is_file():
+                    f.unlink(missing_ok=True)
+
     @contextlib.contextmanager
     def Atomic(self, name: str):
         """Yields a temporary path in the folder; renamed to `name` when the block ends
-        without an exception (and removed if it raised)."""
-        suffix = Path(name).suffix
-        fd, tmp = tempfile.mkstemp(dir=self.path, prefix=f".{Path(name).stem}-", suffix=suffix)
-        os.close(fd)
-        tmp = Path(tmp)
+        without an exception (and removed if it raised). The file is created with mode 0666
+        less the umask, as `open` would create `name` itself."""
+        stem, suffix = Path(name).stem, Path(name).suffix
+        while True:
+            tmp = self.path / f".{stem}-{secrets.token_hex(4)}.tmp{suffix}"
+            try:
+                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC,
+                                 0o666))
+                break
+            except FileExistsError:  # pragma: no cover - 1 in 4e9
+                continue
         try:
             yield tmp
             os.replace(tmp, self.path / name)
@@ -134,3 +160,21 @@ class ResultsFolder:
         with self.Atomic(name) as tmp:
             with open(tmp, "wb") as f:
                 np.savez_compressed(f, **arrays)
+
+
+def _ReadOwner(lock: Path) -> dict:
+    """The record in a lock file held by another process ({} if unreadable; its owner may be
+    writing it this very moment, so an empty file is read again a few times)."""
+    for _ in range(20):
+        try:
+            text = lock.read_text()
+        except OSError:
+            return {}
+        if text.strip():
+            try:
+                other = json.loads(text)
+            except ValueError:
+                return {}
+            return other if isinstance(other, dict) else {}
+        time.sleep(0.01)
+    return {}

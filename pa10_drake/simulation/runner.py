@@ -34,6 +34,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
 from pa10_drake.baselines.compliance_device.device_config import ComplianceDevice, InitialGap
+from pa10_drake.common import interrupts
 from pa10_drake.common.jsonable import DumpJson
 from pa10_drake.common.provenance import Versions
 from pa10_drake.common.rotations import QuaternionToRotation
@@ -461,8 +462,19 @@ def SummaryHead(scenario, label: str, status: str, message: str, simulated: floa
         "real_time_factor": simulated / (wall - paused) if wall > paused else float("nan"),
     }
 
+def _Phase(progress: bool, label: str, text: str) -> None:
+    """One line on stderr when a run moves on (the script's progress; tests wait for it)."""
+    if progress:
+        print(f"  {label}: {text}", file=sys.stderr, flush=True)
+
+
 def _Run(scenario, meshcat, folder, label, duration, progress, control) -> Result:
+    """Builds, simulates and writes one run. A signal (`common/interrupts.py`) while building
+    ends the run with nothing written (`Interrupted` propagates); while simulating it stops
+    the run at its next plant step (a `RunControl` request); after that it skips what is
+    left to compute or draw: summary.json says so, scenario.yaml and log.npz are kept."""
     device = isinstance(scenario.controller, ComplianceDevice)
+    _Phase(progress, label, "building the diagram")
     if meshcat is not None:
         meshcat.Delete()
         meshcat.DeleteRecording()
@@ -474,21 +486,47 @@ def _Run(scenario, meshcat, folder, label, duration, progress, control) -> Resul
     ApplySimulatorConfig(scenario.simulator, simulator)
     root = simulator.get_mutable_context()
     built.set_initial_state(root)
+    control = control if control is not None else RunControl()
     buttons = None
     if meshcat is not None:
-        control = control if control is not None else RunControl()
         buttons = RunButtons(meshcat, control)
         meshcat.StartRecording(frames_per_second=scenario.logging.meshcat_fps)
-    status, message, wall, paused = _Simulate(simulator, built.diagram, duration, built.stop,
-                                              control, progress, label, buttons)
-    simulated = float(root.get_time())
-    if meshcat is not None:
-        meshcat.DeleteAddedControls()  # the run is over: sliders and buttons would do nothing
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
 
-    logs = built.logs(root)
-    summary = SummaryHead(scenario, label, status, message, simulated, wall, paused)
+    def OnSignal(name: str) -> None:
+        control.Request("interrupted", f"interrupted by {name}")
+
+    status, message, wall, paused = "interrupted", "interrupted before the first step", 0.0, 0.0
+    logs, summary, interrupted = {}, None, None
+    try:
+        with interrupts.Deferred(OnSignal):
+            _Phase(progress, label, f"simulating {duration:g} s")
+            status, message, wall, paused = _Simulate(simulator, built.diagram, duration,
+                                                      built.stop, control, progress, label,
+                                                      buttons)
+        _Phase(progress, label, "writing the results" if folder is not None else "done")
+        if meshcat is not None:
+            meshcat.DeleteAddedControls()  # the run is over: sliders and buttons would do nothing
+            meshcat.StopRecording()
+            meshcat.PublishRecording()
+        logs = built.logs(root)
+        summary = _Summary(scenario, label, status, message, root, wall, paused, logs, built)
+    except interrupts.Interrupted as e:  # after the simulation: keep what there is
+        interrupted = e
+        if summary is None:
+            summary = SummaryHead(scenario, label, status, message, float(root.get_time()),
+                                  wall, paused)
+            summary["metrics_error"] = f"not computed: interrupted by {e.name}"
+    result = Result(summary=summary, logs=logs)
+    if folder is not None:
+        _WriteResults(result, folder, meshcat, lambda out: built.write_plots(out, logs),
+                      scenario, label, interrupted)
+    return result
+
+
+def _Summary(scenario, label, status, message, root, wall, paused, logs, built) -> dict:
+    """summary.json of a run that has ended: its head, the live controls, the warnings and
+    the metrics (which may change the status: `_Built.outcome`)."""
+    summary = SummaryHead(scenario, label, status, message, float(root.get_time()), wall, paused)
     if paused > 0:
         summary["paused_s"] = paused
     if any(name in logs for name in LIVE_PORTS):
@@ -501,24 +539,34 @@ def _Run(scenario, meshcat, folder, label, duration, progress, control) -> Resul
         summary.update(metrics_)
     except Exception as e:  # metrics of a truncated run must not hide its status
         summary["metrics_error"] = str(e)
-    result = Result(summary=summary, logs=logs)
-    if folder is not None:
-        _WriteResults(result, folder, meshcat, lambda out: built.write_plots(out, logs),
-                      scenario, label)
-    return result
+    return summary
 
 
 def _WriteResults(result: Result, folder, meshcat, write_plots, scenario: Scenario,
-                  label: str) -> None:
+                  label: str, interrupted: interrupts.Interrupted | None = None) -> None:
     """scenario.yaml, log.npz, the plots (`write_plots(folder)` → file names), replay.html
-    and, last, summary.json — each written atomically (`results_folder.ResultsFolder`)."""
-    # What ran, fully resolved: `simulate.py out/scenario.yaml` runs it again.
-    folder.WriteText("scenario.yaml", DumpScenario(scenario, label.split("/")[-1]))
-    result.summary["scenario_file"] = "scenario.yaml"
-    folder.WriteNpz("log.npz", result.logs)
-    result.summary["plots"] = write_plots(folder)
-    if meshcat is not None:
-        folder.WriteText("replay.html", meshcat.StaticHtml())
-        result.summary["replay"] = "replay.html"
-    folder.WriteText("summary.json", DumpJson(result.summary))
+    and, last, summary.json — each written atomically (`results_folder.ResultsFolder`).
+    After a signal (`interrupted`, or one that comes while writing) the plots and the replay
+    are skipped, and summary.json says so and lists what was written."""
+    s = result.summary
+    try:
+        # What ran, fully resolved: `simulate.py out/scenario.yaml` runs it again.
+        folder.WriteText("scenario.yaml", DumpScenario(scenario, label.split("/")[-1]))
+        s["scenario_file"] = "scenario.yaml"
+        if result.logs:
+            folder.WriteNpz("log.npz", result.logs)
+        if interrupted is None:
+            s["plots"] = write_plots(folder)
+            if meshcat is not None:
+                folder.WriteText("replay.html", meshcat.StaticHtml())
+                s["replay"] = "replay.html"
+    except interrupts.Interrupted as e:
+        interrupted = interrupted or e
+    if interrupted is not None:
+        s["plots"] = sorted(p.name for p in folder.path.glob("*.png"))
+        s["interrupted"] = (f"by {interrupted.name} after the simulation: the files not "
+                            f"written yet were skipped (written: " + ", ".join(
+                                name for name in ("scenario.yaml", "log.npz", *s["plots"])
+                                if (folder.path / name).exists()) + ", summary.json)")
+    folder.WriteText("summary.json", DumpJson(s))
     result.out_dir = folder.path

@@ -86,8 +86,14 @@ def ScenarioFingerprints(plan: SweepPlan) -> dict:
 
 
 def SweepState(plan: SweepPlan) -> dict:
+    """sweep.json: the spec, the scenarios' fingerprints, the columns, the cell count, and
+    the simulated seconds each scenario's runs take (the spec's `duration`, else the
+    scenario's own: what ran, never a null)."""
     return Jsonable({"spec": SpecData(plan.spec), "scenarios": ScenarioFingerprints(plan),
-                     "columns": CsvColumns(plan), "cells": len(plan.cells)})
+                     "columns": CsvColumns(plan), "cells": len(plan.cells),
+                     "durations": {ref.label: plan.spec.duration if plan.spec.duration
+                                   is not None else ref.scenario.duration
+                                   for ref in plan.refs}})
 
 
 def _FirstDifference(a, b, path: str = "") -> str | None:

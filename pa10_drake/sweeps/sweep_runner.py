@@ -19,6 +19,12 @@ metric, `wall_s` = the worker's time for the row [s]: load, build and simulate),
 and flushed as runs finish (`sweep_results.py`). `out_dir/sweep.json` holds the spec and a
 fingerprint of every scenario; `resume` checks them and runs only the cells missing from
 results.jsonl. Then the pictures and `report.md` (`sweep_report.py`).
+
+One sweep owns `out_dir` at a time (`results_folder.ResultsFolder`'s lock, taken after the
+plan and before results.jsonl is looked at). A signal (`common/interrupts.py`) while the
+cluster starts or the runs go is handled at the next poll (0.2 s): the workers are stopped,
+results.jsonl keeps every finished run, and `Interrupted` reaches the script (`--resume`
+runs the rest).
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ import time
 from pathlib import Path
 from typing import TextIO
 
+from pa10_drake.common import interrupts
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.common.jsonable import DumpJson, Jsonable
 from pa10_drake.scenario.scenario_files import DumpYaml
@@ -179,6 +186,22 @@ def _Client(workers: int | None, scheduler: str | None):
     return Client(cluster), cluster
 
 
+def _Close(client, cluster, kill: bool = False) -> None:
+    """Closes the client and a LocalCluster; `kill` (after a signal) first kills this
+    process's multiprocessing children — the LocalCluster's workers, started or starting —
+    whose runs are abandoned: a graceful close waits ~4 s for a worker inside a simulation
+    step, the kill takes milliseconds."""
+    if kill:
+        import multiprocessing
+
+        for child in multiprocessing.active_children():
+            child.kill()
+    if client is not None:
+        client.close()
+    if cluster is not None:
+        cluster.close()
+
+
 def _WarmUp() -> bool:
     """Imports Drake and the runner in a worker before the first cell."""
     import pa10_drake.simulation.runner  # noqa: F401
@@ -240,12 +263,19 @@ class Progress:
 
 def Execute(tasks: list[dict], client, on_row, progress: Progress) -> None:
     """Submits the tasks and calls `on_row(row)` as each finishes (a task whose worker died
-    becomes a row with status "error")."""
+    becomes a row with status "error"). A signal (`common/interrupts.py`) is acted on at the
+    next poll: `Interrupted` is raised between rows, never inside dask."""
+    with interrupts.Deferred():
+        _Execute(tasks, client, on_row, progress)
+
+
+def _Execute(tasks: list[dict], client, on_row, progress: Progress) -> None:
     futures = {client.submit(RunTask, t, pure=False, key=f"pa10-sweep-{t['cell']}-"
                              f"{_SafeName(t['scenario'])}-{os.urandom(4).hex()}"): t
                for t in tasks}
     pending = set(futures)
     while pending:
+        interrupts.Check()  # a signal ends the wait here, between rows
         done = {f for f in pending if f.done()}
         for f in sorted(done, key=lambda f: (futures[f]["cell"], futures[f]["scenario"])):
             t = futures[f]
@@ -295,9 +325,9 @@ def RunSweep(
 
     Raises:
         ConfigError: a bad spec, option or results folder (nothing has run).
+        interrupts.Interrupted: a signal (after `interrupts.Install`); results.jsonl holds
+            the finished runs.
     """
-    from pa10_drake.sweeps.sweep_report import WriteReport
-
     if workers is not None and scheduler:
         raise ConfigError("--workers: the cluster at --scheduler has its own workers; "
                           "give one of --workers and --scheduler")
@@ -307,14 +337,34 @@ def RunSweep(
         raise ConfigError(f"--limit: {limit} must be >= 1")
     if samples is not None and samples < 0:
         raise ConfigError(f"--samples: {samples} must be >= 0")
-    if duration is not None and not duration > 0:
-        raise ConfigError(f"--duration: {duration} must be > 0 s")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise ConfigError(f"--duration: {duration} must be a finite number of seconds > 0 "
+                          f"(or left out: the spec's, else each scenario's own)")
     spec_path, out = Path(spec_path), Path(out_dir)
     spec = LoadSweepSpec(spec_path, samples=samples, duration=duration)
     try:
         plan = PlanSweep(spec)
     except ConfigError as e:
         raise ConfigError(f"{spec_path}: {e}") from None
+    import dask.distributed  # noqa: F401  (imported before a signal may raise: Arm)
+
+    from pa10_drake.simulation.results_folder import ResultsFolder
+
+    interrupts.Arm()  # from here a signal raises Interrupted (the folder is released)
+    folder = ResultsFolder(out)
+    folder.Acquire(f"sweep {spec_path}", clear=False)  # one sweep per folder
+    try:
+        return _RunPlan(plan, spec_path, out, workers, scheduler, resume, keep_runs, limit,
+                        log)
+    finally:
+        folder.Release()
+
+
+def _RunPlan(plan: SweepPlan, spec_path: Path, out: Path, workers, scheduler, resume: bool,
+             keep_runs: bool, limit, log: TextIO) -> SweepOutcome:
+    """`RunSweep` once the plan is made and the folder taken."""
+    from pa10_drake.sweeps.sweep_report import WriteReport
+
     if resume:
         rows = ReadRecorded(plan, out, log)
     else:
@@ -326,39 +376,40 @@ def RunSweep(
     n_cells = min(len(plan.cells), limit) if limit else len(plan.cells)
     cells = [c for c in range(n_cells)
              if any((c, ref.label) not in recorded for ref in plan.refs)]
+    to_run = sum((c, ref.label) not in recorded for c in cells for ref in plan.refs)
+    print(f"sweep: {spec_path}: {len(plan.cells)} cells × {len(plan.refs)} scenarios; "
+          f"{len(rows)} runs recorded, {to_run} to run", file=log, flush=True)
     tasks = [t for t in MakeTasks(plan, cells, out, keep_runs)
              if (t["cell"], t["scenario"]) not in recorded]
-    print(f"sweep: {spec_path}: {len(plan.cells)} cells × {len(plan.refs)} scenarios; "
-          f"{len(rows)} runs recorded, {len(tasks)} to run", file=log, flush=True)
     t0 = time.perf_counter()
-    client, cluster = _Client(workers, scheduler) if tasks else (None, None)
+    client = cluster = None
     start_s = run_s = 0.0
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "sweep.json").write_text(DumpJson(SweepState(plan)))
-        writer = ResultsWriter(plan, out, rows)
-        try:
-            if tasks:
-                client.run(_WarmUp)
-                t1 = time.perf_counter()
-                start_s = t1 - t0
-                progress = Progress(log, tasks)
-                progress.Show(force=True)
+        if tasks:  # a signal while the cluster starts kills its processes (_Close)
+            client, cluster = _Client(workers, scheduler)
+            client.run(_WarmUp)
+        with interrupts.Deferred():  # a signal is acted on at the next poll (Check)
+            (out / "sweep.json").write_text(DumpJson(SweepState(plan)))
+            writer = ResultsWriter(plan, out, rows)
+            try:
+                if tasks:
+                    t1 = time.perf_counter()
+                    start_s = t1 - t0
+                    progress = Progress(log, tasks)
+                    progress.Show(force=True)
 
-                def OnRow(row):
-                    rows.append(row)
-                    writer.Append(row)
+                    def OnRow(row):
+                        rows.append(row)
+                        writer.Append(row)
 
-                Execute(tasks, client, OnRow, progress)
-                run_s = time.perf_counter() - t1
-                progress.Finish()
-        finally:
-            writer.Close()
+                    Execute(tasks, client, OnRow, progress)
+                    run_s = time.perf_counter() - t1
+                    progress.Finish()
+            finally:
+                writer.Close()
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        with interrupts.Deferred():
+            _Close(client, cluster, kill=interrupts.Received() is not None)
     labels = [ref.label for ref in plan.refs]
     rows.sort(key=lambda r: (r["cell"], labels.index(r["scenario"])))
     files = WriteReport(plan, rows, out, spec_path)

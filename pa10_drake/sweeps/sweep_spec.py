@@ -41,7 +41,8 @@ import re
 import typing
 from pathlib import Path
 
-from pa10_drake.common.config_check import CheckYamlTypes, ConfigError, _similar
+from pa10_drake.common.config_check import CheckSeed, CheckYamlTypes, ConfigError, _similar
+from pa10_drake.common.input_files import ReadInputFile
 from pa10_drake.scenario.scenario_files import DumpYaml, ParseYaml
 
 GRID_MODES = ("set", "scale")
@@ -64,6 +65,9 @@ DERIVED_RULES = {
     # field = ratio × source.
     "proportional": lambda source, ratio: ratio * source,
 }
+# The most runs (cells × scenarios) one sweep plans: 50× the largest shipped spec; a bigger
+# study is split into specs (planning is ~1.5 ms a run, a run ≥ 0.5 s on a core).
+MAX_RUNS = 10_000
 _PATH = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*(\[(\d+)\])?$")
 
 
@@ -140,10 +144,11 @@ class SweepSpec:
 
 def ReadSpecMapping(path: Path, what: str) -> dict:
     """The YAML mapping of a spec file (sweep or tuning); ConfigError naming the file when it
-    cannot be read, is not YAML, or is not a mapping (`what` says what it should be)."""
+    cannot be read, is not a regular file of a bounded size (`input_files.ReadInputFile`), is
+    not YAML, or is not a mapping (`what` says what it should be)."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
+        text = ReadInputFile(path, "a spec YAML file").decode("utf-8")
+    except UnicodeDecodeError as e:
         raise ConfigError(f"{path}: cannot read the spec ({e})") from None
     data = ParseYaml(text, str(path))
     if not isinstance(data, dict):
@@ -165,7 +170,12 @@ def LoadSweepSpec(path: str | Path, *, samples: int | None = None,
             spec.random.samples = samples
         if duration is not None:
             spec.duration = duration
-        ValidateSpec(spec)
+        try:
+            ValidateSpec(spec)
+        except ConfigError as e:  # name the option that set the field
+            if samples is not None and str(e).startswith("random.samples"):
+                raise ConfigError(f"--samples: {e}") from None
+            raise
     except ConfigError as e:
         raise ConfigError(f"{path}: {e}") from None
     return spec
@@ -229,6 +239,13 @@ def ValidateSpec(spec: SweepSpec) -> None:
         raise ConfigError(f"random.samples: {r.samples} must be >= 0")
     if r.samples > 0 and not r.fields:
         raise ConfigError("random.fields: random.samples > 0 needs at least one field")
+    CheckSeed("random", "seed", r.seed)
+    runs = math.prod(len(a.values) for a in spec.grid) * max(r.samples, 1) * len(spec.scenarios)
+    if runs > MAX_RUNS:
+        where = (f"random.samples: {r.samples} with the grid" if r.samples > 1
+                 else "grid: its values")
+        raise ConfigError(f"{where} and {len(spec.scenarios)} scenario(s) make {runs:,} runs; a "
+                          f"sweep plans at most {MAX_RUNS:,} (split it into several specs)")
     for i, f in enumerate(r.fields):
         _CheckRandomField(f"random.fields[{i}]", f)
     _CheckFieldsOnce(spec)

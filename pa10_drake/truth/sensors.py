@@ -35,7 +35,13 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pa10_drake.common.config_check import CheckFinite, CheckLength, CheckNonNegative, CheckPositive
+from pa10_drake.common.config_check import (
+    CheckFinite,
+    CheckLength,
+    CheckNonNegative,
+    CheckPositive,
+    CheckSeed,
+)
 from pa10_drake.common.filters import LowPassCoefficient, Quantise
 from pa10_drake.truth.sensor_kernel import (
     STATE,
@@ -105,6 +111,7 @@ class ForceSensorConfig:
         CheckNonNegative("", "resolution", self.resolution)
         CheckPositive("", "cutoff_hz", self.cutoff_hz)
         CheckPositive("", "tare_duration", self.tare_duration)
+        CheckSeed("", "seed", self.seed)
 
 
 class JointEncoders(LeafSystem):

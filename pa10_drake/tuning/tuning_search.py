@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pa10_drake.common import interrupts
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.common.jsonable import Jsonable
 from pa10_drake.scenario.scenario_files import DeepMerge, DumpYaml, ParseYaml
@@ -264,11 +265,13 @@ def _Metrics(spec: TuneSpec) -> list[str]:
             "position_error_encoder_mm.rms", "position_error_mm.max", "force_error_N.peak_to_peak"]
 
 
-def TuneController(spec: TuneSpec, ctrl: ControllerSearch, client, log=sys.stderr) -> dict:
-    """Stages 1 and 2 for one controller (module docstring); returns its record."""
+def TuneController(spec: TuneSpec, ctrl: ControllerSearch, client, log=sys.stderr,
+                   problem: Problem | None = None) -> dict:
+    """Stages 1 and 2 for one controller (module docstring; `problem`: its `Problem`, if
+    made already); returns its record."""
     from pa10_drake.sweeps.sweep_runner import Execute, Progress
 
-    problem = Problem(spec, ctrl)
+    problem = problem if problem is not None else Problem(spec, ctrl)
     s = spec.search
     params = Candidates(ctrl, s.candidates, s.seed)
     field_values = [_Broadcast(CandidateValues(ctrl, p), problem.param_bases) for p in params]
@@ -340,8 +343,14 @@ def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | N
               scheduler: str | None = None, controllers: list[str] | None = None,
               log=sys.stderr) -> list[dict]:
     """Tunes the spec's controllers (all, or `controllers`) and writes out_dir/tuning.json,
-    out_dir/tuned_gains.yaml and out_dir/report.md (+ the objective maps)."""
-    from pa10_drake.sweeps.sweep_runner import _Client, _WarmUp
+    out_dir/tuned_gains.yaml and out_dir/report.md (+ the objective maps). Every input is
+    checked (each controller's scenarios loaded, its fields found) and `out_dir` taken
+    (`results_folder.ResultsFolder`: one tuning per folder) before the cluster starts. A
+    signal (`common/interrupts.py`) stops the workers; tuning.json keeps the controllers
+    done."""
+    import dask.distributed  # noqa: F401  (imported before a signal may raise: Arm)
+
+    from pa10_drake.simulation.results_folder import ResultsFolder
 
     chosen = [c for c in spec.controllers if controllers is None or c.name in controllers]
     if controllers is not None:
@@ -349,21 +358,37 @@ def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | N
         if unknown:
             raise ConfigError(f"--controllers: {', '.join(sorted(unknown))} not in the spec "
                               f"({', '.join(c.name for c in spec.controllers)})")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    client, cluster = _Client(workers, scheduler)
+    problems = [Problem(spec, ctrl) for ctrl in chosen]
+    interrupts.Arm()  # from here a signal raises Interrupted (the folder is released)
+    folder = ResultsFolder(out_dir)
+    folder.Acquire(f"tuning {spec_path}", clear=False)
     try:
+        records = _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, log)
+        (out_dir / "tuned_gains.yaml").write_text(TunedFragment(records, spec_path))
+        from pa10_drake.tuning.tuning_report import WriteTuningReport
+
+        WriteTuningReport(records, spec, out_dir)
+    finally:
+        folder.Release()
+    return records
+
+
+def _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, log) -> list[dict]:
+    """The searches of `RunTuning` on a cluster; tuning.json after each controller."""
+    from pa10_drake.sweeps.sweep_runner import _Client, _Close, _WarmUp
+
+    client = cluster = None
+    try:
+        client, cluster = _Client(workers, scheduler)
         client.run(_WarmUp)
         records = []
-        for ctrl in chosen:
-            records.append(TuneController(spec, ctrl, client, log))
-            (out_dir / "tuning.json").write_text(json.dumps(Jsonable(
-                {"spec": spec_path, "controllers": records}), indent=1))
+        for ctrl, problem in zip(chosen, problems):
+            records.append(TuneController(spec, ctrl, client, log, problem))
+            with interrupts.Deferred():  # never a half-written tuning.json
+                (out_dir / "tuning.json").write_text(json.dumps(Jsonable(
+                    {"spec": spec_path, "controllers": records}), indent=1))
+            interrupts.Check()
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    (out_dir / "tuned_gains.yaml").write_text(TunedFragment(records, spec_path))
-    from pa10_drake.tuning.tuning_report import WriteTuningReport
-
-    WriteTuningReport(records, spec, out_dir)
+        with interrupts.Deferred():
+            _Close(client, cluster, kill=interrupts.Received() is not None)
     return records

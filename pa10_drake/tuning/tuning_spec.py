@@ -37,9 +37,10 @@ import math
 import typing
 from pathlib import Path
 
-from pa10_drake.common.config_check import CheckYamlTypes, ConfigError
+from pa10_drake.common.config_check import CheckSeed, CheckYamlTypes, ConfigError
 from pa10_drake.scenario.scenario_files import DumpYaml
 from pa10_drake.sweeps.sweep_spec import (
+    MAX_RUNS,
     RandomSpec,
     ReadSpecMapping,
     SplitPath,
@@ -129,10 +130,17 @@ class TuneSpec:
     controllers: typing.List[ControllerSearch] = dataclasses.field(default_factory=list)
 
 
-def LoadTuneSpec(path: typing.Union[str, Path]) -> TuneSpec:
-    """Reads and checks a spec; raises ConfigError naming the file and the field."""
+def LoadTuneSpec(path: typing.Union[str, Path], *, candidates: typing.Optional[int] = None,
+                 truths: typing.Optional[int] = None) -> TuneSpec:
+    """Reads and checks a spec, with the command line's overrides: `candidates` replaces
+    search.candidates (finalists capped at candidates + 1), `truths` truths.samples
+    (stage1_truths capped at it). Raises ConfigError naming the file and the field, or the
+    option (`--candidates`, `--truths`) — before any cluster starts."""
     from pydrake.common.yaml import yaml_load_typed
 
+    for option, value in (("--candidates", candidates), ("--truths", truths)):
+        if value is not None and not 1 <= value <= MAX_RUNS:
+            raise ConfigError(f"{option}: {value}; must be an integer in [1, {MAX_RUNS:,}]")
     path = Path(path)
     data = ReadSpecMapping(path, "a tuning spec is a mapping (truths, objective, constraints, "
                                  "search, controllers)")
@@ -142,25 +150,46 @@ def LoadTuneSpec(path: typing.Union[str, Path]) -> TuneSpec:
             spec = yaml_load_typed(schema=TuneSpec, data=DumpYaml(data))
         except (RuntimeError, ValueError) as e:
             raise ConfigError(str(e)) from None
+        if candidates is not None:
+            spec.search.candidates = candidates
+            spec.search.finalists = min(spec.search.finalists, candidates + 1)
+        if truths is not None:
+            spec.truths.samples = truths
+            spec.search.stage1_truths = min(spec.search.stage1_truths, truths)
         ValidateTuneSpec(spec)
     except ConfigError as e:
         raise ConfigError(f"{path}: {e}") from None
     return spec
 
 
+def TuningRuns(spec: TuneSpec) -> int:
+    """The runs one controller's search makes: every candidate (and the scenario's own) on
+    the stage-1 truths, the finalists on the rest, two scenarios each."""
+    s = spec.search
+    first = (s.candidates + int(s.include_scenario_values)) * s.stage1_truths
+    return 2 * (first + s.finalists * (spec.truths.samples - s.stage1_truths))
+
+
 def ValidateTuneSpec(spec: TuneSpec) -> None:
     """Checks that need no scenario; raises ConfigError naming the field."""
     if spec.truths.samples < 1:
         raise ConfigError("truths.samples: give at least one sampled truth")
+    CheckSeed("truths", "seed", spec.truths.seed)
     for i, f in enumerate(spec.truths.fields):
         _CheckRandomField(f"truths.fields[{i}]", f)
     s = spec.search
+    CheckSeed("search", "seed", s.seed)
     if not (s.candidates >= 1 and 1 <= s.stage1_truths <= spec.truths.samples
             and 1 <= s.finalists <= s.candidates + int(s.include_scenario_values)):
         raise ConfigError(
             f"search: candidates {s.candidates}, stage1_truths {s.stage1_truths}, finalists "
             f"{s.finalists}; need candidates ≥ 1, 1 ≤ stage1_truths ≤ truths.samples "
             f"({spec.truths.samples}), 1 ≤ finalists ≤ the candidates")
+    if TuningRuns(spec) > MAX_RUNS:
+        raise ConfigError(f"search: candidates {s.candidates} × stage1_truths "
+                          f"{s.stage1_truths} (and the finalists on {spec.truths.samples} "
+                          f"truths) make {TuningRuns(spec):,} runs per controller; at most "
+                          f"{MAX_RUNS:,}")
     o = spec.objective
     if not (o.position_scale > 0 and o.force_scale > 0 and 0 < o.percentile <= 100):
         raise ConfigError("objective: position_scale and force_scale must be > 0, percentile "
@@ -185,6 +214,14 @@ def ValidateTuneSpec(spec: TuneSpec) -> None:
                                   f"path.yaml#name")
             if sc.duration is not None and not sc.duration > 0:
                 raise ConfigError(f"{where}.scenarios[{j}].duration: must be > 0 s")
+        if not ctrl.parameters:
+            raise ConfigError(f"{where}.parameters: empty; give at least one parameter to "
+                              f"search (e.g. {{name: kp, distribution: loguniform, low: "
+                              f"1000.0, high: 16000.0}})")
+        if not ctrl.apply:
+            raise ConfigError(f"{where}.apply: empty; give the rules that set scenario fields "
+                              f"from the parameters (e.g. {{field: controller.gains.kp_motion,"
+                              f" rule: set, source: kp}})")
         params = [p.name for p in ctrl.parameters]
         for j, p in enumerate(ctrl.parameters):
             pw = f"{where}.parameters[{j}]"
