@@ -48,8 +48,9 @@ def main(argv=None) -> int:
                         help="run only the cells missing from DIR/results.jsonl")
     parser.add_argument("--keep-runs", action="store_true",
                         help="keep every run's folder (summary, log, plots) in DIR/runs/")
-    parser.add_argument("--samples", type=int, default=None,
-                        help="override random.samples (e.g. a small first look)")
+    parser.add_argument("--samples", default=None,
+                        help="override random.samples (e.g. a small first look); a whole "
+                             "number (100, 1e3)")
     parser.add_argument("--duration", type=float, default=None,
                         help="override the spec's duration [s]")
     parser.add_argument("--limit", type=int, default=None,
@@ -59,8 +60,9 @@ def main(argv=None) -> int:
     spec = Path(args.spec)
     out = Path(args.out) if args.out else REPO / "results" / "sweeps" / spec.stem
     try:
+        samples = None if args.samples is None else WholeNumber("--samples", args.samples)
         outcome = run(spec=spec, out=out, workers=args.workers, scheduler=args.scheduler,
-                      resume=args.resume, keep_runs=args.keep_runs, samples=args.samples,
+                      resume=args.resume, keep_runs=args.keep_runs, samples=samples,
                       duration=args.duration, limit=args.limit)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -81,6 +83,21 @@ def main(argv=None) -> int:
     print(f"results: {out}/results.csv, report: {out}/report.md")
     received = interrupts.Received()  # a signal that came as the last runs finished
     return received.exit_code if received else 0
+
+
+def WholeNumber(option: str, text: str) -> int:
+    """`text` as an integer ("100", "1e3"); ConfigError naming the option otherwise."""
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{option}: {text!r} is not a number") from None
+    if not (value == value and abs(value) < 2**63 and value == int(value)):
+        raise ConfigError(f"{option}: {text} is not a whole number")
+    return int(value)
 
 
 if __name__ == "__main__":

@@ -239,8 +239,9 @@ def test_interrupt_ends_the_run_cleanly_and_keeps_its_results(tmp_path, sig, cod
         # Progress is printed by wall clock (the duration is 1e9 s): the first line within
         # a few seconds, with simulated time, real-time factor and time left.
         line = proc.stderr.readline()
-        while line.startswith("INFO:"):
-            line = proc.stderr.readline()
+        while line.startswith("INFO:") or line.rstrip().endswith(("building the diagram",
+                                                                  "simulating 1e+09 s")):
+            line = proc.stderr.readline()  # the phase lines come first
         assert "t = " in line and "real-time factor" in line and "left" in line, line
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)

@@ -437,9 +437,9 @@ def Run(
         scenario = dataclasses.replace(scenario, duration=duration)  # recorded as run
     duration = scenario.duration
     folder = ResultsFolder(out_dir) if out_dir is not None else None
-    if folder is not None:
-        folder.Acquire(label)
     try:
+        if folder is not None:
+            folder.Acquire(label)
         return _Run(scenario, meshcat, folder, label, duration, progress, control)
     finally:
         if folder is not None:

@@ -352,8 +352,8 @@ def RunSweep(
 
     interrupts.Arm()  # from here a signal raises Interrupted (the folder is released)
     folder = ResultsFolder(out)
-    folder.Acquire(f"sweep {spec_path}", clear=False)  # one sweep per folder
     try:
+        folder.Acquire(f"sweep {spec_path}", clear=False)  # one sweep per folder
         return _RunPlan(plan, spec_path, out, workers, scheduler, resume, keep_runs, limit,
                         log)
     finally:

@@ -361,8 +361,8 @@ def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | N
     problems = [Problem(spec, ctrl) for ctrl in chosen]
     interrupts.Arm()  # from here a signal raises Interrupted (the folder is released)
     folder = ResultsFolder(out_dir)
-    folder.Acquire(f"tuning {spec_path}", clear=False)
     try:
+        folder.Acquire(f"tuning {spec_path}", clear=False)  # one tuning per folder
         records = _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, log)
         (out_dir / "tuned_gains.yaml").write_text(TunedFragment(records, spec_path))
         from pa10_drake.tuning.tuning_report import WriteTuningReport

@@ -218,10 +218,6 @@ def ValidateTuneSpec(spec: TuneSpec) -> None:
             raise ConfigError(f"{where}.parameters: empty; give at least one parameter to "
                               f"search (e.g. {{name: kp, distribution: loguniform, low: "
                               f"1000.0, high: 16000.0}})")
-        if not ctrl.apply:
-            raise ConfigError(f"{where}.apply: empty; give the rules that set scenario fields "
-                              f"from the parameters (e.g. {{field: controller.gains.kp_motion,"
-                              f" rule: set, source: kp}})")
         params = [p.name for p in ctrl.parameters]
         for j, p in enumerate(ctrl.parameters):
             pw = f"{where}.parameters[{j}]"
@@ -238,6 +234,10 @@ def ValidateTuneSpec(spec: TuneSpec) -> None:
                       and (p.distribution == "uniform" or p.low > 0)):
                 raise ConfigError(f"{pw}: low < high finite (and > 0 for loguniform), got "
                                   f"{p.low}, {p.high}")
+        if not ctrl.apply:
+            raise ConfigError(f"{where}.apply: empty; give the rules that set scenario fields "
+                              f"from the parameters (e.g. {{field: controller.gains.kp_motion,"
+                              f" rule: set, source: kp}})")
         for j, a in enumerate(ctrl.apply):
             aw = f"{where}.apply[{j}]"
             SplitPath(a.field)
