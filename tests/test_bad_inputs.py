@@ -187,6 +187,17 @@ def test_run_robot_refuses_a_400_digit_integer(tmp_path):
 # sweep.py, tune.py, reproduce_paper.py options
 
 
+@pytest.mark.parametrize("args, words", [
+    (["--meshcat", "--wait", "-1"], "--wait: -1.0 must be a finite number of seconds >= 0"),
+    (["--wait", "5"], "--wait: serves Meshcat after the run; give it with --meshcat"),
+])
+def test_wait_is_checked_before_the_run(tmp_path, args, words):
+    proc = _Run("simulate.py", FIG4, "--scenario-name", "multirate", *args,
+                "--out", tmp_path / "out")
+    _OneLine(proc, words)
+    assert not (tmp_path / "out").exists()
+
+
 def test_sweep_duration_inf_is_refused_not_replaced(tmp_path):
     spec = tmp_path / "spec.yaml"
     spec.write_text(SPEC)

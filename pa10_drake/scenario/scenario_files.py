@@ -196,6 +196,8 @@ def ParseYaml(text: str, name: str = "<text>"):
             return None
         _CheckNodeTree(node, name)
         return loader.construct_document(node)
+    except ConfigError:  # the project's own rules (merge keys, duplicates, depth), as raised
+        raise
     except yaml.YAMLError as e:
         raise ConfigError(f"{name}: not valid YAML: {' '.join(str(e).split())}") from None
     except (ValueError, TypeError, OverflowError) as e:  # e.g. an int too large to convert
