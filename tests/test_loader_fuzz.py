@@ -196,9 +196,9 @@ def test_only_config_errors_escape_the_loader(fuzz_dir, capsys):
     with capsys.disabled():
         print(f"\nloader fuzz: {CASES} cases: {counts}")
     assert counts["unmutated_loaded"] == UNMUTATED
+    assert not escapes, "\n".join(map(str, escapes[:10]))
     assert counts["loaded"] + counts["refused"] >= 2000  # cases that reached the loader
     assert counts["refused"] > 500 and counts["loaded"] > 50  # both outcomes exercised
-    assert not escapes, "\n".join(map(str, escapes[:10]))
 
 
 def test_the_fuzzer_sees_every_scenario_file():

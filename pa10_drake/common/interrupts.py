@@ -12,9 +12,9 @@ A script calls `Install()` first. From then on the first SIGINT or SIGTERM is re
   workers) — the handler calls `callback(signal name)` and returns; the work stops at its
   next poll and keeps its results;
 - anywhere else after `Arm()` (building the diagram, writing results, serving Meshcat,
-  waiting for Enter) it raises `Interrupted`, a BaseException like KeyboardInterrupt, so that
-  no `except Exception` swallows it while every `finally` still runs (`Cause` finds it
-  behind an exception that a library raised from it).
+  waiting for Enter, starting a Dask cluster) it raises `Interrupted`, a BaseException like
+  KeyboardInterrupt, so that no `except Exception` swallows it while every `finally` still
+  runs (`Cause` finds it behind an exception that a library raised from it).
 
 The script then prints one line and exits with `Interrupted.exit_code`: 130 for SIGINT, 143
 for SIGTERM (128 + the signal's number), through `Exit`, which skips the interpreter's

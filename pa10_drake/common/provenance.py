@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import os
 import platform
 import subprocess
 from importlib import metadata
@@ -18,9 +19,12 @@ def _Version(distribution: str) -> str | None:
 
 
 def _Git(*args: str) -> str | None:
+    # GIT_OPTIONAL_LOCKS=0: `git status` must not take the index lock (a git killed with its
+    # run would leave the lock behind, and a user's own git would find it taken)
+    env = dict(os.environ, GIT_OPTIONAL_LOCKS="0")
     try:
         out = subprocess.run(["git", *args], cwd=REPO_DIR, capture_output=True, text=True,
-                             timeout=10)
+                             timeout=10, env=env)
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() if out.returncode == 0 else None

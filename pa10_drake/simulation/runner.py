@@ -462,6 +462,7 @@ def SummaryHead(scenario, label: str, status: str, message: str, simulated: floa
         "real_time_factor": simulated / (wall - paused) if wall > paused else float("nan"),
     }
 
+
 def _Phase(progress: bool, label: str, text: str) -> None:
     """One line on stderr when a run moves on (the script's progress; tests wait for it)."""
     if progress:

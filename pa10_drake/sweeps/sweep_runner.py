@@ -22,7 +22,8 @@ results.jsonl. Then the pictures and `report.md` (`sweep_report.py`).
 
 One sweep owns `out_dir` at a time (`results_folder.ResultsFolder`'s lock, taken after the
 plan and before results.jsonl is looked at). A signal (`common/interrupts.py`) while the
-cluster starts or the runs go is handled at the next poll (0.2 s): the workers are stopped,
+cluster starts ends the start at once; while the runs go it is acted on at the next poll
+(0.2 s), between rows. Either way the LocalCluster's worker processes are killed (`_Close`),
 results.jsonl keeps every finished run, and `Interrupted` reaches the script (`--resume`
 runs the rest).
 """
