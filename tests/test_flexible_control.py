@@ -11,14 +11,13 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.common.spring_curve import MakeSpringCurve, SpringDeflection
-from pa10_drake.control.link_estimate import LinkSideEstimate, LinkStateEstimator
+from pa10_drake.control.link_estimate import LinkSideEstimate, SpringCurveRecord
 from pa10_drake.control.multirate_law import CollocatedInnerTorque, FeedforwardLowPass
 from pa10_drake.control.multirate_osc import MultirateOsc
 from pa10_drake.control.osc import Osc
 from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
 from pa10_drake.model.identified_model import IdentifiedModel, IdentifiedModelConfig
-from pa10_drake.truth.drive import DriveConfig
 from pa10_drake.truth.robot import MakeRobot, RobotConfig, SetRobotInitialState
 from pa10_drake.truth.sensors import EncoderConfig
 from pa10_drake.truth.wall import WallConfig
@@ -30,7 +29,8 @@ Q_FIG4 = [0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]
 
 def _HeldRobot(model_config: IdentifiedModelConfig):
     """The default flexible truth at the Fig 4 pose at static equilibrium (the drive units
-    start deflected by the links' gravity), ideal encoders; its motor and link angles."""
+    start deflected by the links' gravity), ideal encoders; its motor and link angles and the
+    link-side estimate from the motor encoders and the wrist sensor."""
     config = RobotConfig(initial_q=Q_FIG4, wall=WallConfig(enabled=False),
                          encoders=EncoderConfig(ideal=True))
     robot, plant, instance = MakeRobot(config)
@@ -41,21 +41,20 @@ def _HeldRobot(model_config: IdentifiedModelConfig):
     g = -plant.CalcGravityGeneralizedForces(scratch)
     builder.Connect(builder.AddSystem(ConstantVectorSource(g)).get_output_port(),
                     robot.GetInputPort("actuation"))
-    estimator = builder.AddSystem(LinkStateEstimator(IdentifiedModel(model_config),
-                                                     DriveStiffnessEstimateConfig()))
-    builder.Connect(robot.GetOutputPort("measured_state"),
-                    estimator.GetInputPort("measured_state"))
-    builder.Connect(robot.GetOutputPort("measured_wrench"),
-                    estimator.GetInputPort("measured_wrench"))
     logs = {n: LogVectorOutput(p, builder, 5e-4) for n, p in (
         ("link", robot.GetOutputPort("true_state")),
         ("motor", robot.GetOutputPort("measured_state")),
-        ("estimate", estimator.GetOutputPort("link_state")))}
+        ("wrench", robot.GetOutputPort("measured_wrench")))}
     diagram = builder.Build()
     simulator = Simulator(diagram)
     SetRobotInitialState(plant, instance, simulator.get_mutable_context(), config)
     simulator.AdvanceTo(0.01)
-    return {n: log.FindLog(simulator.get_context()).data()[:, -1] for n, log in logs.items()}
+    out = {n: log.FindLog(simulator.get_context()).data()[:, -1] for n, log in logs.items()}
+    # q̂ = θ − τ̂_s⁻¹(ĝ(q̂) + Ĵ(q̂)ᵀ F_s), the estimate both OSCs run on
+    q_hat = LinkSideEstimate(IdentifiedModel(model_config).chain[0], out["motor"][:N],
+                             out["wrench"], SpringCurveRecord(DriveStiffnessEstimateConfig()))
+    out["estimate"] = np.concatenate([q_hat, out["motor"][N:]])
+    return out
 
 
 def test_link_side_estimate_removes_the_gravity_deflection():
@@ -75,15 +74,23 @@ def test_link_side_estimate_removes_the_gravity_deflection():
     np.testing.assert_array_equal(identified["estimate"][N:], identified["motor"][N:])
 
 
-def test_link_side_estimate_fixed_point_closed_form():
-    curve = MakeSpringCurve(DriveConfig())
-    theta = np.linspace(-0.5, 0.5, N)
-
-    def Load(q):  # a load that depends on the angle, like gravity
-        return 30.0 * np.sin(q) + 5.0
-
-    q = LinkSideEstimate(theta, Load, curve, iterations=6)
-    np.testing.assert_allclose(q + SpringDeflection(Load(q), curve), theta, atol=1e-12)
+def test_link_side_estimate_is_the_fixed_point():
+    """Iterated to convergence, q̂ + τ̂_s⁻¹(ĝ(q̂) + Ĵ(q̂)ᵀ F_s) = θ, with ĝ and Ĵ from Drake's
+    own plant and the NumPy spring curve (an independent evaluation of the residual); the two
+    iterations the controllers run are within 1e-9 rad of it (the map contracts by ~|∂g/∂q| /
+    K ~ 1e-3 per step)."""
+    model = IdentifiedModel(IdentifiedModelConfig())
+    curve = MakeSpringCurve(DriveStiffnessEstimateConfig())
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        theta = np.asarray(Q_FIG4) + 0.3 * rng.standard_normal(N)
+        F = np.concatenate([20.0 * rng.standard_normal(3), 2.0 * rng.standard_normal(3)])
+        q = LinkSideEstimate(model.chain[0], theta, F, curve, iterations=8)
+        load = model.Gravity(q) + model.TipJacobian(q).T @ F
+        np.testing.assert_allclose(q + SpringDeflection(load, curve), theta, atol=1e-13)
+        assert np.abs(q - theta).max() > 1e-4  # the deflection is there
+        two = LinkSideEstimate(model.chain[0], theta, F, curve)
+        np.testing.assert_allclose(two, q, atol=1e-9)
 
 
 def test_collocated_inner_torque_and_feedforward_low_pass_closed_form():

@@ -27,6 +27,8 @@ from pa10_drake.control.opspace import (
 )
 
 CONFIG = TaskSpaceInertiaConfig()
+# OpspaceTerms' singularity arguments (singular_threshold, damping)
+INERTIA = (CONFIG.singular_threshold, CONFIG.damping)
 SEEDS = range(5)
 
 
@@ -106,7 +108,7 @@ def test_task_space_inertia_matches_direct_inverse(seed, m):
 @pytest.mark.parametrize("seed", SEEDS)
 def test_inverse_task_inertia_by_second_route(seed):
     _, A, J, C, g, Jdot_qdot = RandomProblem(seed)
-    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, config=CONFIG)
+    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, *INERTIA)
     # A (A⁻¹Jᵀ) = Jᵀ: the solve is right
     np.testing.assert_allclose(A @ terms.A_inv_JT, J.T, atol=1e-10)
     # Λ⁻¹ = J A⁻¹ Jᵀ with A⁻¹Jᵀ from an LU solve instead of Cholesky
@@ -119,7 +121,7 @@ def test_inverse_task_inertia_by_second_route(seed):
 @pytest.mark.parametrize("seed", SEEDS)
 def test_opspace_terms_match_textbook_formulae(seed):
     _, A, J, C, g, Jdot_qdot = RandomProblem(seed)
-    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, config=CONFIG)
+    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, *INERTIA)
     Lambda, J_bar, mu, p, N = DirectTerms(A, J, C, g, Jdot_qdot)
     np.testing.assert_allclose(terms.Lambda, Lambda, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(terms.J_bar, J_bar, rtol=1e-9, atol=1e-12)
@@ -138,7 +140,7 @@ def test_opspace_terms_match_textbook_formulae(seed):
 @pytest.mark.parametrize("seed", SEEDS)
 def test_dynamically_consistent_inverse_is_right_inverse_and_decouples(seed):
     rng, A, J, C, g, Jdot_qdot = RandomProblem(seed)
-    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, config=CONFIG)
+    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, *INERTIA)
     # J J̄ = J A⁻¹ Jᵀ Λ = Λ⁻¹ Λ = I
     np.testing.assert_allclose(J @ terms.J_bar, np.eye(6), atol=1e-10)
     # A null-space torque leaves the task acceleration unchanged: J A⁻¹ N τ₀ = 0
@@ -153,7 +155,7 @@ def test_dynamically_consistent_inverse_is_right_inverse_and_decouples(seed):
 
 def test_non_redundant_jacobian_has_zero_null_space():
     _, A, J, C, g, Jdot_qdot = RandomProblem(seed=7, m=6, n=6)
-    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, config=CONFIG)
+    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, *INERTIA)
     # Square invertible J: J̄ = J⁻¹, so N = I − Jᵀ J⁻ᵀ = 0
     np.testing.assert_allclose(terms.N, 0.0, atol=1e-10)
 
@@ -162,7 +164,7 @@ def test_non_positive_definite_mass_matrix_raises():
     A = np.diag([1.0, 2.0, -1.0, 1.0, 1.0, 1.0, 1.0])
     J = np.eye(6, 7)
     with pytest.raises(ValueError, match="A: joint mass matrix"):
-        OpspaceTerms(A, J, np.zeros(7), np.zeros(7), np.zeros(6), config=CONFIG)
+        OpspaceTerms(A, J, np.zeros(7), np.zeros(7), np.zeros(6), *INERTIA)
     with pytest.raises(ValueError, match="A: joint mass matrix"):
         TaskSpaceInertia(A, J)
 
@@ -198,7 +200,7 @@ def test_near_singular_jacobian_gives_bounded_inertia_and_torque(seed):
     # σ(J) = [2, 1.5, 1, 0.8, 0.5, 1e-6]: Λ⁻¹ has κ ~ 1e12 ≫ κ_max = 1e5
     J = JacobianFromSvd(rng, [2.0, 1.5, 1.0, 0.8, 0.5, 1e-6])
     C, g, Jdot_qdot = rng.standard_normal(7), 10.0 * rng.standard_normal(7), np.zeros(6)
-    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, config=CONFIG)
+    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, *INERTIA)
     assert terms.damped
     assert terms.condition_number > 1e9
     for value in terms[:6]:
@@ -267,12 +269,12 @@ def test_non_finite_mass_matrix_or_jacobian_raises(where):
     A, J = np.eye(7), np.eye(6, 7)
     (A if where == "A" else J)[3, 3] = np.nan
     with pytest.raises(ValueError, match="^A, J: .*not finite"):
-        OpspaceTerms(A, J, np.ones(7), np.ones(7), np.ones(6), config=CONFIG)
+        OpspaceTerms(A, J, np.ones(7), np.ones(7), np.ones(6), *INERTIA)
 
 
 def test_zero_jacobian_gives_zero_inertia():
     terms = OpspaceTerms(
-        np.eye(7), np.zeros((6, 7)), np.ones(7), np.ones(7), np.ones(6), config=CONFIG
+        np.eye(7), np.zeros((6, 7)), np.ones(7), np.ones(7), np.ones(6), *INERTIA
     )
     # No task authority: Λ = 0, J̄ = 0, N = I
     np.testing.assert_array_equal(terms.Lambda, 0.0)
@@ -286,9 +288,9 @@ def ZeroErrorTorque(A, J, g, *, g_null):
     """Run the whole law at rest with zero pose, velocity and force errors."""
     n, m = A.shape[0], J.shape[0]
     # At rest: C(q, 0) = 0 and J̇ q̇ = 0
-    terms = OpspaceTerms(A, J, np.zeros(n), g, np.zeros(m), config=CONFIG)
+    terms = OpspaceTerms(A, J, np.zeros(n), g, np.zeros(m), *INERTIA)
     R = QuaternionToRotation([0.9, 0.1, 0.3, -0.2])
-    Omega, Omega_bar = SelectionMatrices(R, [0, 0, 1, 0, 0, 0])
+    Omega, Omega_bar = SelectionMatrices(R, np.array([0, 0, 1, 0, 0, 0], float))
     quat = np.array([0.3, -0.5, 0.1, 0.8])
     x_err = PoseError(np.ones(3), quat, np.ones(3), -2.0 * quat)
     u_motion = MotionCommand(x_err, np.zeros(6), np.zeros(6), 400.0, 40.0)
@@ -325,8 +327,8 @@ def test_paper_literal_law_misses_null_space_gravity():
 @pytest.mark.parametrize("seed", SEEDS)
 def test_perfect_model_closed_loop_is_the_double_integrator(seed):
     rng, A, J, C, g, Jdot_qdot = RandomProblem(seed)
-    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, config=CONFIG)
-    Omega, Omega_bar = SelectionMatrices(RandomRotation(rng), [1, 0, 0, 0, 1, 0])
+    terms = OpspaceTerms(A, J, C, g, Jdot_qdot, *INERTIA)
+    Omega, Omega_bar = SelectionMatrices(RandomRotation(rng), np.array([1, 0, 0, 0, 1, 0], float))
     u_motion, u_force = rng.standard_normal(6), rng.standard_normal(6)
     F_sensor = 5.0 * rng.standard_normal(6)
     tau_null = rng.standard_normal(7)
@@ -377,10 +379,10 @@ def test_hybrid_force_closed_form():
         2.0 * np.ones(6),
         6.0 * np.ones(6),
         -0.5 * np.ones(6),
-        config=CONFIG,
+        *INERTIA,
     )
     np.testing.assert_allclose(terms.Lambda, 2.0 * np.eye(6))
-    Omega, Omega_bar = SelectionMatrices(np.eye(3), [0, 0, 1, 0, 0, 0])
+    Omega, Omega_bar = SelectionMatrices(np.eye(3), np.array([0, 0, 1, 0, 0, 0], float))
     F = HybridForce(terms, Omega, Omega_bar, np.arange(6.0), 10.0 * np.ones(6), np.full(6, 4.0))
     # F = 2 (Ω u_m + Ω̄ u_f) + 3 + 6 + 4: motion axes 2 u_m,i + 13, z axis 2·10 + 13 = 33
     np.testing.assert_allclose(F, [13.0, 15.0, 33.0, 19.0, 21.0, 23.0])
@@ -393,7 +395,7 @@ def test_selection_matrices_closed_form():
     # R_WT = Rz(90°): task x = world y, so forcing task x gives Ω̄ = e_y e_yᵀ (linear block),
     # and task rz (= world z) gives Ω̄[5, 5] = 1
     R_WT = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    Omega, Omega_bar = SelectionMatrices(R_WT, [1, 0, 0, 0, 0, 1])
+    Omega, Omega_bar = SelectionMatrices(R_WT, np.array([1, 0, 0, 0, 0, 1], float))
     np.testing.assert_allclose(Omega_bar, np.diag([0, 1, 0, 0, 0, 1.0]), atol=1e-15)
     np.testing.assert_allclose(Omega, np.diag([1, 0, 1, 1, 1, 0.0]), atol=1e-15)
 
@@ -404,7 +406,8 @@ def test_selection_matrices_closed_form():
     flags=st.lists(st.integers(0, 1), min_size=6, max_size=6),
 )
 def test_selection_matrices_are_complementary_projectors(seed, flags):
-    Omega, Omega_bar = SelectionMatrices(RandomRotation(np.random.default_rng(seed)), flags)
+    R_WT = RandomRotation(np.random.default_rng(seed))
+    Omega, Omega_bar = SelectionMatrices(R_WT, np.array(flags, float))
     np.testing.assert_allclose(Omega + Omega_bar, np.eye(6), atol=1e-14)
     np.testing.assert_allclose(Omega_bar @ Omega_bar, Omega_bar, atol=1e-14)
     np.testing.assert_allclose(Omega @ Omega, Omega, atol=1e-14)
@@ -435,7 +438,7 @@ def test_selection_matrices_reject_bad_rotation(R_WT):
 )
 def test_selection_matrices_reject_bad_flags(axes_force):
     with pytest.raises(ValueError, match="axes_force.*0/1 diagonal"):
-        SelectionMatrices(np.eye(3), axes_force)
+        SelectionMatrices(np.eye(3), np.array(axes_force, float))
 
 
 # --- Orientation and pose errors -----------------------------------------------------------
@@ -453,18 +456,20 @@ def test_orientation_error_of_90_degrees_about_z():
     # q_d = [cos 45°, 0, 0, sin 45°], q = identity ⇒ Δθ = (π/2) ẑ
     quat_desired = np.array([math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)])
     expected = [0.0, 0.0, math.pi / 2]
-    np.testing.assert_allclose(OrientationError(quat_desired, [1, 0, 0, 0]), expected)
+    identity = np.array([1.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(OrientationError(quat_desired, identity), expected)
     # Unnormalised inputs (×5 and ×0.01) and the other hemisphere give the same error
-    np.testing.assert_allclose(OrientationError(5 * quat_desired, [0.01, 0, 0, 0]), expected)
-    np.testing.assert_allclose(OrientationError(-quat_desired, [-2.0, 0, 0, 0]), expected)
+    np.testing.assert_allclose(OrientationError(5 * quat_desired, 0.01 * identity), expected)
+    np.testing.assert_allclose(OrientationError(-quat_desired, -2.0 * identity), expected)
     # Reversed roles: −(π/2) ẑ
-    np.testing.assert_allclose(OrientationError([1, 0, 0, 0], quat_desired), [0, 0, -math.pi / 2])
+    np.testing.assert_allclose(OrientationError(identity, quat_desired), [0, 0, -math.pi / 2])
 
 
 def test_orientation_error_small_angle_is_accurate():
     # 1e-10 rad about x: q_d = [cos 5e-11, sin 5e-11, 0, 0] ⇒ Δθ = [1e-10, 0, 0]
-    quat_desired = [math.cos(5e-11), math.sin(5e-11), 0.0, 0.0]
-    np.testing.assert_allclose(OrientationError(quat_desired, [1, 0, 0, 0]), [1e-10, 0, 0])
+    quat_desired = np.array([math.cos(5e-11), math.sin(5e-11), 0.0, 0.0], float)
+    identity = np.array([1.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(OrientationError(quat_desired, identity), [1e-10, 0, 0])
 
 
 @settings(max_examples=100, deadline=None)
@@ -495,15 +500,16 @@ def test_orientation_error_matches_rotation_matrices(
 
 def test_orientation_error_rejects_zero_quaternion():
     with pytest.raises(ValueError, match="quat_current"):
-        OrientationError([1, 0, 0, 0], [0, 0, 0, 0])
+        OrientationError(np.array([1, 0, 0, 0], float), np.array([0, 0, 0, 0], float))
     with pytest.raises(ValueError, match="quat_desired"):
-        OrientationError([np.nan, 0, 0, 0], [1, 0, 0, 0])
+        OrientationError(np.array([np.nan, 0, 0, 0], float), np.array([1, 0, 0, 0], float))
 
 
 def test_pose_error_closed_form():
     # Δp = [1, 2, 3] − [0, 0.5, 1] = [1, 1.5, 2]; 90° about z
-    quat_desired = [math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)]
-    error = PoseError([1.0, 2.0, 3.0], quat_desired, [0.0, 0.5, 1.0], [1.0, 0.0, 0.0, 0.0])
+    quat_desired = np.array([math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)], float)
+    error = PoseError(np.array([1.0, 2.0, 3.0]), quat_desired, np.array([0.0, 0.5, 1.0]),
+                      np.array([1.0, 0.0, 0.0, 0.0]))
     np.testing.assert_allclose(error, [1.0, 1.5, 2.0, 0.0, 0.0, math.pi / 2])
 
 
@@ -604,7 +610,7 @@ def test_force_integral_contact_loss_policies():
         ({"dt": 0.0}, "dt"),
         ({"limit": -1.0}, "limit"),
         ({"limit": np.nan}, "limit"),
-        ({"policy": "reset"}, "policy"),
+        ({"policy": 7}, "policy"),
         (
             {"in_contact": False, "policy": ContactLossPolicy.LEAK, "leak_time_constant": 0.0},
             "leak_time_constant",
@@ -641,7 +647,7 @@ def test_dynamically_consistent_inverse_property(seed, n, data):
     A = RandomMassMatrix(rng, n)
     J = WellConditionedJacobian(rng, m, n)
     terms = OpspaceTerms(
-        A, J, rng.standard_normal(n), rng.standard_normal(n), rng.standard_normal(m), config=CONFIG
+        A, J, rng.standard_normal(n), rng.standard_normal(n), rng.standard_normal(m), *INERTIA
     )
     assert not terms.damped
     # J J̄ = I and J A⁻¹ N = 0

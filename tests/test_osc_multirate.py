@@ -10,9 +10,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
+from pa10_drake.common.records import MakeRecord, Pack
 from pa10_drake.common.rotations import RotationToQuaternion
-from pa10_drake.control import opspace
+from pa10_drake.common.task_reference import TASK_REFERENCE
+from pa10_drake.control import opspace, osc_law
 from pa10_drake.control.multirate_law import (
+    SAMPLE,
     ForceAxisProjector,
     InnerAcceleration,
     InnerTorque,
@@ -24,10 +27,8 @@ from pa10_drake.control.multirate_osc import (
     InnerVelocityLoop,
     MakeMultirateOsc,
     MultirateOsc,
-    OuterSample,
 )
 from pa10_drake.control.osc_gains import OscGains
-from pa10_drake.control.osc_law import OscLaw, TaskReferences
 from pa10_drake.experiments.run import Run
 from pa10_drake.experiments.scenario import LoadScenario
 from pa10_drake.model.friction_estimate import FrictionEstimateConfig
@@ -49,11 +50,17 @@ N = 7
 
 
 def _References(p, quat, v_d, a_d, q_rest):
-    return TaskReferences(
-        pose_desired=np.concatenate([p, quat]), velocity_desired=v_d,
-        acceleration_desired=a_d, force_desired=np.zeros(6), force_selection=np.zeros(6),
-        task_frame=np.eye(3).ravel(), null_posture=np.concatenate([q_rest, np.zeros(N)]),
-    )
+    return osc_law.References(Pack(
+        TASK_REFERENCE, pose_desired=np.concatenate([p, quat]), velocity_desired=v_d,
+        acceleration_desired=a_d, task_frame=np.eye(3),
+        null_posture=np.concatenate([q_rest, np.zeros(N)])))
+
+
+def _Tau(model, q, v, ref, s=1.0):
+    """τ_OSC of one tick of the law (`osc_law.Tick`, free motion, default gains)."""
+    gains = MakeRecord(osc_law.OSC_GAINS, OscGains())[0]
+    return osc_law.Tick(gains, 1e-3, model.chain[0], q, v, np.zeros(6), ref, np.zeros(6),
+                        np.eye(6), np.zeros((6, 6)), s).tau
 
 
 def test_exact_osc_makes_the_truth_plant_a_double_integrator():
@@ -63,7 +70,6 @@ def test_exact_osc_makes_the_truth_plant_a_double_integrator():
     truth.Finalize()
     ctx = truth.CreateDefaultContext()
     model = IdentifiedModel(IdentifiedModelConfig(exact=True))
-    law = OscLaw(OscGains(), model, 1e-3)
     rng = np.random.default_rng(3)
     tip = truth.GetFrameByName("tool_tip")
     for _ in range(5):
@@ -82,7 +88,7 @@ def test_exact_osc_makes_the_truth_plant_a_double_integrator():
         v_d = mq.J @ v + 0.005 * rng.standard_normal(6)
         a_d = 0.2 * rng.standard_normal(6)
         ref = _References(p_d, quat_d / np.linalg.norm(quat_d), v_d, a_d, Q0)
-        tau = law.Tick(q, v, np.zeros(6), ref, np.zeros(6)).tau
+        tau = _Tau(model, q, v, ref)
         assert np.all(np.abs(tau) < model.effort_limit), tau
         # Independent u (11) from the pose error and the twist J q̇.
         x_err = opspace.PoseError(p_d, ref.pose_desired[3:], mq.p_WE, quat)
@@ -102,15 +108,13 @@ def test_stiffness_scale_scales_k_mp_by_s_and_k_md_by_its_root():
     """The operator's slider s: J Â⁻¹ (τ(s) − τ(1)) = Δu = (s − 1) K_mp x̃ + (√s − 1) K_md (ẋ_d − ẋ),
     since F = Λ u + μ + p changes by Λ Δu only and J Â⁻¹ Jᵀ Λ = I (far from singular)."""
     model = IdentifiedModel(IdentifiedModelConfig())
-    law = OscLaw(OscGains(), model, 1e-3)
     rng = np.random.default_rng(5)
     q, v = Q0 + 0.1 * rng.standard_normal(N), 0.2 * rng.standard_normal(N)
     mq = model.Evaluate(q, v)
     ref = _References(mq.p_WE + 1e-3 * rng.standard_normal(3), RotationToQuaternion(mq.R_WE),
                       mq.J @ v + 0.01 * rng.standard_normal(6), np.zeros(6), Q0)
     s = 2.25  # √s = 1.5
-    dtau = law.Tick(q, v, np.zeros(6), ref, np.zeros(6), s).tau - \
-        law.Tick(q, v, np.zeros(6), ref, np.zeros(6)).tau
+    dtau = _Tau(model, q, v, ref, s) - _Tau(model, q, v, ref)
     x_err = opspace.PoseError(ref.pose_desired[:3], ref.pose_desired[3:], mq.p_WE,
                               RotationToQuaternion(mq.R_WE))
     du = 1.25 * 4000.0 * x_err + 0.5 * 120.0 * (ref.velocity_desired - mq.J @ v)
@@ -245,9 +249,7 @@ def _OuterSample(model, q, v):
     """A held outer sample for (q, v) with q̈ = 0 (the inner loop then tracks q̇_d = v)."""
     A, C, g = model.JointDynamics(q, v)
     # held gravity; Coriolis small at these speeds; no sensor torque, no force axes
-    return OuterSample(sampled=True, t_k=0.0, v=v, qdd=np.zeros(N), A=A, bias=g,
-                       sensor_torque=np.zeros(N), J=np.zeros((6, N)), P_f=np.zeros((N, N)),
-                       force_active=False, v_traj=np.zeros(N))
+    return Pack(SAMPLE, sampled=1.0, t_k=0.0, v=v, A=A, bias=g)
 
 
 def test_inner_loop_alone_tracks_a_constant_velocity_through_friction():
@@ -261,7 +263,7 @@ def test_inner_loop_alone_tracks_a_constant_velocity_through_friction():
     builder = DiagramBuilder()
     r = builder.AddSystem(robot)
     inner = builder.AddSystem(InnerVelocityLoop(cfg, model, FrictionEstimateConfig()))
-    outer = builder.AddSystem(ConstantVectorSource(_OuterSample(model, Q0, v_ref).ToVector()))
+    outer = builder.AddSystem(ConstantVectorSource(_OuterSample(model, Q0, v_ref)))
     builder.Connect(outer.get_output_port(), inner.GetInputPort("outer_sample"))
     builder.Connect(r.GetOutputPort("measured_state"), inner.GetInputPort("measured_state"))
     builder.Connect(r.GetOutputPort("measured_wrench"), inner.GetInputPort("measured_wrench"))
@@ -288,7 +290,7 @@ def test_inner_integral_does_not_wind_up_under_saturation():
     # Ask joint 1 for 20 rad/s from rest: the torque saturates at its 158 N·m limit.
     v_ref = np.zeros(N)
     v_ref[0] = 20.0
-    dut.GetInputPort("outer_sample").FixValue(ctx, _OuterSample(model, Q0, v_ref).ToVector())
+    dut.GetInputPort("outer_sample").FixValue(ctx, _OuterSample(model, Q0, v_ref))
     dut.GetInputPort("measured_state").FixValue(ctx, np.concatenate([Q0, np.zeros(N)]))
     dut.GetInputPort("measured_wrench").FixValue(ctx, np.zeros(6))
     integrals = []

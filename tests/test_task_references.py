@@ -300,7 +300,7 @@ def test_source_ports_and_no_direct_feedthrough():
     assert sizes == {
         "pose_desired": 7, "velocity_desired": 6, "acceleration_desired": 6,
         "force_desired": 6, "force_selection": 6, "force_active": 1, "task_frame": 9,
-        "null_posture": 14, "contact_time": 1, "approach_failed": 1,
+        "null_posture": 14, "contact_time": 1, "approach_failed": 1, "task_reference": 57,
     }  # fmt: skip
     # Outputs depend on (t, state) only: the wrench feedback closes no algebraic loop.
     wrench = dut.GetInputPort("measured_wrench").get_index()

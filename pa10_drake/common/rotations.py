@@ -1,6 +1,7 @@
 """The one rotation ↔ quaternion conversion (quaternions are [w, x, y, z], docs/CONVENTIONS.md),
 in plain NumPy for the hot paths and the metrics (Drake's `RotationMatrix.ToQuaternion` costs
-an object per call)."""
+an object per call); `RotationToQuaternion` is written so that numba compiles it too (the
+OSC tick's, `control/osc_law.py`)."""
 
 from __future__ import annotations
 
@@ -12,9 +13,9 @@ def RotationToQuaternion(R: np.ndarray) -> np.ndarray:
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     if tr > 0.0:
         s = 2.0 * np.sqrt(tr + 1.0)
-        return np.array([0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
-                         (R[1, 0] - R[0, 1]) / s])
-    i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
+        return np.array((0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
+                         (R[1, 0] - R[0, 1]) / s))
+    i = int(np.argmax(np.array((R[0, 0], R[1, 1], R[2, 2]))))
     j, k = (i + 1) % 3, (i + 2) % 3
     s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
     q = np.empty(4)

@@ -6,7 +6,8 @@
 
 Â, Ĉ, ĝ come from `IdentifiedModel` (perturbed), τ̂_f from the viscous + Coulomb estimate,
 evaluated at q̇_f = q̇_d (reference velocity, default: no noise amplification) or at ṽ.
-Sampled at period T, torque held between samples.
+Sampled at period T, torque held between samples. The tick is one compiled call
+(`ComputedTorqueTick`), the model the identified arm's compiled rigid-body model.
 
 .. pydrake_system::
     name: computed_torque
@@ -21,19 +22,24 @@ Sampled at period T, torque held between samples.
 
 
 from dataclasses import dataclass, field
-from typing import ClassVar, Optional
+from typing import ClassVar
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from pa10_drake.common.compiled import Bound, Compiled
 from pa10_drake.common.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
-from pa10_drake.control.joint_kernel import CompiledComputedTorqueTick
+from pa10_drake.common.records import MakeRecord, RecordType, Size
+from pa10_drake.control.joint_pid import STATE
 from pa10_drake.control.sampled import (
     FRICTION_VELOCITIES,
+    CheckFinite,
+    ControllerFields,
     DeclareSampledTorque,
-    EvalFinite,
+    FrictionVelocity,
     SaturationAntiWindup,
 )
+from pa10_drake.model import rigid_body
 from pa10_drake.model.friction_estimate import (
     FrictionEstimateArrays,
     FrictionEstimateConfig,
@@ -45,7 +51,7 @@ N = 7
 
 
 @dataclass
-class ComputedTorque:
+class ComputedTorque(ControllerFields):
     """`controller: !ComputedTorque {...}` — computed-torque gains: per joint the ideal loop
     is s³ + K_d s² + K_p s + K_i = 0, a triple pole at −40 rad/s (K_d = 3ω, K_p = 3ω²,
     K_i = ω³)."""
@@ -59,22 +65,47 @@ class ComputedTorque:
     # meaning as in the multi-rate OSC's inner loop).
     friction_velocity: str = "reference"
 
-    # [s] from the controller's sample to its torque acting on the motors (compute time and
-    # bus). None: one plant step, the sensors' sample-and-hold (0 with ideal encoders on a
-    # rigid truth). Otherwise at least that, a multiple of the plant step.
-    latency: Optional[float] = None
-
     kind: ClassVar[str] = "computed_torque"  # the name in summaries and diagram names
+    # The string field's choices (`common/records.py`)
+    CHOICES: ClassVar[dict] = {"friction_velocity": FrictionVelocity}
 
     def __post_init__(self):
-        if self.latency is not None:
-            CheckNonNegative("", "latency", self.latency)
+        super().__post_init__()
         CheckPositive("", "period", self.period)
         for name in ("kp", "kd", "ki", "integral_limit"):
             CheckLength("", name, getattr(self, name), N)
             CheckNonNegative("", name, getattr(self, name))
         CheckChoice("", "friction_velocity", self.friction_velocity,
                     FRICTION_VELOCITIES)
+
+
+# The tick's parameters: every `ComputedTorque` field under its own name, the friction
+# estimate and the effort limits
+PARAMS = RecordType(ComputedTorque, extra=(
+    ("coulomb", (N,)), ("viscous", (N,)), ("sign_width", ()),  # τ̂_f's F̂c, σ̂2, w
+    ("tau_max", (N,)),  # [N·m] effort limits
+))
+
+
+@Compiled
+def ComputedTorqueTick(params, chain, x, xd, a_d, state):
+    """u = q̈_d + K_d ė + K_p e + K_i ∫e;  τ = clamp(Â u + Ĉ + ĝ + τ̂_f, ±τ_max), in place on
+    `state` (`joint_pid.STATE`)."""
+    p, chain = params[0], chain[0]
+    q, v = x[:N], x[N:]
+    # e = q_d − q̃,  ė = q̇_d − ṽ
+    e, edot = xd[:N] - q, xd[N:] - v
+    integral = SaturationAntiWindup(state[STATE.integral], e, p.period, state[STATE.tau],
+                                    p.tau_max, p.integral_limit)
+    # u = q̈_d + K_d ė + K_p e + K_i ∫e
+    u = a_d + p.kd * edot + p.kp * e + p.ki * integral
+    A, C, g = rigid_body.JointDynamics(chain, q, v)
+    # τ̂_f at q̇_d (reference) or ṽ (measured)
+    v_f = xd[N:] if p.friction_velocity == FrictionVelocity.REFERENCE else v
+    tau_f = ViscousCoulomb(v_f, p.coulomb, p.viscous, p.sign_width)
+    # τ = clamp(Â u + Ĉ + ĝ + τ̂_f, ±τ_max)
+    state[STATE.tau] = np.minimum(np.maximum(A @ u + C + g + tau_f, -p.tau_max), p.tau_max)
+    state[STATE.integral] = integral
 
 
 class ComputedTorqueController(LeafSystem):
@@ -87,54 +118,28 @@ class ComputedTorqueController(LeafSystem):
         friction_estimate: FrictionEstimateConfig,
     ):
         super().__init__()
-        self._T = config.period
-        self._kp = np.asarray(config.kp, float)
-        self._kd = np.asarray(config.kd, float)
-        self._ki = np.asarray(config.ki, float)
-        self._ilim = np.asarray(config.integral_limit, float)
-        self._use_desired = config.friction_velocity == "reference"
-        self._model = model
-        self._fric_arrays = FrictionEstimateArrays(friction_estimate)
-        self._tau_max = model.effort_limit
+        Fc, sigma2, width = FrictionEstimateArrays(friction_estimate)
+        self._params = MakeRecord(PARAMS, config, coulomb=Fc, viscous=sigma2,
+                                  sign_width=width, tau_max=model.effort_limit)
+        self._chain = model.chain
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._xd_port = self.DeclareVectorInputPort(name="desired_state", size=2 * N)
         self._a_port = self.DeclareVectorInputPort(name="desired_acceleration", size=N)
         # Discrete state [∫e (7); τ (7)], torque held between samples
-        self._state = DeclareSampledTorque(self, size=2 * N, tau=slice(N, 2 * N),
-                                           period=self._T, update=self._Update)
-        Fc, sigma2, width = self._fric_arrays
-        self._P = np.array([self._kp, self._ki, self._kd, self._ilim, self._tau_max, Fc,
-                            sigma2])
-        self._S = np.array([self._T, float(self._use_desired), width])
+        self._state = DeclareSampledTorque(self, size=Size(STATE), tau=STATE.tau,
+                                           period=config.period, update=self._Update)
+        # The compiled tick, loaded now (build time), not in the run's first step
+        self._compiled = Bound(ComputedTorqueTick, self._params, self._chain, np.zeros(2 * N),
+                               np.zeros(2 * N), np.zeros(N), np.zeros(Size(STATE)))
         self.use_compiled_tick(True)
-        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
-            x0 = np.zeros(2 * N)
-            self._kernel(*model.JointDynamicsRaw(x0), x0, x0, np.zeros(N), self._P, self._S,
-                         np.zeros(2 * N))
 
     def use_compiled_tick(self, enabled: bool) -> None:
-        """The compiled tick (`joint_kernel.ComputedTorqueTick`, the default with numba) or
-        the NumPy law (the tests' reference)."""
-        self._kernel = CompiledComputedTorqueTick if enabled else None
+        """`ComputedTorqueTick` compiled (the default) or its `py_func`."""
+        self._tick = self._compiled if enabled else ComputedTorqueTick.py_func
 
     # u = q̈_d + K_d ė + K_p e + K_i ∫e;   τ = Â u + Ĉ + ĝ + τ̂_f
     def _Update(self, context, discrete_state):
-        if self._kernel is not None:
-            x = EvalFinite(self._x_port, context, "measured_state")  # before the model sees it
-            self._kernel(*self._model.JointDynamicsRaw(x), x, self._xd_port.Eval(context),
-                         self._a_port.Eval(context), self._P, self._S,
-                         discrete_state.get_mutable_value(self._state))
-            return
-        x = EvalFinite(self._x_port, context, "measured_state")
-        xd = self._xd_port.Eval(context)
-        a_d = self._a_port.Eval(context)
-        s = context.get_discrete_state(self._state).get_value()
-        q, v = x[:N], x[N:]
-        e = xd[:N] - q
-        edot = xd[N:] - v
-        integral = SaturationAntiWindup(s[:N], e, self._T, s[N:], self._tau_max, self._ilim)
-        u = a_d + self._kd * edot + self._kp * e + self._ki * integral
-        A, C, g = self._model.JointDynamics(q, v)
-        tau_f = ViscousCoulomb(xd[N:] if self._use_desired else v, *self._fric_arrays)
-        tau = np.clip(A @ u + C + g + tau_f, -self._tau_max, self._tau_max)
-        discrete_state.set_value(self._state, np.concatenate([integral, tau]))
+        x = self._x_port.Eval(context)
+        CheckFinite("measured_state", x, context.get_time())  # before the model sees it
+        self._tick(self._params, self._chain, x, self._xd_port.Eval(context),
+                   self._a_port.Eval(context), discrete_state.get_mutable_value(self._state))

@@ -4,7 +4,8 @@
     ∫⁺  = clamp(∫ + e_k T, ±I_max)   (not integrated on a joint saturated in e's direction)
     τ_k = clamp(K_p e_k + K_i ∫⁺ + K_d ė_k, ±τ_max)
 
-Sampled at period T; the torque is held between samples (state output).
+Sampled at period T; the torque is held between samples (state output). The tick is one
+compiled call (`PidTick`).
 
 .. pydrake_system::
     name: joint_pid
@@ -19,17 +20,18 @@ Sampled at period T; the torque is held between samples (state output).
 
 
 from dataclasses import dataclass, field
-from typing import ClassVar, Optional
+from typing import ClassVar
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from pa10_drake.common.compiled import Bound, Compiled
 from pa10_drake.common.config_check import CheckLength, CheckNonNegative, CheckPositive
-from pa10_drake.control.joint_kernel import CompiledPidTick
+from pa10_drake.common.records import Layout, MakeRecord, RecordType, Size
 from pa10_drake.control.sampled import (
     CheckFinite,
+    ControllerFields,
     DeclareSampledTorque,
-    EvalFinite,
     SaturationAntiWindup,
 )
 
@@ -37,7 +39,7 @@ N = 7
 
 
 @dataclass
-class JointPid:
+class JointPid(ControllerFields):
     """`controller: !JointPid {...}` — gains of the independent joint PID, tuned by hand on
     the Fig 3c trajectory under the default truth: raised until the wrist joints started to
     ring (RMS 11.8 mrad with half these gains, 4.6 mrad with these)."""
@@ -56,25 +58,40 @@ class JointPid:
         default_factory=lambda: [0.05] * N
     )
 
-    # [s] from the controller's sample to its torque acting on the motors (compute time and
-    # bus). None: one plant step, the sensors' sample-and-hold (0 with ideal encoders on a
-    # rigid truth). Otherwise at least that, a multiple of the plant step.
-    latency: Optional[float] = None
-
     kind: ClassVar[str] = "joint_pid"  # the name in summaries and diagram names
 
     def __post_init__(self):
-        if self.latency is not None:
-            CheckNonNegative("", "latency", self.latency)
+        super().__post_init__()
         CheckPositive("", "period", self.period)
         for name in ("kp", "ki", "kd", "integral_limit"):
             CheckLength("", name, getattr(self, name), N)
             CheckNonNegative("", name, getattr(self, name))
 
 
+# The tick's parameters: every `JointPid` field under its own name, and the effort limits
+PARAMS = RecordType(JointPid, extra=(("tau_max", (N,)),))
+# The discrete state (and `controller_state`) of both joint-space controllers
+STATE = Layout("JointState", (("integral", N), ("tau", N)))
+
+
+@Compiled
 def PidTorque(e, edot, integral, kp, ki, kd, tau_max):
     """τ = clamp(K_p e + K_i ∫ + K_d ė, ±τ_max) (pure)."""
-    return np.clip(kp * e + ki * integral + kd * edot, -tau_max, tau_max)
+    # τ = clamp(K_p e + K_i ∫ + K_d ė, ±τ_max)
+    return np.minimum(np.maximum(kp * e + ki * integral + kd * edot, -tau_max), tau_max)
+
+
+@Compiled
+def PidTick(params, x, xd, state):
+    """∫⁺ = clamp(∫ + e T) (not into a saturated torque);  τ = clamp(K_p e + K_i ∫⁺ + K_d ė),
+    in place on `state` (`STATE`)."""
+    p = params[0]
+    # e = q_d − q̃,  ė = q̇_d − ṽ
+    e, edot = xd[:N] - x[:N], xd[N:] - x[N:]
+    integral = SaturationAntiWindup(state[STATE.integral], e, p.period, state[STATE.tau],
+                                    p.tau_max, p.integral_limit)
+    state[STATE.tau] = PidTorque(e, edot, integral, p.kp, p.ki, p.kd, p.tau_max)
+    state[STATE.integral] = integral
 
 
 class JointPidController(LeafSystem):
@@ -82,44 +99,27 @@ class JointPidController(LeafSystem):
 
     def __init__(self, config: JointPid, effort_limit: np.ndarray):
         super().__init__()
-        self._T = config.period
-        self._kp = np.asarray(config.kp, float)
-        self._ki = np.asarray(config.ki, float)
-        self._kd = np.asarray(config.kd, float)
-        self._ilim = np.asarray(config.integral_limit, float)
-        self._tau_max = np.asarray(effort_limit, float)
+        self._params = MakeRecord(PARAMS, config, tau_max=effort_limit)
         self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
         self._xd_port = self.DeclareVectorInputPort(name="desired_state", size=2 * N)
         self.DeclareVectorInputPort(name="desired_acceleration", size=N)
         # Discrete state [∫e (7); τ (7)], torque held between samples
-        self._state = DeclareSampledTorque(self, size=2 * N, tau=slice(N, 2 * N),
-                                           period=self._T, update=self._Update)
-        self._P = np.array([self._kp, self._ki, self._kd, self._ilim, self._tau_max])
-        self._S = np.array([self._T])
+        self._state = DeclareSampledTorque(self, size=Size(STATE), tau=STATE.tau,
+                                           period=config.period, update=self._Update)
+        # The compiled tick, loaded now (build time), not in the run's first step
+        self._compiled = Bound(PidTick, self._params, np.zeros(2 * N), np.zeros(2 * N),
+                               np.zeros(Size(STATE)))
         self.use_compiled_tick(True)
-        if self._kernel is not None:  # load the compiled tick now (build time), not mid-run
-            self._kernel(np.zeros(2 * N), np.zeros(2 * N), self._P, self._S, np.zeros(2 * N))
 
     def use_compiled_tick(self, enabled: bool) -> None:
-        """The compiled tick (`joint_kernel.PidTick`, the default with numba) or the NumPy
-        law (the tests' reference)."""
-        self._kernel = CompiledPidTick if enabled else None
+        """`PidTick` compiled (the default) or its `py_func`, the same source uncompiled."""
+        self._tick = self._compiled if enabled else PidTick.py_func
 
     # ∫⁺ = clamp(∫ + e T);  τ = clamp(K_p e + K_i ∫⁺ + K_d ė)
     def _Update(self, context, discrete_state):
-        if self._kernel is not None:
-            x = self._x_port.Eval(context)
-            xd = self._xd_port.Eval(context)
-            if self._kernel(x, xd, self._P, self._S,
-                            discrete_state.get_mutable_value(self._state)):
-                CheckFinite("measured_state", x, context.get_time())
-                CheckFinite("desired_state", xd, context.get_time())
-            return
-        x = EvalFinite(self._x_port, context, "measured_state")
-        xd = EvalFinite(self._xd_port, context, "desired_state")
-        s = context.get_discrete_state(self._state).get_value()
-        e = xd[:N] - x[:N]
-        edot = xd[N:] - x[N:]
-        integral = SaturationAntiWindup(s[:N], e, self._T, s[N:], self._tau_max, self._ilim)
-        tau = PidTorque(e, edot, integral, self._kp, self._ki, self._kd, self._tau_max)
-        discrete_state.set_value(self._state, np.concatenate([integral, tau]))
+        t = context.get_time()
+        x = self._x_port.Eval(context)
+        CheckFinite("measured_state", x, t)
+        xd = self._xd_port.Eval(context)
+        CheckFinite("desired_state", xd, t)
+        self._tick(self._params, x, xd, discrete_state.get_mutable_value(self._state))

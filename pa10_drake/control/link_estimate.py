@@ -8,145 +8,61 @@ so the link-side estimate solves
 
     q̂ = θ − τ̂_s⁻¹( ĝ(q̂) + Ĵ(q̂)ᵀ F_s )                 (fixed point, 2 iterations)
 
-with τ̂_s the identified three-segment curve (`model/drive_estimate.py`), ĝ, Ĵ the identified
-model's, F_s the wrist sensor's reading (the tool's wrench on the environment). The velocity
-is left as the encoders give it (the deflection's rate is small and noisy to differentiate).
-At 42 N·m of shoulder gravity φ is 7e-4 rad: ≈ 0.7 mm at the tool.
+with τ̂_s the identified three-segment curve (`model/drive_estimate.py`,
+`common/spring_curve.py`), ĝ, Ĵ the identified model's (`model/rigid_body.py`), F_s the
+wrist sensor's reading (the tool's wrench on the environment). The velocity is left as the
+encoders give it (the deflection's rate is small and noisy to differentiate). At 42 N·m of
+shoulder gravity φ is 7e-4 rad: ≈ 0.7 mm at the tool. Both OSC ticks evaluate it first, in
+their own compiled call (`osc_law.LawState`), when `deflection_compensation` is on and the
+drives are not known to be rigid (`drive_estimate.enabled`).
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from pydrake.systems.framework import LeafSystem
 
-from pa10_drake.common.spring_curve import MakeSpringCurve, SpringDeflection
+from pa10_drake.common import spring_curve
+from pa10_drake.common.compiled import Compiled
+from pa10_drake.common.records import MakeRecord
+from pa10_drake.common.spring_curve import MakeSpringCurve, SpringCurve
+from pa10_drake.model import rigid_body
 from pa10_drake.model.drive_estimate import DriveStiffnessEstimateConfig
-from pa10_drake.model.identified_model import IdentifiedModel
 
 N = 7
+# Fixed-point iterations of the estimate (the deflection is a few 1e-4 rad: two are enough)
+ITERATIONS = 2
+# The identified spring curve as a record (`SpringCurve`'s fields, 7 each)
+SPRING_CURVE = np.dtype([(name, "f8", (N,)) for name in SpringCurve._fields])
+# φ(τ), the inverse of the three-segment curve (the one in `common/spring_curve.py`), compiled
+SpringDeflection = Compiled(spring_curve.SpringDeflection)
 
 
-def IdentifiedModelLike(model: IdentifiedModel) -> IdentifiedModel:
-    """A second instance of the same identified model (its own context, so the estimator's
-    evaluations at q̂ do not disturb the controllers' cached ones)."""
-    return IdentifiedModel(model.config)
+def UsesLinkEstimate(deflection_compensation: bool,
+                     drive_estimate: DriveStiffnessEstimateConfig | None) -> bool:
+    """Whether an OSC with `deflection_compensation` runs on q̂: not when the drives are known
+    to be rigid (`drive_estimate.enabled` false: q̂ = θ̃)."""
+    return deflection_compensation and (drive_estimate is None or drive_estimate.enabled)
 
 
-def MakeLinkEstimator(deflection_compensation: bool, model: IdentifiedModel,
-                      drive_estimate: DriveStiffnessEstimateConfig | None = None):
-    """The `LinkStateEstimator` an OSC with `deflection_compensation` reads, on its own copy of
-    the identified model; None without compensation or when the drives are known to be rigid
-    (`drive_estimate.enabled` false: q̂ = θ̃)."""
-    if not deflection_compensation or (drive_estimate is not None
-                                       and not drive_estimate.enabled):
-        return None
-    return LinkStateEstimator(IdentifiedModelLike(model),
-                              drive_estimate or DriveStiffnessEstimateConfig())
+def SpringCurveRecord(drive_estimate: DriveStiffnessEstimateConfig | None):
+    """The identified curve as a `SPRING_CURVE` record (the defaults when None)."""
+    return MakeRecord(SPRING_CURVE, MakeSpringCurve(drive_estimate
+                                                    or DriveStiffnessEstimateConfig()))[0]
 
 
-def LinkSideEstimate(theta: np.ndarray, load_torque, curve, iterations: int = 2) -> np.ndarray:
-    """q̂ = θ − τ̂_s⁻¹(τ_L(q̂)) by fixed-point iteration from q̂ = θ.
+@Compiled
+def LinkSideEstimate(chain, theta, F_sensor, curve, iterations=ITERATIONS):
+    """q̂ = θ − τ̂_s⁻¹(ĝ(q̂) + Ĵ(q̂)ᵀ F_s) by fixed-point iteration from q̂ = θ.
 
     Args:
+        chain: the identified arm (`rigid_body.ChainFromPlant`'s record).
         theta: motor angles in link units [rad].
-        load_torque: q → the torque the drives transmit at q [N·m] (ĝ + Ĵᵀ F_s).
-        curve: the identified `SpringCurve`.
+        F_sensor: the wrist sensor's wrench [f; n] on the environment, world (6).
+        curve: the identified spring curve (a `SpringCurve` or its record).
     """
-    q = np.array(theta, dtype=float)
+    q = theta.copy()
     for _ in range(iterations):
-        q = theta - SpringDeflection(load_torque(q), curve)
+        g, J = rigid_body.GravityAndJacobian(chain, q)
+        # q̂ ← θ − τ̂_s⁻¹(τ_L(q̂)), τ_L = ĝ(q̂) + Ĵ(q̂)ᵀ F_s
+        q = theta - SpringDeflection(g + J.T @ F_sensor, curve)
     return q
-
-
-def DeflectedLinkAngles(theta, tau_g, J_wv, F, curve, q):
-    """One fixed-point step q ← θ − τ̂_s⁻¹(ĝ + Ĵᵀ F_s), with ĝ = −tau_g (Drake's gravity
-    force) and Ĵ from Drake's [ω; v] rows, in place on q (`LinkSideEstimate`'s step;
-    `curve` rows K1, K2, K3, T1, T2, φ1, φ2)."""
-    for i in range(N):
-        # τ_L = ĝ(q) + Ĵ(q)ᵀ F_s  (Ĵ rows [v; ω] = Drake's rows 3..5, 0..2)
-        JTF = 0.0
-        for r in range(3):
-            JTF += J_wv[3 + r, i] * F[r]
-        for r in range(3):
-            JTF += J_wv[r, i] * F[3 + r]
-        tau = -tau_g[i] + JTF
-        # φ(τ), the inverse of the three-segment curve (`spring_curve.SpringDeflection`)
-        a = abs(tau)
-        if a <= curve[3, i]:
-            phi = a / curve[0, i]
-        elif a <= curve[4, i]:
-            phi = curve[5, i] + (a - curve[3, i]) / curve[1, i]
-        else:
-            phi = curve[6, i] + (a - curve[4, i]) / curve[2, i]
-        q[i] = theta[i] - (phi if tau >= 0.0 else -phi)
-
-
-try:  # compiled; the estimator runs the NumPy step without numba
-    import numba
-
-    CompiledDeflectedLinkAngles = numba.njit(cache=True)(DeflectedLinkAngles)
-except ImportError:  # pragma: no cover
-    CompiledDeflectedLinkAngles = None
-
-
-class LinkStateEstimator(LeafSystem):
-    """[q̂; ṽ] from the encoders' [θ̃; ṽ] and the wrist sensor (module docstring).
-
-    .. pydrake_system::
-
-        name: link_estimate
-        input_ports:
-        - measured_state
-        - measured_wrench
-        output_ports:
-        - link_state
-
-    * ``measured_state`` [θ̃; ṽ] (14) [rad, rad/s]; ``measured_wrench`` F_s (6, [f; n] of the
-      tool on the environment, world); ``link_state`` [q̂; ṽ] (14), direct feedthrough.
-    """
-
-    def __init__(self, model: IdentifiedModel, estimate: DriveStiffnessEstimateConfig,
-                 iterations: int = 2):
-        super().__init__()
-        self._model = model
-        self._curve = MakeSpringCurve(estimate)
-        self._iterations = iterations
-        self._x_port = self.DeclareVectorInputPort(name="measured_state", size=2 * N)
-        self._F_port = self.DeclareVectorInputPort(name="measured_wrench", size=6)
-        self.DeclareVectorOutputPort(name="link_state", size=2 * N, calc=self._Calc)
-        self._curve_rows = np.array(self._curve)
-        self._zero6 = np.zeros(6)
-        self.use_compiled_step(True)
-        if self._step is not None:  # load the compiled step now (build time), not mid-run
-            self._Estimate(np.zeros(N), np.zeros(6), np.zeros(N))
-
-    def use_compiled_step(self, enabled: bool) -> None:
-        """The compiled fixed-point step (default with numba) or the NumPy one."""
-        self._step = CompiledDeflectedLinkAngles if enabled else None
-
-    def _Estimate(self, theta, F, q):
-        """q̂ into q by `iterations` compiled steps from q̂ = θ (`LinkSideEstimate`)."""
-        q[:] = theta
-        for _ in range(self._iterations):
-            self._step(theta, *self._model.GravityAndJacobianRaw(q), F, self._curve_rows, q)
-
-    def _Calc(self, context, output):
-        x = self._x_port.Eval(context)
-        F = self._F_port.Eval(context)
-        if not math.isfinite(F.sum()) and not np.isfinite(F).all():
-            F = self._zero6  # the controllers' own checks name the faulty sensor
-        if self._step is not None and math.isfinite(x.sum()):
-            value = output.get_mutable_value()
-            self._Estimate(x[:N], F, value[:N])
-            value[N:] = x[N:]
-            return
-        model = self._model
-
-        def Load(q):
-            # τ_L = ĝ(q) + Ĵ(q)ᵀ F_s
-            return model.Gravity(q) + model.TipJacobian(q).T @ F
-
-        q_hat = LinkSideEstimate(x[:N], Load, self._curve, self._iterations)
-        output.SetFromVector(np.concatenate((q_hat, x[N:])))

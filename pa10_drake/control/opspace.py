@@ -1,4 +1,4 @@
-"""Operational-space quantities and control laws, in pure NumPy (no Drake).
+"""Operational-space quantities and control laws: NumPy that numba compiles (no Drake).
 
 Force-based operational space control (Khatib 1987) as used by the outer loop of
 Vuong, Ang, Lim & Lim, "Multi-rate operational space control of compliant motion in
@@ -34,10 +34,10 @@ compensated in joint space), keeps every paper equation as printed, leaves the t
 dynamics unchanged (J A⁻¹ N = 0), and makes "zero error and zero velocity ⇒ τ = ĝ" hold
 for every Jacobian. Pass ``g=np.zeros(n)`` to get the paper's literal (16).
 
-Singularity policy (Λ must stay bounded). Λ⁻¹ = J A⁻¹ Jᵀ is formed from one Cholesky
-factor A = L Lᵀ as Yᵀ Y with Y = L⁻¹ Jᵀ (symmetric positive semidefinite by construction,
-no inverse of A), then eigen-decomposed, Λ⁻¹ = V diag(σ) Vᵀ, σ₁ ≤ … ≤ σ_m. With
-κ_max = ``singular_threshold`` and ε = σ_max / κ_max:
+Singularity policy (Λ must stay bounded). Λ⁻¹ = J A⁻¹ Jᵀ is formed from one solve A⁻¹ Jᵀ
+(no inverse of A) and symmetrised (positive semidefinite), then eigen-decomposed,
+Λ⁻¹ = V diag(σ) Vᵀ, σ₁ ≤ … ≤ σ_m. With κ_max = ``singular_threshold`` and
+ε = σ_max / κ_max:
 
 - σ_min ≥ ε (condition number κ(Λ⁻¹) ≤ κ_max): exact inverse Λ = V diag(1/σ) Vᵀ;
 - σ_min < ε: variable damped least squares (Nakamura & Hanafusa 1986),
@@ -54,23 +54,29 @@ exact projector: decoupling is traded for bounded torques there, as in any dampe
 inverse.
 
 Conventions (docs/CONVENTIONS.md): task 6-vectors are [linear (3); angular (3)] in world
-coordinates, J = [J_v; J_ω]; quaternions are [w, x, y, z]. Only the lower triangle of A is
-read. Gains are diagonal (6-vectors in task space, n-vectors in joint space, or scalars),
+coordinates, J = [J_v; J_ω]; quaternions are [w, x, y, z]; arrays are float64. Gains are
+diagonal (6-vectors in task space, n-vectors in joint space, or scalars),
 checked once at configuration time (the configs' ``__post_init__``); the per-tick laws
 do not re-check them. A non-finite A or J raises ValueError; non-finite C, g, J̇q̇ or commands
 propagate as NaN (never masked).
+
+Every law is one `Compiled` function (`common/compiled.py`): the controllers' ticks call them
+from their own compiled code, Python callers and the tests call the same functions, and each
+one's `py_func` is the same source uncompiled. Error messages are constant strings (numba
+formats no values into them).
 """
 
 from __future__ import annotations
 
 import enum
-import functools
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+
+from pa10_drake.common.compiled import Compiled
 
 Array = npt.NDArray[np.float64]
 
@@ -133,33 +139,25 @@ class TaskSpaceTerms(NamedTuple):
     damped: bool
 
 
-class ContactLossPolicy(enum.Enum):
-    """What the force integral ∫(F_d − F_s) does while the tool is out of contact.
+class ContactLossPolicy(enum.IntEnum):
+    """What the force integral ∫(F_d − F_s) does while the tool is out of contact (the
+    config's `contact_loss_policy`, by lower-case name).
 
     INTEGRATE: keep integrating F_d − F_s (a PI then pushes back to the surface through
     friction; the projects' default).
-    RESET: set to zero, so the next contact starts from the P and V terms alone.
     FREEZE: hold the last value (clamped), so re-contact resumes the learned offset.
+    RESET: set to zero, so the next contact starts from the P and V terms alone.
     LEAK: decay as exp(−Δt/T_leak) per step, a compromise between the two.
     """
 
-    INTEGRATE = "integrate"
-    RESET = "reset"
-    FREEZE = "freeze"
-    LEAK = "leak"
+    INTEGRATE = 0
+    FREEZE = 1
+    RESET = 2
+    LEAK = 3
 
 
-@functools.lru_cache(maxsize=8)
-def _Identity(n: int) -> Array:
-    """Read-only n×n identity, shared between calls (a constant, not state)."""
-    eye = np.eye(n)
-    eye.flags.writeable = False
-    return eye
-
-
-def _DampedSymmetricInverse(
-    Lambda_inv: Array, singular_threshold: float, damping: float
-) -> tuple[Array, float, bool]:
+@Compiled
+def _DampedSymmetricInverse(Lambda_inv, singular_threshold, damping):
     """Λ from the symmetric PSD Λ⁻¹ by the policy of the module docstring (3).
 
     Returns:
@@ -171,13 +169,11 @@ def _DampedSymmetricInverse(
     # Eigen-decomposition Λ⁻¹ = V diag(σ) Vᵀ, σ ascending
     sigma, V = np.linalg.eigh(Lambda_inv)
     # Extreme eigenvalues σ_min, σ_max
-    sigma_min, sigma_max = float(sigma[0]), float(sigma[-1])
+    sigma_min, sigma_max = sigma[0], sigma[-1]
     # An indefinite A shows as a clearly negative eigenvalue of J A⁻¹ Jᵀ
     if sigma_min < -1e-9 * max(abs(sigma_max), 1e-300):
-        raise ValueError(
-            "A: joint mass matrix must be symmetric positive definite "
-            "(J A⁻¹ Jᵀ has a negative eigenvalue)"
-        )
+        raise ValueError("A: joint mass matrix must be symmetric positive definite "
+                         "(J A⁻¹ Jᵀ has a negative eigenvalue)")
     # No task authority at all (J = 0): Λ = 0
     if sigma_max <= 0.0:
         return np.zeros_like(Lambda_inv), np.inf, True
@@ -196,7 +192,8 @@ def _DampedSymmetricInverse(
     return (V * (sigma / (sigma * sigma + lambda_sq))) @ V.T, condition_number, True
 
 
-def TaskCoriolis(J_bar: Array, C: Array, Lambda: Array, Jdot_qdot: Array) -> Array:
+@Compiled
+def TaskCoriolis(J_bar, C, Lambda, Jdot_qdot):
     """Task-space Coriolis/centrifugal force μ = J̄ᵀ C − Λ J̇ q̇   (4).
 
     Args:
@@ -212,7 +209,8 @@ def TaskCoriolis(J_bar: Array, C: Array, Lambda: Array, Jdot_qdot: Array) -> Arr
     return J_bar.T @ C - Lambda @ Jdot_qdot
 
 
-def TaskGravity(J_bar: Array, g: Array) -> Array:
+@Compiled
+def TaskGravity(J_bar, g):
     """Task-space gravity force p = J̄ᵀ g   (5).
 
     Args:
@@ -226,22 +224,13 @@ def TaskGravity(J_bar: Array, g: Array) -> Array:
     return J_bar.T @ g
 
 
-def OpspaceTerms(
-    A: Array,
-    J: Array,
-    C: Array,
-    g: Array,
-    Jdot_qdot: Array,
-    *,
-    config: TaskSpaceInertiaConfig,
-) -> TaskSpaceTerms:
+@Compiled
+def OpspaceTerms(A, J, C, g, Jdot_qdot, singular_threshold, damping) -> TaskSpaceTerms:
     """All operational-space terms (3)–(5), (7), (13) from one solve with A.
 
     The hot path of the outer loop: one LU solve A⁻¹Jᵀ (m right-hand sides), one symmetric
-    eigen-decomposition of Λ⁻¹, and matrix products; no inverse of A. (An earlier version
-    used a Cholesky factor and two triangular solves: 8 µs more at n = 7, since NumPy has
-    no triangular solver and every call costs its overhead. The tests keep the Cholesky
-    route as an oracle, `tests/oracles.py`, so two independent routes are compared.)
+    eigen-decomposition of Λ⁻¹, and matrix products; no inverse of A. The tests compare it
+    with a Cholesky route (`tests/oracles.py`) and the textbook inverses.
 
     Args:
         A: Joint mass matrix, n×n, symmetric positive definite [kg·m², kg].
@@ -249,7 +238,8 @@ def OpspaceTerms(
         C: Joint Coriolis/centrifugal torque vector C(q, q̇), n [N·m].
         g: Joint gravity torque vector g(q), n [N·m].
         Jdot_qdot: Task bias acceleration J̇ q̇, m [m/s², rad/s²].
-        config: Singularity handling of Λ.
+        singular_threshold, damping: the singularity handling of Λ
+            (`TaskSpaceInertiaConfig`).
 
     Returns:
         TaskSpaceTerms (A⁻¹Jᵀ, Λ, J̄, μ, p, N, κ(Λ⁻¹), damped).
@@ -257,15 +247,17 @@ def OpspaceTerms(
     Raises:
         ValueError: A is not positive definite, or A or J is not finite.
     """
+    # Non-finite A or J: refused (the solve below would fail on them)
+    if not (math.isfinite(A.sum()) and math.isfinite(J.sum())):
+        raise ValueError("A, J: J A⁻¹ Jᵀ is not finite; A and J must be finite")
     # A⁻¹ Jᵀ by one solve (one LU of A, m right-hand sides)
-    A_inv_JT = np.linalg.solve(A, J.T)
+    A_inv_JT = np.linalg.solve(A, np.ascontiguousarray(J.T))
     # Inverse task-space inertia Λ⁻¹ = J A⁻¹ Jᵀ, symmetrised against round-off   (3)
     Lambda_inv = J @ A_inv_JT
     Lambda_inv = 0.5 * (Lambda_inv + Lambda_inv.T)
     # Task-space inertia Λ = (Λ⁻¹)⁻¹, damped near singularities   (3)
     Lambda, condition_number, damped = _DampedSymmetricInverse(
-        Lambda_inv, config.singular_threshold, config.damping
-    )
+        Lambda_inv, singular_threshold, damping)
     # Dynamically consistent inverse J̄ = A⁻¹ Jᵀ Λ   (7)
     J_bar = A_inv_JT @ Lambda
     # Task Coriolis/centrifugal force μ = J̄ᵀ C − Λ J̇ q̇   (4)
@@ -273,11 +265,12 @@ def OpspaceTerms(
     # Task gravity force p = J̄ᵀ g   (5)
     p = TaskGravity(J_bar, g)
     # Null-space projector N = I − Jᵀ J̄ᵀ   (13)
-    N = _Identity(J.shape[1]) - J.T @ J_bar.T
+    N = np.eye(J.shape[1]) - J.T @ J_bar.T
     return TaskSpaceTerms(A_inv_JT, Lambda, J_bar, mu, p, N, condition_number, damped)
 
 
-def SelectionMatrices(R_WT: Array, axes_force: Array) -> tuple[Array, Array]:
+@Compiled
+def SelectionMatrices(R_WT, axes_force):
     """Generalised task specification matrices (Ω, Ω̄) of (9)–(10), in world coordinates.
 
     Ω̄ = R₆ diag(s) R₆ᵀ,  Ω = I − Ω̄,  R₆ = blockdiag(R_WT, R_WT),
@@ -296,23 +289,17 @@ def SelectionMatrices(R_WT: Array, axes_force: Array) -> tuple[Array, Array]:
     Raises:
         ValueError: R_WT is not a rotation, or axes_force is not a 0/1 6-vector.
     """
-    R_WT = np.asarray(R_WT, dtype=float)
     if R_WT.shape != (3, 3) or not np.all(np.isfinite(R_WT)):
-        raise ValueError(
-            f"R_WT: task frame rotation must be a finite 3×3 matrix; got shape {R_WT.shape}"
-        )
-    orthonormality_error = float(np.max(np.abs(R_WT.T @ R_WT - np.eye(3))))
-    determinant = float(np.linalg.det(R_WT))
-    if orthonormality_error > _ROTATION_TOLERANCE or abs(determinant - 1.0) > _ROTATION_TOLERANCE:
-        raise ValueError(
-            "R_WT: task frame rotation must be orthonormal with det +1; got "
-            f"max|RᵀR − I| = {orthonormality_error:.3g}, det = {determinant:.6g}"
-        )
-    s = np.asarray(axes_force, dtype=float)
+        raise ValueError("R_WT: task frame rotation must be a finite 3×3 matrix")
+    orthonormality_error = np.max(np.abs(R_WT.T @ R_WT - np.eye(3)))
+    if (orthonormality_error > _ROTATION_TOLERANCE
+            or abs(np.linalg.det(R_WT) - 1.0) > _ROTATION_TOLERANCE):
+        raise ValueError("R_WT: task frame rotation must be orthonormal with det +1 "
+                         "(to 1e-6)")
+    s = axes_force
     if s.shape != (6,) or not np.all((s == 0.0) | (s == 1.0)):
-        raise ValueError(
-            f"axes_force: must be 6 flags of a 0/1 diagonal selection (1 = force); got {s}"
-        )
+        raise ValueError("axes_force: must be 6 flags of a 0/1 diagonal selection "
+                         "(1 = force)")
     # Nearest rotation to R_WT (polar decomposition R = U Vᵀ)
     U, _, Vt = np.linalg.svd(R_WT)
     R_WT = U @ Vt
@@ -327,18 +314,21 @@ def SelectionMatrices(R_WT: Array, axes_force: Array) -> tuple[Array, Array]:
     return Omega, Omega_bar
 
 
-def _UnitQuaternion(quat: Array, name: str) -> tuple[float, float, float, float]:
-    """quat / ‖quat‖ as four floats; ValueError naming ``name`` if it is not a finite
-    nonzero 4-vector. (Python floats: ~1 µs instead of ~5 µs through np.linalg.norm.)"""
-    quat = np.asarray(quat, dtype=float)
-    w, x, y, z = quat.tolist() if quat.shape == (4,) else (math.nan,) * 4
+@Compiled
+def _UnitQuaternion(quat):
+    """(quat / ‖quat‖ as four floats, True), or (…, False) if it is not a finite nonzero
+    4-vector."""
+    if quat.shape != (4,):
+        return (np.nan, np.nan, np.nan, np.nan), False
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
     norm = math.sqrt(w * w + x * x + y * y + z * z)
     if not (math.isfinite(norm) and norm > 0.0):
-        raise ValueError(f"{name}: must be a finite nonzero quaternion [w, x, y, z]; got {quat}")
-    return w / norm, x / norm, y / norm, z / norm
+        return (np.nan, np.nan, np.nan, np.nan), False
+    return (w / norm, x / norm, y / norm, z / norm), True
 
 
-def OrientationError(quat_desired: Array, quat_current: Array) -> Array:
+@Compiled
+def OrientationError(quat_desired, quat_current):
     """Orientation part of X_d − X in (11): rotation vector of q_e = q_d ⊗ q⁻¹, in world.
 
     Δθ = θ·k̂ with R(q_e) = R_WD R_WCᵀ = exp([θ k̂]×), θ ∈ [0, π]. Both inputs are
@@ -356,23 +346,23 @@ def OrientationError(quat_desired: Array, quat_current: Array) -> Array:
         ValueError: an input is not a finite nonzero 4-vector.
     """
     # Unit quaternions q_d = (w_d, v_d), q = (w, v)
-    w_d, x_d, y_d, z_d = _UnitQuaternion(quat_desired, "quat_desired")
-    w, x, y, z = _UnitQuaternion(quat_current, "quat_current")
+    (w_d, x_d, y_d, z_d), ok_desired = _UnitQuaternion(quat_desired)
+    if not ok_desired:
+        raise ValueError("quat_desired: must be a finite nonzero quaternion [w, x, y, z]")
+    (w, x, y, z), ok_current = _UnitQuaternion(quat_current)
+    if not ok_current:
+        raise ValueError("quat_current: must be a finite nonzero quaternion [w, x, y, z]")
     # Error quaternion q_e = q_d ⊗ q⁻¹: w_e = w_d w + v_d·v
     w_e = w_d * w + x_d * x + y_d * y + z_d * z
     # vec(q_e) = w v_d − w_d v − v_d × v
-    v_e = np.array(
-        (
-            w * x_d - w_d * x - (y_d * z - z_d * y),
-            w * y_d - w_d * y - (z_d * x - x_d * z),
-            w * z_d - w_d * z - (x_d * y - y_d * x),
-        )
-    )
+    v_e = np.array((w * x_d - w_d * x - (y_d * z - z_d * y),
+                    w * y_d - w_d * y - (z_d * x - x_d * z),
+                    w * z_d - w_d * z - (x_d * y - y_d * x)))
     # Shortest-way hemisphere w_e ≥ 0 (q and −q are the same rotation)
     if w_e < 0.0:
         w_e, v_e = -w_e, -v_e
     # sin(θ/2) = ‖vec(q_e)‖
-    sin_half = math.sqrt(float(v_e @ v_e))
+    sin_half = math.sqrt(v_e[0] * v_e[0] + v_e[1] * v_e[1] + v_e[2] * v_e[2])
     # Zero angle: Δθ = 2 vec(q_e) / w_e (first order, θ = 2 atan2(s, w) ≈ 2 s / w)
     if sin_half < _SMALL_ANGLE:
         return (2.0 / w_e) * v_e
@@ -380,7 +370,8 @@ def OrientationError(quat_desired: Array, quat_current: Array) -> Array:
     return (2.0 * math.atan2(sin_half, w_e) / sin_half) * v_e
 
 
-def PoseError(p_desired: Array, quat_desired: Array, p: Array, quat: Array) -> Array:
+@Compiled
+def PoseError(p_desired, quat_desired, p, quat):
     """Pose error X_d − X of (11) as a 6-vector [Δp; Δθ] in world.
 
     Args:
@@ -393,14 +384,11 @@ def PoseError(p_desired: Array, quat_desired: Array, p: Array, quat: Array) -> A
         [p_d − p; Δθ], 6 [m, rad] (Δθ from ``OrientationError``).
     """
     # Pose error [Δp; Δθ]
-    return np.concatenate(
-        (np.asarray(p_desired) - np.asarray(p), OrientationError(quat_desired, quat))
-    )
+    return np.concatenate((p_desired - p, OrientationError(quat_desired, quat)))
 
 
-def MotionCommand(
-    x_err: Array, xdot_err: Array, xddot_desired: Array, Kp: Array, Kd: Array
-) -> Array:
+@Compiled
+def MotionCommand(x_err, xdot_err, xddot_desired, Kp, Kd):
     """Motion command u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)   (11).
 
     Args:
@@ -417,15 +405,8 @@ def MotionCommand(
     return xddot_desired + Kd * xdot_err + Kp * x_err
 
 
-def ForceCommand(
-    F_desired: Array,
-    F_sensor: Array,
-    F_integral: Array,
-    xdot: Array,
-    K_FP: Array,
-    K_FI: Array,
-    K_FV: Array,
-) -> Array:
+@Compiled
+def ForceCommand(F_desired, F_sensor, F_integral, xdot, K_FP, K_FI, K_FV):
     """Active-force command u = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ   (12).
 
     Only the Ω̄ components of the result take effect, through Λ Ω̄ u in (10).
@@ -446,16 +427,15 @@ def ForceCommand(
     return K_FP * (F_desired - F_sensor) + K_FI * F_integral - K_FV * xdot
 
 
-def ForceIntegralStep(
-    F_integral: Array,
-    F_err: Array,
-    dt: float,
-    *,
-    limit: Array,
-    in_contact: bool,
-    policy: ContactLossPolicy,
-    leak_time_constant: float = 0.1,
-) -> Array:
+@Compiled
+def Clamp(x, limit):
+    """clip(x, −limit, limit) per axis (`limit` scalar or per-axis, ≥ 0)."""
+    return np.minimum(np.maximum(x, -limit), limit)
+
+
+@Compiled
+def ForceIntegralStep(F_integral, F_err, dt, limit, in_contact, policy,
+                      leak_time_constant=0.1):
     """One step of ∫(F_d − F_s) dt in (12), with anti-windup and a contact-loss policy.
 
     In contact (forward Euler, clamped per axis):   I[k+1] = clip(I[k] + Δt e[k], −I_max, I_max)
@@ -468,7 +448,7 @@ def ForceIntegralStep(
         dt: Δt, sample period of the force loop [s], > 0.
         limit: I_max, per-axis clamp |I| ≤ I_max, 6 or scalar, ≥ 0 [N·s, N·m·s].
         in_contact: Whether the tool is in contact at this sample.
-        policy: Behaviour out of contact.
+        policy: Behaviour out of contact (a `ContactLossPolicy`).
         leak_time_constant: T_leak for ``ContactLossPolicy.LEAK`` [s], > 0.
 
     Returns:
@@ -477,40 +457,30 @@ def ForceIntegralStep(
     Raises:
         ValueError: dt, limit, policy or leak_time_constant is invalid.
     """
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt: got {dt!r}; must be a finite period > 0 [s]")
-    limit = np.asarray(limit, dtype=float)
-    if np.any(~(limit >= 0.0)):
-        raise ValueError(f"limit: got {limit}; must be ≥ 0 (or +inf) per axis [N·s]")
-    if not isinstance(policy, ContactLossPolicy):
-        raise ValueError(f"policy: got {policy!r}; must be a ContactLossPolicy")
-    if in_contact or policy is ContactLossPolicy.INTEGRATE:
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError("dt: must be a finite period > 0 [s]")
+    if not np.all(np.asarray(limit) >= 0.0):
+        raise ValueError("limit: must be ≥ 0 (or +inf) per axis [N·s]")
+    if not (ContactLossPolicy.INTEGRATE <= policy <= ContactLossPolicy.LEAK):
+        raise ValueError("policy: must be a ContactLossPolicy (integrate, freeze, reset, leak)")
+    if in_contact or policy == ContactLossPolicy.INTEGRATE:
         # Forward-Euler integral with anti-windup clamp |I| ≤ I_max
-        return np.clip(F_integral + dt * F_err, -limit, limit)
-    if policy is ContactLossPolicy.RESET:
+        return Clamp(F_integral + dt * F_err, limit)
+    if policy == ContactLossPolicy.RESET:
         # Contact lost, RESET: I = 0
-        return np.zeros_like(F_integral, dtype=float)
-    if policy is ContactLossPolicy.FREEZE:
+        return np.zeros_like(F_integral)
+    if policy == ContactLossPolicy.FREEZE:
         # Contact lost, FREEZE: I held (clamped)
-        return np.clip(F_integral, -limit, limit)
-    if not (np.isfinite(leak_time_constant) and leak_time_constant > 0.0):
-        raise ValueError(
-            f"leak_time_constant: got {leak_time_constant!r}; must be a finite time > 0 [s]"
-        )
+        return Clamp(F_integral, limit)
+    if not (math.isfinite(leak_time_constant) and leak_time_constant > 0.0):
+        raise ValueError("leak_time_constant: must be a finite time > 0 [s]")
     # Contact lost, LEAK: I decays as e^(−Δt/T_leak)
-    return np.clip(F_integral, -limit, limit) * np.exp(-dt / leak_time_constant)
+    return Clamp(F_integral, limit) * math.exp(-dt / leak_time_constant)
 
 
-def HybridForce(
-    terms: TaskSpaceTerms,
-    Omega: Array,
-    Omega_bar: Array,
-    u_motion: Array,
-    u_force: Array,
-    F_sensor: Array,
-    *,
-    sensor_feedforward_projected: bool = False,
-) -> Array:
+@Compiled
+def HybridForce(terms, Omega, Omega_bar, u_motion, u_force, F_sensor,
+                sensor_feedforward_projected=False):
     """Unified motion/force command F = F_motion + F_active-force   (8), with
     F_motion = Λ Ω u_motion + μ + p   (9) and F_active-force = Λ Ω̄ u_force + F_s   (10).
 
@@ -543,9 +513,8 @@ def HybridForce(
     return F_motion + F_active_force
 
 
-def NullSpaceTorque(
-    q: Array, qdot: Array, q_rest: Array, qdot_rest: Array, K_nP: Array, K_nD: Array
-) -> Array:
+@Compiled
+def NullSpaceTorque(q, qdot, q_rest, qdot_rest, K_nP, K_nD):
     """Posture torque τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)   (14–15).
 
     −∇V₀ with V₀ = ½ (q − q_rest)ᵀ K_nP (q − q_rest) (15); a moving posture adds q̇_rest,
@@ -569,9 +538,8 @@ def NullSpaceTorque(
     return -K_nD * (qdot - qdot_rest) - grad_V0
 
 
-def JointTorque(
-    J: Array, F: Array, N: Array, tau_null: Array, tau_friction: Array, *, g: Array
-) -> Array:
+@Compiled
+def JointTorque(J, F, N, tau_null, tau_friction, g):
     """Joint torque τ = Jᵀ F + N (τ_null + ĝ) + τ̂_friction   (13, 16).
 
     N ĝ is the null-space share of gravity that p = J̄ᵀ g in F cannot supply (module

@@ -1,17 +1,22 @@
-"""Gains of the task-space law (paper eqs 11, 12, 14, 15), shared by both OSCs."""
-
+"""Gains of the task-space law (paper eqs 11, 12, 14, 15) and the config fields both OSCs
+share."""
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from pa10_drake.common.config_check import (
     CheckChoice,
     CheckLength,
     CheckNonNegative,
     CheckPositive,
+    CheckRange,
 )
+from pa10_drake.common.records import ChoiceNames
+from pa10_drake.control.opspace import ContactLossPolicy
+from pa10_drake.control.sampled import ControllerFields
 
-# What the force integral does when contact is lost (opspace.ContactLossPolicy values).
-CONTACT_LOSS_POLICIES = ("integrate", "freeze", "reset", "leak")
+# What the force integral does when contact is lost (opspace.ContactLossPolicy's names).
+CONTACT_LOSS_POLICIES = tuple(ChoiceNames(ContactLossPolicy))
 
 N = 7
 
@@ -46,6 +51,9 @@ class OscGains:
     singular_damping: float = 1e-5  # [-] damping as a fraction of σ_max(Λ⁻¹)
     sensor_feedforward: bool = True  # eq (10): add F_sensor to the force-axis command
 
+    # The string fields' choices, as the compiled law reads them (`common/records.py`)
+    CHOICES: ClassVar[dict] = {"contact_loss_policy": ContactLossPolicy}
+
     def __post_init__(self):
         for name in ("kp_motion", "kd_motion", "kp_force", "ki_force", "kv_force",
                      "force_integral_limit"):
@@ -59,3 +67,24 @@ class OscGains:
         CheckPositive("", "singular_threshold", self.singular_threshold)
         CheckNonNegative("", "singular_damping", self.singular_damping)
         CheckNonNegative("", "contact_loss_threshold", self.contact_loss_threshold)
+
+
+@dataclass
+class OscFields(ControllerFields):
+    """The fields both OSCs have (`Osc`, `MultirateOsc`): the task-space law's gains and the
+    care flexible drives need (docs/multirate.md, "Flexible drives")."""
+
+    gains: OscGains = field(default_factory=OscGains)
+    # [Hz] low-pass on F_sensor before use (0: none; the multi-rate OSC's default is 30)
+    sensor_cutoff_hz: float = 0.0
+    # [-] share of the friction estimate τ̂_fric applied (< 1 keeps an over-estimate, e.g.
+    # identified cold, from becoming a relay that drives a limit cycle)
+    friction_compensation_scale: float = 1.0
+    # the law on the link-side estimate q̂ = θ − τ̂_s⁻¹(ĝ + Jᵀ F_s) (drive_estimate:)
+    deflection_compensation: bool = False
+
+    def __post_init__(self):
+        super().__post_init__()
+        CheckNonNegative("", "sensor_cutoff_hz", self.sensor_cutoff_hz)
+        CheckRange("", "friction_compensation_scale", self.friction_compensation_scale,
+                   0.0, 1.0)

@@ -1,18 +1,46 @@
-"""Small pieces shared by the sampled controllers."""
+"""Small pieces shared by the sampled controllers: the config fields every controller has,
+the sensor checks, the anti-windup (compiled, `common/compiled.py`), the held torque."""
 
-from __future__ import annotations
-
+# No `from __future__ import annotations`: yaml_load_typed reads `ControllerFields`' types.
+import enum
 import math
+from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
-# Where a controller evaluates its friction estimate τ̂_f: at the joint velocity it commands
-# ("reference": q̇_d, free of encoder noise) or at the measured one ("measured": ṽ).
-# The joint velocity the friction feed-forward τ̂_f is evaluated at: the inner loop's
-# reference q̇_desired, the measured ṽ, or the trajectory's own q̇_traj = J̄ Ω ẋ_d (motion
-# directions only: zero while the arm holds or regulates a force, so encoder noise never
-# toggles the estimate's sign there)
-FRICTION_VELOCITIES = ("reference", "measured", "trajectory")
+from pa10_drake.common.compiled import Compiled
+from pa10_drake.common.config_check import CheckNonNegative
+from pa10_drake.common.records import ChoiceNames
+
+
+class FrictionVelocity(enum.IntEnum):
+    """The joint velocity the friction feed-forward τ̂_f is evaluated at (a config's
+    `friction_velocity`, by lower-case name): the velocity the controller commands (REFERENCE:
+    q̇_d, free of encoder noise), the measured ṽ (MEASURED), or the trajectory's own
+    q̇_traj = J̄ Ω ẋ_d (TRAJECTORY: motion directions only, zero while the arm holds or
+    regulates a force, so encoder noise never toggles the estimate's sign there)."""
+
+    REFERENCE = 0
+    MEASURED = 1
+    TRAJECTORY = 2
+
+
+FRICTION_VELOCITIES = tuple(ChoiceNames(FrictionVelocity))
+
+
+@dataclass
+class ControllerFields:
+    """The fields every controller config has (`controller: !Tag {...}`)."""
+
+    # [s] from the controller's sample to its torque acting on the motors (compute time and
+    # bus). None: one plant step, the sensors' sample-and-hold (0 with ideal encoders on a
+    # rigid truth). Otherwise at least that, a multiple of the plant step.
+    latency: Optional[float] = None
+
+    def __post_init__(self):
+        if self.latency is not None:
+            CheckNonNegative("", "latency", self.latency)
 
 
 class SensorFault(RuntimeError):
@@ -36,19 +64,19 @@ def EvalFinite(port, context, name: str) -> np.ndarray:
     return x
 
 
+@Compiled
 def ConditionalIntegration(integral, increment, output, lower, upper, error):
     """Anti-windup by conditional integration: ∫⁺ = ∫ + increment, except where the output is
     at a limit and the error would drive it further into it (∫⁺ = ∫ there).
 
-    Works on scalars and arrays; `lower`/`upper` are the output's limits."""
+    Works on scalars (a 0-d array back) and arrays; `lower`/`upper` are the output's
+    limits."""
     winding = ((output >= upper) & (error > 0.0)) | ((output <= lower) & (error < 0.0))
     return np.where(winding, integral, integral + increment)
 
 
-def SaturationAntiWindup(
-    integral: np.ndarray, error: np.ndarray, dt: float, tau: np.ndarray, tau_max: np.ndarray,
-    limit: np.ndarray,
-) -> np.ndarray:
+@Compiled
+def SaturationAntiWindup(integral, error, dt, tau, tau_max, limit):
     """The joint controllers' integral ∫e: conditional integration against the torque limits
     ±τ_max (judged on the last torque τ), then a clamp ∫⁺ = clamp(∫ + e·dt, ±limit)."""
     step = ConditionalIntegration(integral, error * dt, tau, -tau_max, tau_max, error)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pa10_drake.common.compiled import Compiled
 from pa10_drake.common.config_check import CheckLength, CheckNonNegative, CheckPositive
 from pa10_drake.common.pa10 import N_JOINTS
 
@@ -43,8 +44,10 @@ class FrictionEstimateConfig:
         CheckPositive(c, "sign_width", self.sign_width)
 
 
-def ViscousCoulomb(v: np.ndarray, Fc: np.ndarray, sigma2: np.ndarray, width: float) -> np.ndarray:
+@Compiled
+def ViscousCoulomb(v, Fc, sigma2, width):
     """τ̂_f = F̂c tanh(v/w) + σ̂2 v on arrays [N·m] (the form every controller tick calls)."""
+    # τ̂_f = F̂c tanh(v/w) + σ̂2 v   (16, 18)
     return Fc * np.tanh(v / width) + sigma2 * v
 
 

@@ -8,7 +8,10 @@ per-link mass scale s_i, COM offset Δc_i, and an optional seeded random perturb
 with ε_i ~ N(0, σ_m²), η_i ~ N(0, σ_c² I). The sensor + tool assembly is a known payload
 (its nominal values are kept). `IdentifiedModel` owns its context and answers, for a given
 state (q, v): A (mass matrix), C (= C(q, v) v), g (gravity torque), J (6×7 at the tool tip,
-rows [linear; angular], world frame), J̇v, and the tool-tip pose.
+rows [linear; angular], world frame), J̇v, and the tool-tip pose — by asking Drake, the
+reference. The controllers' ticks use `chain` instead: the same perturbed arm read from the
+plant's context once, as a compiled rigid-body model (`model/rigid_body.py`, one call per
+state, tested against these Drake quantities).
 """
 
 
@@ -26,6 +29,7 @@ from pa10_drake.common.config_check import (
     CheckPositive,
 )
 from pa10_drake.common.pa10 import LINK_NAMES, N_JOINTS, ArmJoints, ParsePa10
+from pa10_drake.model.rigid_body import ChainFromPlant, ModelQuantities
 
 # Drake's spatial [ω; v] rows → the project's [v; ω] (docs/CONVENTIONS.md)
 _LINEAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
@@ -69,19 +73,6 @@ class IdentifiedModelConfig:
         CheckNonNegative("", "random_com_std", self.random_com_std)
 
 
-@dataclass(frozen=True)
-class ModelQuantities:
-    """Everything a controller tick needs from the model at one state."""
-
-    A: np.ndarray  # mass matrix (7×7)
-    C: np.ndarray  # Coriolis/centrifugal torque C(q, v) v (7)
-    g: np.ndarray  # gravity torque (7), so that A q̈ + C + g = τ
-    J: np.ndarray  # tool-tip Jacobian [J_v; J_ω] (6×7), world
-    Jdot_v: np.ndarray  # J̇ v [a_bias; α_bias] (6), world
-    p_WE: np.ndarray  # tool-tip position (3)
-    R_WE: np.ndarray  # tool-tip orientation (3×3)
-
-
 class IdentifiedModel:
     """Owns a perturbed copy of the PA10 plant and its context (module docstring)."""
 
@@ -103,6 +94,8 @@ class IdentifiedModel:
         )
         if not config.exact:
             self._Perturb()
+        # The same arm compiled: the controllers' model (`model/rigid_body.py`)
+        self.chain = ChainFromPlant(self.plant, self.context, self._joints, self._tip)
 
     def _Perturb(self):
         cfg = self.config
@@ -129,30 +122,19 @@ class IdentifiedModel:
         self.plant.SetPositions(self.context, self.instance, q)
         self.plant.SetVelocities(self.context, self.instance, v)
 
-    def EvaluateRaw(self, x: np.ndarray) -> tuple:
-        """Drake's own arrays at x = [q; v], each computed once (the compiled ticks'
-        input, `control/osc_kernel.py`): (Â, Ĉ = C(q, v) v, the gravity force −ĝ, the tool
-        tip's J with Drake's rows [ω; v], its bias acceleration [α; a], its pose [R | p]
-        as a 3×4 matrix)."""
-        plant, ctx = self.plant, self.context
-        plant.SetPositionsAndVelocities(ctx, self.instance, x)
-        return (
-            plant.CalcMassMatrix(ctx),
-            plant.CalcBiasTerm(ctx),
-            plant.CalcGravityGeneralizedForces(ctx),
-            plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, self._tip, self._zero3, self._world, self._world),
-            plant.CalcBiasSpatialAcceleration(
-                ctx, JacobianWrtVariable.kV, self._tip, self._zero3, self._world, self._world
-            ).get_coeffs(),
-            self._tip.CalcPoseInWorld(ctx).GetAsMatrix34(),
-        )
-
     def Evaluate(self, q: np.ndarray, v: np.ndarray) -> ModelQuantities:
-        """All model quantities at (q, v), each computed once."""
-        A, C, gravity, J_wv, Ab, X = self.EvaluateRaw(np.concatenate([q, v]))
-        return ModelQuantities(A, C, -gravity, J_wv[_LINEAR_FIRST], Ab[_LINEAR_FIRST],
-                               X[:, 3], X[:, :3])
+        """All model quantities at (q, v), each computed once, by Drake."""
+        plant, ctx = self.plant, self.context
+        plant.SetPositionsAndVelocities(ctx, self.instance, np.concatenate([q, v]))
+        kV, tip, zero3, world = JacobianWrtVariable.kV, self._tip, self._zero3, self._world
+        X = tip.CalcPoseInWorld(ctx).GetAsMatrix34()
+        return ModelQuantities(
+            plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx),
+            -plant.CalcGravityGeneralizedForces(ctx),
+            plant.CalcJacobianSpatialVelocity(ctx, kV, tip, zero3, world, world)[_LINEAR_FIRST],
+            plant.CalcBiasSpatialAcceleration(ctx, kV, tip, zero3, world, world).get_coeffs()[
+                _LINEAR_FIRST],
+            X[:, 3], X[:, :3])
 
     def MassMatrix(self, q: np.ndarray) -> np.ndarray:
         self.SetState(q, np.zeros(N_JOINTS))
@@ -171,23 +153,6 @@ class IdentifiedModel:
             plant.CalcBiasTerm(ctx),
             -plant.CalcGravityGeneralizedForces(ctx),
         )
-
-    def JointDynamicsRaw(self, x: np.ndarray) -> tuple:
-        """(Â, Ĉ, the gravity force −ĝ) at x = [q; v], Drake's arrays (the compiled joint
-        ticks' input)."""
-        plant, ctx = self.plant, self.context
-        plant.SetPositionsAndVelocities(ctx, self.instance, x)
-        return (plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx),
-                plant.CalcGravityGeneralizedForces(ctx))
-
-    def GravityAndJacobianRaw(self, q: np.ndarray) -> tuple:
-        """(the gravity force −ĝ, the tool tip's J with Drake's rows [ω; v]) at q, Drake's
-        arrays (the compiled link-state estimate's input)."""
-        plant, ctx = self.plant, self.context
-        plant.SetPositions(ctx, self.instance, q)
-        return (plant.CalcGravityGeneralizedForces(ctx),
-                plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._tip,
-                                                  self._zero3, self._world, self._world))
 
     def ToolTipPose(self, q: np.ndarray) -> RigidTransform:
         self.plant.SetPositions(self.context, self.instance, q)

@@ -30,6 +30,7 @@ from pydrake.systems.framework import (
 from pydrake.systems.primitives import Demultiplexer
 
 from pa10_drake.common.config_check import ConfigError
+from pa10_drake.common.task_reference import TASK_REFERENCE_FIELDS
 from pa10_drake.references.task_trajectories import (
     HoldTrajectory,
     LineTrajectory,
@@ -236,11 +237,9 @@ def _LatchState(context: Context) -> np.ndarray:
     return context.get_discrete_state_vector().get_value()
 
 
-# The outputs, in the order of the law's one vector (name, size)
-OUTPUTS = (("pose_desired", 7), ("velocity_desired", 6), ("acceleration_desired", 6),
-           ("force_desired", 6), ("force_selection", 6), ("force_active", 1),
-           ("task_frame", 9), ("null_posture", 14), ("contact_time", 1),
-           ("approach_failed", 1))
+# The outputs, in the order of the law's one vector (name, size): the task reference vector
+# an OSC reads (`common/task_reference.py`)
+OUTPUTS = TASK_REFERENCE_FIELDS
 
 
 class TaskReferenceLaw(LeafSystem):
@@ -514,13 +513,15 @@ class TaskReferenceSource(Diagram):
         - null_posture
         - contact_time
         - approach_failed
+        - task_reference
 
     Ports: `measured_wrench` (6, [N, N·m], world); `force_target` (1, [N] or [N·m]);
     `null_amplitude` (1, [rad]); `pose_desired` (7, [p; w x y z]);
     `velocity_desired` (6, [v; ω]); `acceleration_desired` (6, [a; α]); `force_desired`
     (6, world [f; m]); `force_selection` (6, 0/1 in the task frame); `force_active` (1);
     `task_frame` (9, R_WT row-major); `null_posture` (14, [q_rest; q̇_rest]);
-    `contact_time` (1, t_c or −1); `approach_failed` (1, 0/1).
+    `contact_time` (1, t_c or −1); `approach_failed` (1, 0/1); `task_reference` (all of them
+    as one vector, `common/task_reference.py`: the port an OSC reads).
     """
 
     def __init__(
@@ -554,6 +555,8 @@ class TaskReferenceSource(Diagram):
             builder.ExportInput(self._law.GetInputPort(name), name)
         for i, (name, _) in enumerate(OUTPUTS):
             builder.ExportOutput(split.get_output_port(i), name)
+        # The whole vector too: what an OSC reads, once per tick
+        builder.ExportOutput(self._law.get_output_port(), "task_reference")
         builder.BuildInto(self)
         self.set_name("task_reference")
 
