@@ -115,7 +115,10 @@ def test_inverse_task_inertia_by_second_route(seed):
     Lambda_inv_lu = J @ np.linalg.solve(A, J.T)
     np.testing.assert_allclose(terms.Lambda @ Lambda_inv_lu, np.eye(6), atol=1e-9)
     assert not terms.damped
-    assert terms.condition_number == pytest.approx(np.linalg.cond(Lambda_inv_lu), rel=1e-6)
+    # κ(Λ⁻¹) or the bound ‖Λ⁻¹‖_F ‖Λ‖_F ≥ κ that made the exact inverse certain
+    kappa = np.linalg.cond(Lambda_inv_lu)
+    assert kappa * (1 - 1e-9) <= terms.condition_number <= CONFIG.singular_threshold
+    assert terms.condition_number <= 6.0 * kappa  # ‖X‖_F ≤ √m ‖X‖₂ for each factor
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -34,9 +34,10 @@ EXPERIMENT_FILES = (
 )
 
 
-# Issue 16's targets: in-diagram tick medians [µs]; real-time factor of every paper
-# experiment, the multi-rate OSC's experiments at least RTF_TARGET_MULTIRATE
-TICK_TARGETS_US = {"outer_osc": 80.0, "inner_loop": 15.0, "conventional_osc": 80.0}
+# In-diagram tick medians [µs], the link-side estimate and everything the tuned gains
+# evaluate included (issue 25; issue 16's were 80 / 15 / 80); real-time factor of every paper
+# experiment, the multi-rate OSC's experiments at least RTF_TARGET_MULTIRATE (issue 16)
+TICK_TARGETS_US = {"outer_osc": 60.0, "inner_loop": 10.0, "conventional_osc": 60.0}
 
 
 RTF_TARGET = 3.0

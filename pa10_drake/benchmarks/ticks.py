@@ -311,6 +311,7 @@ def FloorCosts(opts: Options) -> dict:
 
     from pa10_drake.benchmarks.instrument import Summarize, TimeCalls, WrapperOverheadNs
     from pa10_drake.control import opspace
+    from pa10_drake.model import rigid_body
     from pa10_drake.model.identified_model import IdentifiedModel, IdentifiedModelConfig
 
     n = opts.floor_calls
@@ -363,10 +364,15 @@ def FloorCosts(opts: Options) -> dict:
         TimeCalls(lambda: np.linalg.solve(L.T, np.linalg.solve(L, J.T)), n)
     )
     out["opspace.OpspaceTerms"] = Summarize(
-        TimeCalls(lambda: opspace.OpspaceTerms(A, J, mq.C, mq.g, mq.Jdot_v, config=config), n)
+        TimeCalls(lambda: opspace.OpspaceTerms(A, J, mq.C, mq.g, mq.Jdot_v,
+                                               config.singular_threshold, config.damping), n)
     )
-    # Beside the floor: the calls the ticks make today, for comparison.
-    out["IdentifiedModel.Evaluate"] = Summarize(TimeCalls(lambda: model.Evaluate(q0, v0), n))
+    # Beside the floor: the model the ticks use (compiled, called from Python) and Drake's.
+    chain = model.chain[0]
+    out["rigid_body.Evaluate"] = Summarize(
+        TimeCalls(lambda: rigid_body.Evaluate(chain, q0, v0), n))
+    out["IdentifiedModel.Evaluate"] = Summarize(
+        TimeCalls(lambda: model.Evaluate(q0, v0), n))
     out["np.linalg.inv 7x7"] = Summarize(TimeCalls(lambda: np.linalg.inv(A), n))
     Lambda_inv = Y.T @ Y
     out["np.linalg.eigh 6x6"] = Summarize(TimeCalls(lambda: np.linalg.eigh(Lambda_inv), n))

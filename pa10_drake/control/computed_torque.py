@@ -21,6 +21,7 @@ Sampled at period T, torque held between samples. The tick is one compiled call
 """
 
 
+import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -30,7 +31,7 @@ from pydrake.systems.framework import LeafSystem
 from pa10_drake.common.compiled import Bound, Compiled
 from pa10_drake.common.config_check import CheckChoice, CheckLength, CheckNonNegative, CheckPositive
 from pa10_drake.common.records import MakeRecord, RecordType, Size
-from pa10_drake.control.joint_pid import STATE
+from pa10_drake.control.joint_pid import STATE, STATE_NOT_FINITE
 from pa10_drake.control.sampled import (
     FRICTION_VELOCITIES,
     CheckFinite,
@@ -90,7 +91,9 @@ PARAMS = RecordType(ComputedTorque, extra=(
 @Compiled
 def ComputedTorqueTick(params, chain, x, xd, a_d, state):
     """u = q̈_d + K_d ė + K_p e + K_i ∫e;  τ = clamp(Â u + Ĉ + ĝ + τ̂_f, ±τ_max), in place on
-    `state` (`joint_pid.STATE`)."""
+    `state` (`joint_pid.STATE`). Returns 0, or `joint_pid.STATE_NOT_FINITE`."""
+    if not math.isfinite(x.sum()):
+        return STATE_NOT_FINITE  # before the model sees it
     p, chain = params[0], chain[0]
     q, v = x[:N], x[N:]
     # e = q_d − q̃,  ė = q̇_d − ṽ
@@ -106,6 +109,7 @@ def ComputedTorqueTick(params, chain, x, xd, a_d, state):
     # τ = clamp(Â u + Ĉ + ĝ + τ̂_f, ±τ_max)
     state[STATE.tau] = np.minimum(np.maximum(A @ u + C + g + tau_f, -p.tau_max), p.tau_max)
     state[STATE.integral] = integral
+    return 0
 
 
 class ComputedTorqueController(LeafSystem):
@@ -140,6 +144,6 @@ class ComputedTorqueController(LeafSystem):
     # u = q̈_d + K_d ė + K_p e + K_i ∫e;   τ = Â u + Ĉ + ĝ + τ̂_f
     def _Update(self, context, discrete_state):
         x = self._x_port.Eval(context)
-        CheckFinite("measured_state", x, context.get_time())  # before the model sees it
-        self._tick(self._params, self._chain, x, self._xd_port.Eval(context),
-                   self._a_port.Eval(context), discrete_state.get_mutable_value(self._state))
+        if self._tick(self._params, self._chain, x, self._xd_port.Eval(context),
+                      self._a_port.Eval(context), discrete_state.get_mutable_value(self._state)):
+            CheckFinite("measured_state", x, context.get_time())

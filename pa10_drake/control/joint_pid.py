@@ -19,6 +19,7 @@ compiled call (`PidTick`).
 """
 
 
+import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -81,10 +82,18 @@ def PidTorque(e, edot, integral, kp, ki, kd, tau_max):
     return np.minimum(np.maximum(kp * e + ki * integral + kd * edot, -tau_max), tau_max)
 
 
+# Why a joint tick refused its inputs (0: it did not): the port whose value is not finite
+STATE_NOT_FINITE, DESIRED_NOT_FINITE = 1, 2
+
+
 @Compiled
 def PidTick(params, x, xd, state):
     """∫⁺ = clamp(∫ + e T) (not into a saturated torque);  τ = clamp(K_p e + K_i ∫⁺ + K_d ė),
-    in place on `state` (`STATE`)."""
+    in place on `state` (`STATE`). Returns 0, or the code of a non-finite input."""
+    if not math.isfinite(x.sum()):
+        return STATE_NOT_FINITE
+    if not math.isfinite(xd.sum()):
+        return DESIRED_NOT_FINITE
     p = params[0]
     # e = q_d − q̃,  ė = q̇_d − ṽ
     e, edot = xd[:N] - x[:N], xd[N:] - x[N:]
@@ -92,6 +101,7 @@ def PidTick(params, x, xd, state):
                                     p.tau_max, p.integral_limit)
     state[STATE.tau] = PidTorque(e, edot, integral, p.kp, p.ki, p.kd, p.tau_max)
     state[STATE.integral] = integral
+    return 0
 
 
 class JointPidController(LeafSystem):
@@ -117,9 +127,7 @@ class JointPidController(LeafSystem):
 
     # ∫⁺ = clamp(∫ + e T);  τ = clamp(K_p e + K_i ∫⁺ + K_d ė)
     def _Update(self, context, discrete_state):
-        t = context.get_time()
-        x = self._x_port.Eval(context)
-        CheckFinite("measured_state", x, t)
-        xd = self._xd_port.Eval(context)
-        CheckFinite("desired_state", xd, t)
-        self._tick(self._params, x, xd, discrete_state.get_mutable_value(self._state))
+        x, xd = self._x_port.Eval(context), self._xd_port.Eval(context)
+        if self._tick(self._params, x, xd, discrete_state.get_mutable_value(self._state)):
+            CheckFinite("measured_state", x, context.get_time())
+            CheckFinite("desired_state", xd, context.get_time())

@@ -71,7 +71,7 @@ SAMPLE = Layout("OuterSample", (
     ("sampled", 1),  # 1 from the first outer sample on
     ("t_k", 1),  # [s] time of the sample
     ("v", N),  # q̇ at t_k [rad/s]
-    ("qdd", N),  # q̈ of eq (20) [rad/s²]: slope of q̇_desired and feed-forward
+    ("qdd", N),  # q̈ of eq 20 [rad/s²]: slope of q̇_desired and feed-forward
     ("A", N * N),  # Â(q) (row-major)
     ("bias", N),  # Ĉ + Ĝ [N·m]
     ("sensor_torque", N),  # Jᵀ F_s with the held (filtered) F_s [N·m]
@@ -166,7 +166,7 @@ def OuterTick(params, chain, x, F_raw, task_reference, stiffness_scale, t, selec
     state `sample` (`SAMPLE`):
 
         F_s = α F_s,prev + (1 − α) F_raw   (the improved force path's low-pass)
-        τ_OSC of (8–15) on q̂ (or q̃), then q̈ = Â⁻¹(τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
+        τ_OSC of eqs 8–15 on q̂ (or q̃), then q̈ = Â⁻¹(τ_OSC − Ĉ − Ĝ − Jᵀ F_s) of eq 20
 
     Returns 0, or `osc_law.CheckInputs`' code (nothing done)."""
     code = osc_law.CheckInputs(x, F_raw)
@@ -180,12 +180,12 @@ def OuterTick(params, chain, x, F_raw, task_reference, stiffness_scale, t, selec
     q, v = x_law[:N], x_law[N:]
     ref = osc_law.References(task_reference)
     Omega, Omega_bar = osc_law.Selection(selection, ref.force_selection, ref.task_frame)
-    # τ_OSC (8–15)
+    # τ_OSC of eqs 8–15 (`osc_law.Tick`)
     tick = osc_law.Tick(p.gains, p.outer_period, chain, q, v, F_s, ref,
                         sample[SAMPLE.integral], Omega, Omega_bar, stiffness_scale)
     mq = tick.model
     bias = mq.C + mq.g
-    # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
+    # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s) of eq 20 (`ModelAcceleration`)
     qdd = ModelAcceleration(mq.A, tick.tau, bias, mq.J, F_s)
     sample[SAMPLE.integral], sample[SAMPLE.F_s] = tick.integral, F_s
     _HoldSample(sample, t, v, qdd, mq, bias, F_s, tick, ref.velocity_desired)
@@ -228,7 +228,8 @@ def InnerTick(params, chain, x, sample, F_raw, t, tau, state):
         tau[:] = np.minimum(np.maximum(C + g, -p.tau_max), p.tau_max)
         return 0
     t_k, force_active = sample[SAMPLE.t_k], sample[SAMPLE.force_active] > 0.5
-    # Reference velocity: the model trajectory (interpolate) or its end value (hold)   (21)
+    # Reference velocity of eq 21 (`ModelVelocity`): the model trajectory (interpolate) or
+    # its end value (hold)
     elapsed = (min(t - t_k, p.outer_period) if p.reference_mode == ReferenceMode.INTERPOLATE
                else p.outer_period)
     v_d = ModelVelocity(sample[SAMPLE.v], sample[SAMPLE.qdd], elapsed)
@@ -273,12 +274,12 @@ def _InnerTorque(p, sample, F_raw, v, v_d, e, integral, qdd_ff):
         v_f = sample[SAMPLE.v_traj]
     tau_f = ViscousCoulomb(v_f, p.coulomb, p.viscous, p.sign_width)
     if p.collocated:
-        # τ = Â q̈_ff + D e + D_I ∫e + Ĉ + Ĝ + s_f τ̂_fric + Jᵀ F_s   (18')
+        # τ of eq 18' (`CollocatedInnerTorque`)
         tau = CollocatedInnerTorque(A, qdd_ff, e, integral, p.collocated_kd, p.collocated_ki,
                                     bias, tau_f, sensor_torque)
     else:
-        # u = q̈_ff + K_P (q̇_d − q̇) + K_I ∫(q̇_d − q̇) dt   (19)
+        # u of eq 19 (`InnerAcceleration`)
         u = InnerAcceleration(qdd_ff, e, integral, p.inner_kp, p.inner_ki)
-        # τ = Â u + Ĉ + Ĝ + τ̂_fric + Jᵀ F_s   (18)
+        # τ of eq 18 (`InnerTorque`)
         tau = InnerTorque(A, u, bias, tau_f, sensor_torque)
     return np.minimum(np.maximum(tau, -p.tau_max), p.tau_max)

@@ -32,7 +32,7 @@ Inner loop (`InnerVelocityLoop`), at every δt:
 
 Force path (`improved_force_path`, docs/multirate.md; `false` runs the plain paper law):
 - the outer loop low-passes F_s (`sensor_cutoff_hz`) and the inner loop uses *that* held
-  value in Jᵀ F_s, so eq (18) cancels exactly the Jᵀ F_s that eq (20) removed, instead of
+  value in Jᵀ F_s, so eq 18 cancels exactly the Jᵀ F_s that eq 20 removed, instead of
   feeding the raw sensor (and the tool's inertial force) back at the inner rate;
 - along force-controlled task directions the inner loop is split with P_f = J̄ Ω̄ J:
   e_f = P_f e, e_m = e − e_f, u = q̈_desired + K_P (e_m + s e_f) + K_I ∫ (e_m + s_I e_f),
@@ -52,7 +52,7 @@ Force path (`improved_force_path`, docs/multirate.md; `false` runs the plain pap
     output_ports:
     - actuation (τ, 7 [N·m])
     - outer_sample (the outer loop's held signals and state, `multirate_law.SAMPLE`)
-    - sample_velocity (q̇ at t_k, 7 [rad/s]) · model_acceleration (q̈ of (20), 7 [rad/s²])
+    - sample_velocity (q̇ at t_k, 7 [rad/s]) · model_acceleration (q̈ of eq 20, 7 [rad/s²])
     - inner_integral (∫e, 7 [rad])
 """
 
@@ -132,7 +132,7 @@ class MultirateOsc(OscFields):
     # D e + D_I ∫e on each joint's own motor (K_P, K_I then unused).
     collocated_kd: Optional[list[float]] = None  # D [N·m·s/rad]
     collocated_ki: Optional[list[float]] = None  # D_I [N·m/rad]
-    feedforward_cutoff_hz: float = 0.0  # [Hz] low-pass on q̈_desired in (18)/(19) (0: none)
+    feedforward_cutoff_hz: float = 0.0  # [Hz] low-pass on q̈_desired in eqs 18/19 (0: none)
 
     kind: ClassVar[str] = "multirate_osc"  # the name in summaries and diagram names
     # The string fields' choices and the optional lists' shapes (`common/records.py`)
@@ -200,7 +200,8 @@ def EmptyOuterSample() -> np.ndarray:
 
 
 class OuterOsc(LeafSystem):
-    """Outer loop at Δt: OSC torque (8–13) and model acceleration (20) (module docstring).
+    """Outer loop at Δt: OSC torque (eqs 8–13) and model acceleration (eq 20) (module
+    docstring).
 
     Discrete state: the held sample `outer_sample` (`multirate_law.SAMPLE`: sampled, t_k, q̇,
     q̈, Â, Ĉ + Ĝ, Jᵀ F_s, J, P_f, force active, q̇_traj; then its own ∫(F_d − F_s) of eq
@@ -231,7 +232,7 @@ class OuterOsc(LeafSystem):
         uncompiled (the laws it calls stay compiled)."""
         self._tick = self._compiled if enabled else OuterTick.py_func
 
-    # τ_OSC from (8–13);  q̈ = Â⁻¹(τ_OSC − Ĉ − Ĝ − Jᵀ F_s)   (20)
+    # τ_OSC from eqs 8–13;  q̈ = Â⁻¹(τ_OSC − Ĉ − Ĝ − Jᵀ F_s), eq 20
     def _Update(self, context, discrete_state):
         x, F_raw, ref, s = self._inputs.Read(context)
         code = self._tick(self._params, self._chain, x, F_raw, ref, s, context.get_time(),
@@ -283,7 +284,7 @@ class InnerVelocityLoop(LeafSystem):
         output.SetFromVector(
             context.get_discrete_state(self._state).get_value()[INNER_STATE.integral])
 
-    # u = q̈_d + K_P e + K_I ∫e (19);  τ = Â u + Ĉ + Ĝ + τ̂_f + Jᵀ F_s (18)
+    # u = q̈_d + K_P e + K_I ∫e, eq 19;  τ = Â u + Ĉ + Ĝ + τ̂_f + Jᵀ F_s, eq 18
     def _Update(self, context, discrete_state):
         x = self._x_port.Eval(context)
         # t is read by the interpolating reference only; the raw F_s by the paper's law only

@@ -39,7 +39,9 @@ Singularity policy (Λ must stay bounded). Λ⁻¹ = J A⁻¹ Jᵀ is formed fro
 Λ⁻¹ = V diag(σ) Vᵀ, σ₁ ≤ … ≤ σ_m. With κ_max = ``singular_threshold`` and
 ε = σ_max / κ_max:
 
-- σ_min ≥ ε (condition number κ(Λ⁻¹) ≤ κ_max): exact inverse Λ = V diag(1/σ) Vᵀ;
+- σ_min ≥ ε (condition number κ(Λ⁻¹) ≤ κ_max): exact inverse Λ = V diag(1/σ) Vᵀ (computed
+  as (Λ⁻¹)⁻¹ without the decomposition when a Cholesky factor and κ ≤ ‖Λ⁻¹‖_F ‖Λ‖_F ≤ κ_max
+  make it certain);
 - σ_min < ε: variable damped least squares (Nakamura & Hanafusa 1986),
   Λ = V diag(σ / (σ² + λ²)) Vᵀ with λ² = λ_max² (1 − (σ_min/ε)²), λ_max = ``damping``·σ_max.
 
@@ -125,7 +127,8 @@ class TaskSpaceTerms(NamedTuple):
         mu: μ = J̄ᵀ C − Λ J̇ q̇, task Coriolis/centrifugal force (4), m.
         p: p = J̄ᵀ g, task gravity force (5), m.
         N: N = I − Jᵀ J̄ᵀ, null-space projector of (13), n×n.
-        condition_number: κ(Λ⁻¹) = σ_max / σ_min (inf when singular).
+        condition_number: κ(Λ⁻¹) = σ_max / σ_min (inf when singular); below the threshold
+            it may be the bound ‖Λ⁻¹‖_F ‖Λ‖_F ≥ κ that certified the exact inverse.
         damped: True when κ(Λ⁻¹) exceeded the threshold and Λ is the damped inverse.
     """
 
@@ -157,15 +160,33 @@ class ContactLossPolicy(enum.IntEnum):
 
 
 @Compiled
+def _CertainInverse(Lambda_inv):
+    """(Λ⁻¹)⁻¹ and the bound ‖Λ⁻¹‖_F ‖Λ‖_F ≥ κ₂(Λ⁻¹) for a positive definite Λ⁻¹ (one
+    Cholesky factor certifies it), or (·, inf) when it is not (then `_DampedSymmetricInverse`
+    decomposes it): the common case without an eigen-decomposition (2–4 µs less a tick)."""
+    try:
+        np.linalg.cholesky(Lambda_inv)
+    except Exception:  # not positive definite (numba raises LinAlgError)
+        return Lambda_inv, np.inf
+    Lambda = np.ascontiguousarray(np.linalg.inv(Lambda_inv))  # (numba's inv is column-major)
+    return Lambda, math.sqrt((Lambda_inv * Lambda_inv).sum() * (Lambda * Lambda).sum())
+
+
+@Compiled
 def _DampedSymmetricInverse(Lambda_inv, singular_threshold, damping):
     """Λ from the symmetric PSD Λ⁻¹ by the policy of the module docstring (3).
 
     Returns:
-        (Λ, κ(Λ⁻¹), damped).
+        (Λ, κ(Λ⁻¹) — or, when the exact inverse was certain without a decomposition, the
+        bound ‖Λ⁻¹‖_F ‖Λ‖_F ≥ κ ≤ κ_max — , damped).
     """
     # Non-finite A or J would make eigh fail or return NaN: refuse them
     if not math.isfinite(Lambda_inv.sum()):
         raise ValueError("A, J: J A⁻¹ Jᵀ is not finite; A and J must be finite")
+    # Certainly well conditioned (positive definite, κ ≤ ‖Λ⁻¹‖_F ‖Λ‖_F ≤ κ_max): Λ = (Λ⁻¹)⁻¹
+    Lambda, bound = _CertainInverse(Lambda_inv)
+    if bound <= singular_threshold:
+        return Lambda, bound, False
     # Eigen-decomposition Λ⁻¹ = V diag(σ) Vᵀ, σ ascending
     sigma, V = np.linalg.eigh(Lambda_inv)
     # Extreme eigenvalues σ_min, σ_max
@@ -260,9 +281,9 @@ def OpspaceTerms(A, J, C, g, Jdot_qdot, singular_threshold, damping) -> TaskSpac
         Lambda_inv, singular_threshold, damping)
     # Dynamically consistent inverse J̄ = A⁻¹ Jᵀ Λ   (7)
     J_bar = A_inv_JT @ Lambda
-    # Task Coriolis/centrifugal force μ = J̄ᵀ C − Λ J̇ q̇   (4)
+    # Task Coriolis/centrifugal force μ of eq 4 (`TaskCoriolis`)
     mu = TaskCoriolis(J_bar, C, Lambda, Jdot_qdot)
-    # Task gravity force p = J̄ᵀ g   (5)
+    # Task gravity force p of eq 5 (`TaskGravity`)
     p = TaskGravity(J_bar, g)
     # Null-space projector N = I − Jᵀ J̄ᵀ   (13)
     N = np.eye(J.shape[1]) - J.T @ J_bar.T

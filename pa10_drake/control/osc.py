@@ -136,7 +136,7 @@ def ConventionalTick(params, chain, x, F_raw, task_reference, stiffness_scale, s
     q = osc_law.LawState(chain, x, F_raw, p.link_estimate, p.curve)[:N]
     ref = osc_law.References(task_reference)
     Omega, Omega_bar = osc_law.Selection(selection, ref.force_selection, ref.task_frame)
-    # τ_OSC (8–15)
+    # τ_OSC of eqs 8–15 (`osc_law.Tick`)
     tick = osc_law.Tick(p.gains, p.period, chain, q, v_law, F_s, ref, state[STATE.integral],
                         Omega, Omega_bar, stiffness_scale)
     tau = tick.tau
@@ -220,7 +220,7 @@ class OperationalSpaceController(LeafSystem):
         uncompiled (the laws it calls stay compiled)."""
         self._tick = self._compiled if enabled else ConventionalTick.py_func
 
-    # τ_k = clamp(Jᵀ F + N (τ_null + ĝ) + τ̂_f(ṽ))   (16), F from (8–12)
+    # τ_k = clamp(Jᵀ F + N (τ_null + ĝ) + τ̂_f(ṽ)), eq 16, F from eqs 8–12
     def _Update(self, context, discrete_state):
         x, F_raw, ref, s = self._inputs.Read(context)
         code = self._tick(self._params, self._chain, x, F_raw, ref, s, self._selection,

@@ -149,7 +149,7 @@ def Tick(gains, dt, chain, q, v, F_sensor, ref, integral, Omega, Omega_bar,
     s: K_mp ← s K_mp, K_md ← √s K_md."""
     # Model quantities Â, Ĉ, ĝ, J, J̇q̇ and tool-tip pose, once
     mq = rigid_body.Evaluate(chain, q, v)
-    # Λ̂, J̄, μ̂, p̂, N from one solve with Â   (3–5, 7)
+    # Λ̂, J̄, μ̂, p̂, N from one solve with Â, eqs 3–5, 7 (`opspace.OpspaceTerms`)
     terms = opspace.OpspaceTerms(mq.A, mq.J, mq.C, mq.g, mq.Jdot_v, gains.singular_threshold,
                                  max(gains.singular_damping, 1e-12))
     # Tool-tip twist Ẋ = J q̇
@@ -160,7 +160,7 @@ def Tick(gains, dt, chain, q, v, F_sensor, ref, integral, Omega, Omega_bar,
     # Operator's stiffness scale: K_mp ← s K_mp, K_md ← √s K_md (ζ kept)
     Kp = stiffness_scale * gains.kp_motion
     Kd = math.sqrt(stiffness_scale) * gains.kd_motion
-    # u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X)   (11)
+    # u_motion = Ẍ_d + K_md (Ẋ_d − Ẋ) + K_mp (X_d − X), eq 11 (`opspace.MotionCommand`)
     u_motion = opspace.MotionCommand(x_err, ref.velocity_desired - xdot,
                                      ref.acceleration_desired, Kp, Kd)
     force_active = np.any(ref.force_selection > 0.5)
@@ -171,21 +171,21 @@ def Tick(gains, dt, chain, q, v, F_sensor, ref, integral, Omega, Omega_bar,
         policy = gains.contact_loss_policy
         in_contact = (policy == opspace.ContactLossPolicy.INTEGRATE
                       or np.linalg.norm(Omega_bar @ F_sensor) > gains.contact_loss_threshold)
-        # ∫(F_d − F_s) along the force axes, clamped, by the contact-loss policy   (12)
+        # ∫(F_d − F_s) of eq 12 along the force axes, clamped, by the contact-loss policy
         integral_next = opspace.ForceIntegralStep(
             integral, Omega_bar @ (ref.force_desired - F_sensor), dt,
             limit=gains.force_integral_limit, in_contact=in_contact, policy=policy,
             leak_time_constant=LEAK_TIME_CONSTANT)
-        # u_force = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ   (12)
+        # u_force = K_FP (F_d − F_s) + K_FI ∫(F_d − F_s) − K_FV Ẋ, eq 12 (`ForceCommand`)
         u_force = opspace.ForceCommand(ref.force_desired, F_sensor, integral_next, xdot,
                                        gains.kp_force, gains.ki_force, gains.kv_force)
-    # F = F_motion + F_active-force: (9) + (10) = (8)
+    # F = F_motion + F_active-force, eqs 8–10 (`opspace.HybridForce`)
     F = opspace.HybridForce(terms, Omega, Omega_bar, u_motion, u_force,
                             F_sensor if gains.sensor_feedforward else np.zeros(6))
-    # τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest)   (14–15)
+    # τ_null = −K_nD (q̇ − q̇_rest) − K_nP (q − q_rest), eqs 14–15 (`NullSpaceTorque`)
     tau_null = opspace.NullSpaceTorque(q, v, ref.null_posture[:N], ref.null_posture[N:],
                                        gains.null_kp, gains.null_kd)
-    # τ_OSC = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ)   (13)
+    # τ_OSC = Jᵀ F + (I − Jᵀ J̄ᵀ)(τ_null + ĝ), eq 13 (`opspace.JointTorque`)
     tau = opspace.JointTorque(mq.J, F, terms.N, tau_null, np.zeros(N), g=mq.g)
     return OscTick(tau, integral_next, mq, terms, Omega_bar, force_active)
 
