@@ -22,6 +22,7 @@ import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
+from pa10_drake.common.task_reference import TASK_REFERENCE
 from pa10_drake.experiments import screenshots
 from pa10_drake.experiments.diagram import MakeDiagram
 from pa10_drake.experiments.meshcat_scene import ACTUAL_RGBA, DESIRED_RGBA
@@ -141,8 +142,8 @@ def test_force_slider_reaches_the_controller_within_one_outer_period():
     controller_context = station.controller.GetMyContextFromRoot(root)
 
     def ForceTargetSeen() -> float:  # |f_d| at the controller's input [N]
-        return float(np.linalg.norm(
-            station.controller.GetInputPort("force_desired").Eval(controller_context)[:3]))
+        reference = station.controller.GetInputPort("task_reference").Eval(controller_context)
+        return float(np.linalg.norm(reference[TASK_REFERENCE.force_desired][:3]))
 
     simulator.AdvanceTo(0.05)
     assert ForceTargetSeen() == pytest.approx(20.0)
