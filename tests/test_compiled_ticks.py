@@ -123,7 +123,7 @@ def _OuterTick(config, x, F, ref, integral, F_prev, t=0.004, s=1.0, compiled=Tru
     sample = EmptyOuterSample()
     sample[SAMPLE.integral], sample[SAMPLE.F_s] = integral, F_prev
     tick = multirate_law.OuterTick if compiled else multirate_law.OuterTick.py_func
-    assert tick(params, MODEL.chain, x, F, ref, s, t, NewSelection(), sample) == 0
+    assert tick(params, MODEL.chain, x, F, ref, np.array([s]), t, NewSelection(), sample) == 0
     return Unpack(SAMPLE, sample), params
 
 
@@ -198,6 +198,20 @@ def test_outer_tick_runs_on_the_link_side_estimate():
         np.testing.assert_array_equal(sample["v"], x[N:])
 
 
+def test_outer_tick_stays_bounded_at_a_singular_pose():
+    """The arm stretched straight up (J loses rank, κ(J Â⁻¹ Jᵀ) ≫ κ_max): the tick uses the
+    damped Λ and its q̈ stays finite and of the size of the commands, not of 1/σ_min."""
+    rng = np.random.default_rng(21)
+    for k in range(4):
+        x, F, ref, integral, F_prev = _RandomCase(rng, k, force=False)
+        x[:N] = 1e-4 * rng.standard_normal(N)
+        mq = MODEL.Evaluate(x[:N], x[N:])
+        assert np.linalg.cond(mq.J @ np.linalg.solve(mq.A, mq.J.T)) > 1e7
+        sample, _ = _OuterTick(MultirateOsc(), x, F, ref, integral, F_prev)
+        assert np.all(np.isfinite(sample["qdd"]))
+        assert np.abs(sample["qdd"]).max() < 1e4, sample["qdd"]
+
+
 def test_outer_tick_scales_the_motion_gains_by_the_operator():
     """s: K_mp ← s K_mp, K_md ← √s K_md in the same closed loop (s = 2.25)."""
     rng = np.random.default_rng(12)
@@ -214,7 +228,7 @@ def test_outer_tick_scales_the_motion_gains_by_the_operator():
 # The conventional tick: the same law plus (16) and the clamp
 
 
-@pytest.mark.parametrize("friction_velocity", ["measured", "trajectory"])
+@pytest.mark.parametrize("friction_velocity", ["measured", "trajectory", "off"])
 def test_conventional_tick_is_the_law_plus_friction_at_its_velocity(friction_velocity):
     """τ − τ̂_f(v_f) gives the closed loop J Â⁻¹(τ − τ̂_f − Ĉ − Ĝ − Jᵀ F_s) + J̇ q̇ =
     Ω u_motion + Ω̄ u_force on Drake's model; τ̂_f = s_f (F̂c tanh(v_f/w) + σ̂2 v_f) at ṽ or
@@ -222,15 +236,17 @@ def test_conventional_tick_is_the_law_plus_friction_at_its_velocity(friction_vel
     rng = np.random.default_rng(len(friction_velocity))
     gains = OscGains(kp_motion=[400.0] * 6, kd_motion=[40.0] * 6)
     config = Osc(period=1e-3, friction_compensation_scale=0.6, sensor_cutoff_hz=30.0,
-                 friction_velocity=friction_velocity, gains=gains)
+                 friction_velocity="measured" if friction_velocity == "off" else friction_velocity,
+                 friction_compensation=friction_velocity != "off", gains=gains)
     params = ConventionalParams(config, MODEL, FRICTION)
     p = params[0]
+    checked = 0
     for k in range(8):
         x, F, ref, integral, F_prev = _RandomCase(rng, k, force=k % 2 == 1)
         x[N:] *= 0.2  # slow: no joint at its effort limit
         state = np.zeros(Size(osc.STATE))
         state[osc.STATE.integral], state[osc.STATE.F_s] = integral, F_prev
-        assert osc.ConventionalTick(params, MODEL.chain, x, F, ref, 1.0, NewSelection(),
+        assert osc.ConventionalTick(params, MODEL.chain, x, F, ref, np.ones(1), NewSelection(),
                                     state) == 0
         q, v = x[:N], x[N:]
         mq = MODEL.Evaluate(q, v)
@@ -241,16 +257,19 @@ def test_conventional_tick_is_the_law_plus_friction_at_its_velocity(friction_vel
         r = Unpack(TASK_REFERENCE, ref)
         v_f = v if friction_velocity == "measured" else J_bar @ Omega @ r["velocity_desired"]
         tau_f = 0.6 * (np.asarray(FRICTION.coulomb) * np.tanh(v_f / FRICTION.sign_width)
-                       + np.asarray(FRICTION.viscous) * v_f)
+                       + np.asarray(FRICTION.viscous) * v_f) * (friction_velocity != "off")
         tau = state[osc.STATE.tau]
-        assert np.all(np.abs(tau) < MODEL.effort_limit), tau
-        qdd = np.linalg.solve(mq.A, tau - tau_f - mq.C - mq.g - mq.J.T @ F_s)
-        expected = _TaskCommand(gains, ref, mq, v, F_s, state[osc.STATE.integral])
-        if _WellConditioned(mq):
-            np.testing.assert_allclose(mq.J @ qdd + mq.Jdot_v, expected, rtol=1e-7,
-                                       atol=1e-7 * max(1.0, np.abs(expected).max()))
+        assert np.all(np.abs(tau) <= MODEL.effort_limit), tau
         np.testing.assert_array_equal(state[osc.STATE.F_s], F_s)
         np.testing.assert_array_equal(state[osc.STATE.v_law], v)
+        if np.any(np.abs(tau) == MODEL.effort_limit) or not _WellConditioned(mq):
+            continue  # clamped, or the damped Λ: the closed loop below does not hold
+        qdd = np.linalg.solve(mq.A, tau - tau_f - mq.C - mq.g - mq.J.T @ F_s)
+        expected = _TaskCommand(gains, ref, mq, v, F_s, state[osc.STATE.integral])
+        np.testing.assert_allclose(mq.J @ qdd + mq.Jdot_v, expected, rtol=1e-7,
+                                   atol=1e-7 * max(1.0, np.abs(expected).max()))
+        checked += 1
+    assert checked >= 5, checked
 
 
 def test_conventional_tick_clamps_to_the_effort_limits():
@@ -258,7 +277,7 @@ def test_conventional_tick_clamps_to_the_effort_limits():
     x[N:] = 20.0  # a huge velocity error: every joint saturates
     params = ConventionalParams(Osc(), MODEL, FRICTION)
     state = np.zeros(Size(osc.STATE))
-    osc.ConventionalTick(params, MODEL.chain, x, F, ref, 1.0, NewSelection(), state)
+    osc.ConventionalTick(params, MODEL.chain, x, F, ref, np.ones(1), NewSelection(), state)
     np.testing.assert_array_equal(np.abs(state[osc.STATE.tau]), MODEL.effort_limit)
 
 
@@ -270,13 +289,14 @@ def _DiagonalSample(a, bias, v, qdd, t_k=0.004, **fields):
     return Pack(SAMPLE, sampled=1.0, t_k=t_k, v=v, qdd=qdd, A=np.diag(a), bias=bias, **fields)
 
 
-@pytest.mark.parametrize("collocated", [False, True])
-def test_inner_tick_by_hand(collocated):
-    """Â = diag(a), held end value q̇_d = q̇ + q̈ Δt (21), e = q̇_d − ṽ, ∫⁺ = e δt from 0;
-    (19) u = q̈ + K_P e + K_I ∫⁺, (18) τ = Â u + bias + τ̂_f(q̇_d) + Jᵀ F_s held; or (18')
-    τ = Â q̈ + D e + D_I ∫⁺ + …, clamped."""
+@pytest.mark.parametrize("collocated, mode", [(False, "hold"), (True, "hold"),
+                                             (False, "interpolate")])
+def test_inner_tick_by_hand(collocated, mode):
+    """Â = diag(a), held end value q̇_d = q̇ + q̈ Δt (21) (interpolate: q̇ + q̈ (t − t_k)),
+    e = q̇_d − ṽ, ∫⁺ = e δt from 0; (19) u = q̈ + K_P e + K_I ∫⁺, (18) τ = Â u + bias +
+    τ̂_f(q̇_d) + Jᵀ F_s held; or (18') τ = Â q̈ + D e + D_I ∫⁺ + …, clamped."""
     kw = {"collocated_kd": [5.0] * N, "collocated_ki": [300.0] * N} if collocated else {}
-    config = MultirateOsc(**kw)
+    config = MultirateOsc(reference_mode=mode, **kw)
     params = MultirateParams(config, MODEL, FRICTION)
     a, bias = np.linspace(0.5, 2.0, N), np.linspace(-3.0, 3.0, N)
     v, qdd = np.full(N, 0.1), np.linspace(-1.0, 1.0, N)
@@ -284,9 +304,10 @@ def test_inner_tick_by_hand(collocated):
     sample = _DiagonalSample(a, bias, v, qdd, sensor_torque=sensor)
     x = np.concatenate([Q0, np.full(N, 0.05)])
     tau, state = np.zeros(N), np.zeros(Size(INNER_STATE))
-    assert multirate_law.InnerTick(params, MODEL.chain, x, sample, np.zeros(6), 0.0, tau,
+    t = 0.004 + 1e-3  # half-way through the outer period
+    assert multirate_law.InnerTick(params, MODEL.chain, x, sample, np.zeros(6), t, tau,
                                    state) == 0
-    v_d = v + qdd * 2e-3
+    v_d = v + qdd * (2e-3 if mode == "hold" else 1e-3)
     e = v_d - 0.05
     integral = e * 5e-4
     tau_f = np.asarray(FRICTION.coulomb) * np.tanh(v_d / 0.01) + np.asarray(
@@ -367,6 +388,14 @@ def test_compiled_ticks_name_a_non_finite_input():
     inner.GetInputPort("measured_wrench").FixValue(ctx, np.zeros(6))
     with pytest.raises(SensorFault, match=r"'measured_state'\[9\]"):
         inner.EvalUniquePeriodicDiscreteUpdate(ctx)
+    for joint in (JointPidController(JointPid(), MODEL.effort_limit),
+                  ComputedTorqueController(ComputedTorque(), MODEL, FRICTION)):
+        ctx = joint.CreateDefaultContext()
+        joint.GetInputPort("measured_state").FixValue(ctx, bad)
+        joint.GetInputPort("desired_state").FixValue(ctx, x)
+        joint.GetInputPort("desired_acceleration").FixValue(ctx, np.zeros(N))
+        with pytest.raises(SensorFault, match=r"'measured_state'\[9\]"):
+            joint.EvalUniquePeriodicDiscreteUpdate(ctx)
 
 
 def test_a_bad_desired_quaternion_is_refused_naming_it():
@@ -379,21 +408,33 @@ def test_a_bad_desired_quaternion_is_refused_naming_it():
         dut.EvalUniquePeriodicDiscreteUpdate(context)
 
 
-def test_unconnected_stiffness_scale_is_one():
+@pytest.mark.parametrize("controller", ["outer", "conventional"])
+def test_unconnected_stiffness_scale_is_one(controller):
+    """s = 1 unconnected (the same update as a connected 1), another s changes the update,
+    a non-positive or non-finite one is refused naming the port."""
     x, F, ref, _, _ = _RandomCase(np.random.default_rng(3), 0, force=False)
-    dut = OuterOsc(MultirateOsc(), MODEL)
+    if controller == "outer":
+        dut, field = OuterOsc(MultirateOsc(), MODEL), SAMPLE.qdd
+    else:
+        dut, field = OperationalSpaceController(Osc(), MODEL, FRICTION), osc.STATE.tau
     context = dut.CreateDefaultContext()
     _FixOscInputs(dut, context, x, F, ref)
-    unscaled = dut.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
+
+    def Update():
+        context.SetTime(context.get_time() + 1e-9)  # a fresh evaluation each time
+        return dut.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
+
+    unscaled = Update()
     dut.GetInputPort("motion_stiffness_scale").FixValue(context, [1.0])
-    one = dut.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
-    np.testing.assert_array_equal(one, unscaled)
+    np.testing.assert_array_equal(Update()[field], unscaled[field])
     dut.GetInputPort("motion_stiffness_scale").FixValue(context, [0.36])
-    scaled = dut.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
-    assert np.abs(scaled[SAMPLE.qdd] - unscaled[SAMPLE.qdd]).max() > 1e-3
+    assert np.abs(Update()[field] - unscaled[field]).max() > 1e-3
     dut.GetInputPort("motion_stiffness_scale").FixValue(context, [-1.0])
-    with pytest.raises(ValueError, match="motion_stiffness_scale"):
-        dut.EvalUniquePeriodicDiscreteUpdate(context)
+    with pytest.raises(ValueError, match="motion_stiffness_scale: -1.0 must be > 0"):
+        Update()
+    dut.GetInputPort("motion_stiffness_scale").FixValue(context, [np.nan])
+    with pytest.raises(SensorFault, match=r"'motion_stiffness_scale'\[0\]"):
+        Update()
 
 
 # ----------------------------------------------------------------------------------------
@@ -421,19 +462,23 @@ def _Close(compiled, reference):
 
 @pytest.mark.parity
 @pytest.mark.parametrize("options", [
-    {}, {"deflection_compensation": True, "sensor_cutoff_hz": 10.0},
+    {}, {"deflection_compensation": True, "sensor_cutoff_hz": 10.0}, {"singular": True},
     {"improved_force_path": False, "gains": OscGains(contact_loss_policy="leak",
                                                      contact_loss_threshold=2.0)},
 ])
 def test_outer_tick_compiled_equals_its_source(options):
     rng = np.random.default_rng(len(str(options)))
+    options = dict(options)
+    singular = options.pop("singular", False)
     params = MultirateParams(MultirateOsc(**options), MODEL, FRICTION)
     for k in range(8):
         x, F, ref, integral, F_prev = _RandomCase(rng, k, force=k % 2 == 0)
+        if singular:  # the arm stretched straight up: the damped Λ
+            x[:N] = 1e-4 * rng.standard_normal(N)
         sample = EmptyOuterSample()
         sample[SAMPLE.integral], sample[SAMPLE.F_s] = integral, F_prev
-        _Close(*_Both(multirate_law.OuterTick, (params, MODEL.chain, x, F, ref, 0.8, 0.002 * k,
-                                                NewSelection(), sample), outputs=(8,)))
+        _Close(*_Both(multirate_law.OuterTick, (params, MODEL.chain, x, F, ref, np.array([0.8]),
+                                                0.002 * k, NewSelection(), sample), outputs=(8,)))
 
 
 @pytest.mark.parity
@@ -446,7 +491,7 @@ def test_conventional_tick_compiled_equals_its_source(friction_velocity):
     for k in range(8):
         x, F, ref, integral, F_prev = _RandomCase(rng, k, force=k % 2 == 1)
         state = rng.standard_normal(Size(osc.STATE))
-        _Close(*_Both(osc.ConventionalTick, (params, MODEL.chain, x, F, ref, 1.0,
+        _Close(*_Both(osc.ConventionalTick, (params, MODEL.chain, x, F, ref, np.ones(1),
                                              NewSelection(), state), outputs=(7,)))
 
 

@@ -169,7 +169,7 @@ def OuterTick(params, chain, x, F_raw, task_reference, stiffness_scale, t, selec
         τ_OSC of eqs 8–15 on q̂ (or q̃), then q̈ = Â⁻¹(τ_OSC − Ĉ − Ĝ − Jᵀ F_s) of eq 20
 
     Returns 0, or `osc_law.CheckInputs`' code (nothing done)."""
-    code = osc_law.CheckInputs(x, F_raw)
+    code = osc_law.CheckInputs(x, F_raw, stiffness_scale)
     if code:
         return code
     p, chain = params[0], chain[0]
@@ -182,7 +182,7 @@ def OuterTick(params, chain, x, F_raw, task_reference, stiffness_scale, t, selec
     Omega, Omega_bar = osc_law.Selection(selection, ref.force_selection, ref.task_frame)
     # τ_OSC of eqs 8–15 (`osc_law.Tick`)
     tick = osc_law.Tick(p.gains, p.outer_period, chain, q, v, F_s, ref,
-                        sample[SAMPLE.integral], Omega, Omega_bar, stiffness_scale)
+                        sample[SAMPLE.integral], Omega, Omega_bar, stiffness_scale[0])
     mq = tick.model
     bias = mq.C + mq.g
     # q̈ = Â⁻¹ (τ_OSC − Ĉ − Ĝ − Jᵀ F_s) of eq 20 (`ModelAcceleration`)

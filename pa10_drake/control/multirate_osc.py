@@ -223,7 +223,7 @@ class OuterOsc(LeafSystem):
         )
         # The compiled tick, loaded now (build time), not in the run's first step
         self._compiled = Bound(OuterTick, self._params, self._chain, np.zeros(2 * N),
-                               np.zeros(6), StillReference(), 1.0, 0.0, NewSelection(),
+                               np.zeros(6), StillReference(), np.ones(1), 0.0, NewSelection(),
                                EmptyOuterSample())
         self.use_compiled_tick(True)
 

@@ -45,7 +45,6 @@ from pa10_drake.control.osc_law import NewSelection
 from pa10_drake.control.sampled import (
     CheckFinite,
     DeclareSampledTorque,
-    EvalFinite,
     FrictionVelocity,
     SensorFault,
 )
@@ -122,7 +121,7 @@ def ConventionalTick(params, chain, x, F_raw, task_reference, stiffness_scale, s
     """The conventional OSC's tick, in place on its state (`STATE`): F_s and the law's
     velocity low-passed, τ_OSC (8–15) at (q̃ or q̂, v_law), + τ̂_f (16) at ṽ or q̇_traj,
     clamped to ±τ_max. Returns 0, or `osc_law.CheckInputs`' code (nothing done)."""
-    code = osc_law.CheckInputs(x, F_raw)
+    code = osc_law.CheckInputs(x, F_raw, stiffness_scale)
     if code:
         return code
     p, chain = params[0], chain[0]
@@ -138,7 +137,7 @@ def ConventionalTick(params, chain, x, F_raw, task_reference, stiffness_scale, s
     Omega, Omega_bar = osc_law.Selection(selection, ref.force_selection, ref.task_frame)
     # τ_OSC of eqs 8–15 (`osc_law.Tick`)
     tick = osc_law.Tick(p.gains, p.period, chain, q, v_law, F_s, ref, state[STATE.integral],
-                        Omega, Omega_bar, stiffness_scale)
+                        Omega, Omega_bar, stiffness_scale[0])
     tau = tick.tau
     if p.use_friction:
         # τ̂_f at ṽ (eq 16), or at q̇_traj = J̄ (I − Ω̄) ẋ_d
@@ -163,7 +162,8 @@ STIFFNESS_SCALE_PORT = "motion_stiffness_scale"
 class TaskInputs:
     """The input ports both OSCs declare — `measured_state`, `measured_wrench`, the
     `task_reference` vector (`common/task_reference.py`, the reference source's port) and the
-    optional `motion_stiffness_scale` — and their read at a tick."""
+    optional `motion_stiffness_scale` s (refused unless finite and > 0) — and their read at a
+    tick."""
 
     def __init__(self, system: LeafSystem):
         self._x = system.DeclareVectorInputPort(name="measured_state", size=2 * N)
@@ -171,29 +171,26 @@ class TaskInputs:
         self._ref = system.DeclareVectorInputPort(name="task_reference",
                                                   size=TASK_REFERENCE_SIZE)
         self._scale = system.DeclareVectorInputPort(name=STIFFNESS_SCALE_PORT, size=1)
+        self._one = np.ones(1)  # s when unconnected
 
     def Read(self, context) -> tuple:
-        """(x, F_s, the task reference, s), s = 1 when its port is unconnected, refused
-        unless finite and > 0. The tick checks x and F_s (`osc_law.CheckInputs`)."""
+        """(x, F_s, the task reference, [s]), s = 1 when its port is unconnected. The tick
+        checks them (`osc_law.CheckInputs`)."""
         return (self._x.Eval(context), self._F.Eval(context), self._ref.Eval(context),
-                ReadStiffnessScale(self._scale, context))
+                self._scale.Eval(context) if self._scale.HasValue(context) else self._one)
 
     def RaiseFault(self, code: int, context) -> None:
-        """The SensorFault of a tick's refusal (`osc_law.CheckInputs`' code)."""
+        """The exception of a tick's refusal (`osc_law.CheckInputs`' code): SensorFault naming
+        the port and entry, or ValueError for a stiffness scale that is not > 0."""
+        t = context.get_time()
+        if code == osc_law.SCALE_NOT_POSITIVE:
+            s = self._scale.Eval(context)
+            CheckFinite(STIFFNESS_SCALE_PORT, s, t)
+            raise ValueError(f"{STIFFNESS_SCALE_PORT}: {s[0]} must be > 0")
         name, port = {osc_law.STATE_NOT_FINITE: ("measured_state", self._x),
                       osc_law.WRENCH_NOT_FINITE: ("measured_wrench", self._F)}[code]
-        CheckFinite(name, port.Eval(context), context.get_time())
-        raise SensorFault(f"'{name}' not finite at t = {context.get_time():.4f} s")
-
-
-def ReadStiffnessScale(port, context) -> float:
-    """s on the port, 1 when it is unconnected; refused unless finite and > 0."""
-    if not port.HasValue(context):
-        return 1.0
-    s = float(EvalFinite(port, context, STIFFNESS_SCALE_PORT)[0])
-    if not s > 0.0:
-        raise ValueError(f"{STIFFNESS_SCALE_PORT}: {s} must be > 0")
-    return s
+        CheckFinite(name, port.Eval(context), t)
+        raise SensorFault(f"'{name}' not finite at t = {t:.4f} s")
 
 
 class OperationalSpaceController(LeafSystem):
@@ -211,7 +208,7 @@ class OperationalSpaceController(LeafSystem):
                                            period=config.period, update=self._Update)
         # The compiled tick, loaded now (build time), not in the run's first step
         self._compiled = Bound(ConventionalTick, self._params, self._chain, np.zeros(2 * N),
-                               np.zeros(6), osc_law.StillReference(), 1.0, NewSelection(),
+                               np.zeros(6), osc_law.StillReference(), np.ones(1), NewSelection(),
                                np.zeros(Size(STATE)))
         self.use_compiled_tick(True)
 

@@ -128,17 +128,20 @@ def LawState(chain, x, F_raw, deflection_compensation, curve):
     return np.concatenate((LinkSideEstimate(chain, x[:N], F_raw, curve), x[N:]))
 
 
-# Why a tick refused its inputs (0: it did not): the port whose value is not finite
-STATE_NOT_FINITE, WRENCH_NOT_FINITE = 1, 2
+# Why a tick refused its inputs (0: it did not): the port whose value is not finite, or an
+# operator's stiffness scale that is not > 0
+STATE_NOT_FINITE, WRENCH_NOT_FINITE, SCALE_NOT_POSITIVE = 1, 2, 3
 
 
 @Compiled
-def CheckInputs(x, F_raw) -> int:
-    """0, or the code of the first non-finite sensor input (before any model sees it)."""
+def CheckInputs(x, F_raw, stiffness_scale) -> int:
+    """0, or the code of the first bad input (before any model sees it)."""
     if not math.isfinite(x.sum()):
         return STATE_NOT_FINITE
     if not math.isfinite(F_raw.sum()):
         return WRENCH_NOT_FINITE
+    if not (stiffness_scale[0] > 0.0 and math.isfinite(stiffness_scale[0])):
+        return SCALE_NOT_POSITIVE
     return 0
 
 
@@ -146,7 +149,7 @@ def CheckInputs(x, F_raw) -> int:
 def Tick(gains, dt, chain, q, v, F_sensor, ref, integral, Omega, Omega_bar,
          stiffness_scale) -> OscTick:
     """One evaluation of eqs (8–15) at the law's state (module docstring); `stiffness_scale`
-    s: K_mp ← s K_mp, K_md ← √s K_md."""
+    s (a float): K_mp ← s K_mp, K_md ← √s K_md."""
     # Model quantities Â, Ĉ, ĝ, J, J̇q̇ and tool-tip pose, once
     mq = rigid_body.Evaluate(chain, q, v)
     # Λ̂, J̄, μ̂, p̂, N from one solve with Â, eqs 3–5, 7 (`opspace.OpspaceTerms`)

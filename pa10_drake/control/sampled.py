@@ -57,13 +57,6 @@ def CheckFinite(name: str, x: np.ndarray, t: float) -> None:
         raise SensorFault(f"non-finite value {x[i]} in '{name}'[{i}] at t = {t:.4f} s")
 
 
-def EvalFinite(port, context, name: str) -> np.ndarray:
-    """`port.Eval(context)`, raising SensorFault (port, entry, time) if it holds NaN/Inf."""
-    x = port.Eval(context)
-    CheckFinite(name, x, context.get_time())
-    return x
-
-
 @Compiled
 def ConditionalIntegration(integral, increment, output, lower, upper, error):
     """Anti-windup by conditional integration: ∫⁺ = ∫ + increment, except where the output is
