@@ -546,3 +546,30 @@ def test_joint_ticks_compiled_equal_their_source(controller):
         else:
             args, out = (dut._params, MODEL.chain, x, xd, rng.standard_normal(N), state), (5,)
         _Close(*_Both(tick, args, outputs=out))
+
+
+def test_the_same_source_runs_uncompiled(tmp_path):
+    """`NUMBA_DISABLE_JIT=1` runs every law as the NumPy it is written in: a short Fig 4
+    multi-rate run (link-side estimate, collocated inner law, trajectory friction) gives the
+    compiled run's tool path to round-off."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    script = ("import json, sys; from pa10_drake.experiments.run import Run; "
+              "from pa10_drake.experiments.scenario import LoadScenario; "
+              "s = LoadScenario(filename='diagrams/fig4_line.yaml', scenario_name='multirate'); "
+              "r = Run(scenario=s, duration=0.3); "
+              "json.dump(r.logs['tip_position'][-1].tolist(), open(sys.argv[1], 'w'))")
+    ends = []
+    for disable in ("0", "1"):
+        out = tmp_path / f"tip{disable}.json"
+        env = dict(os.environ, NUMBA_DISABLE_JIT=disable)
+        subprocess.run([sys.executable, "-c", script, str(out)], cwd=repo, env=env,
+                       check=True, timeout=300)
+        ends.append(np.array(json.loads(out.read_text())))
+    np.testing.assert_allclose(ends[1], ends[0], rtol=0, atol=1e-9)
+    assert np.linalg.norm(ends[0]) > 0.1
