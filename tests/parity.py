@@ -1,15 +1,16 @@
 """The reference paths of the parity tests, and the perturbation that proves each can fail.
 
 A *parity test* compares a compiled path with its reference twin: today the NumPy paths the
-numba kernels restate (`_UpdateNumPy`, `_StepNumPy`, the NumPy branches of the sensor and
-the link estimate); once a law is one source that numba compiles, its `py_func`. Every
+numba kernels of the truth restate (`_StepNumPy`, the NumPy branches of the sensor); for
+the controllers, whose laws are one source that numba compiles, that source's `py_func`. Every
 parity test carries `@pytest.mark.parity`, and every reference twin is named once, below,
 in `REFERENCE_PATHS`: where it lives, when a call is on it, and what it produces.
 
 `conftest.py` wraps each of them before the tests are collected:
 
 - In every run, a test that executes a reference path whose `guard` is set (one reached
-  only when a test selects it: `use_compiled_tick(False)`, `StepOnce(compiled=False)`, a
+  only when a test selects it: `use_compiled_tick(False)` or a direct `py_func` call,
+  `StepOnce(compiled=False)`, a
   sensor's `_compiled = None`) but is not marked `parity` fails, naming the path: no
   comparison of two code paths escapes the check below. (Off without numba, where the
   reference paths are the only paths.)
@@ -22,7 +23,7 @@ in `REFERENCE_PATHS`: where it lives, when a call is on it, and what it produces
 
 To register a twin, add a `ReferencePath`: `attribute` is dotted inside `module` (a class
 method, a module function, or a numba dispatcher's `py_func`, e.g.
-`ReferencePath("pa10_drake.control.osc_kernel", "_TaskInertia.py_func", outputs=(3,))`);
+`ReferencePath("pa10_drake.control.osc", "ConventionalTick.py_func", outputs=(7,))`);
 `outputs` says what it produces: "return" (its returned arrays) and/or the positions of
 the arguments it writes (after `self`): an array, a Drake `DiscreteValues` (every group) or
 a `BasicVector`; `active(self)` tells a method's reference branch from its compiled one.
@@ -57,19 +58,14 @@ def _NumPyBranch(flag: str) -> Callable:
 
 
 REFERENCE_PATHS = (
-    # The controllers' NumPy ticks (control/osc_kernel, multirate_kernel, joint_kernel).
-    ReferencePath("pa10_drake.control.osc", "OperationalSpaceController._UpdateNumPy",
-                  outputs=(1,)),
-    ReferencePath("pa10_drake.control.multirate_osc", "OuterOsc._UpdateNumPy", outputs=(1,)),
-    ReferencePath("pa10_drake.control.multirate_osc", "InnerVelocityLoop._UpdateNumPy",
-                  outputs=(1,)),
-    ReferencePath("pa10_drake.control.joint_pid", "JointPidController._Update", outputs=(1,),
-                  active=_NumPyBranch("_kernel")),
-    ReferencePath("pa10_drake.control.computed_torque", "ComputedTorqueController._Update",
-                  outputs=(1,), active=_NumPyBranch("_kernel")),
-    # The link-side estimate's NumPy fixed point (control/link_estimate).
-    ReferencePath("pa10_drake.control.link_estimate", "LinkStateEstimator._Calc",
-                  outputs=(1,), active=_NumPyBranch("_step")),
+    # The controllers' ticks: one source each, compiled by numba; the reference is the same
+    # source uncompiled (`py_func`, selected by `use_compiled_tick(False)` or called directly).
+    ReferencePath("pa10_drake.control.osc", "ConventionalTick.py_func", outputs=(7,)),
+    ReferencePath("pa10_drake.control.multirate_law", "OuterTick.py_func", outputs=(8,)),
+    ReferencePath("pa10_drake.control.multirate_law", "InnerTick.py_func", outputs=(6, 7)),
+    ReferencePath("pa10_drake.control.joint_pid", "PidTick.py_func", outputs=(3,)),
+    ReferencePath("pa10_drake.control.computed_torque", "ComputedTorqueTick.py_func",
+                  outputs=(5,)),
     # The drive units' NumPy step (truth/drive_kernel).
     ReferencePath("pa10_drake.truth.drive_unit", "DriveUnits._StepNumPy"),
     # The wrist sensor's NumPy sample and wrench (truth/sensor_kernel).
@@ -80,7 +76,8 @@ REFERENCE_PATHS = (
     # Pure NumPy functions a compiled one restates; the laws' tests call them too, so
     # reaching them does not make a test a parity test.
     ReferencePath("pa10_drake.truth.sensors", "SensorRotation", guard=False),
-    ReferencePath("pa10_drake.control.opspace", "_DampedSymmetricInverse", guard=False),
+    ReferencePath("pa10_drake.control.opspace", "_DampedSymmetricInverse.py_func",
+                  guard=False),
 )
 
 
