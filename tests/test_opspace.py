@@ -85,7 +85,7 @@ def DirectTerms(A, J, C, g, Jdot_qdot):
 def PackageLambda(A, J, config=CONFIG):
     """Λ as the package computes it (`OpspaceTerms`, the law's route), at rest."""
     n, m = A.shape[0], J.shape[0]
-    return OpspaceTerms(A, J, np.zeros(n), np.zeros(n), np.zeros(m), config=config).Lambda
+    return OpspaceTerms(A, J, np.zeros(n), np.zeros(n), np.zeros(m), config.singular_threshold, config.damping).Lambda
 
 
 def RandomProblem(seed: int, m: int = 6, n: int = 7):
@@ -281,7 +281,7 @@ def test_damped_task_inertia_equals_the_second_route(sigma_min):
     rng = np.random.default_rng(int(-np.log10(sigma_min)))
     A = RandomMassMatrix(rng)
     J = JacobianFromSvd(rng, [2.0, 1.5, 1.0, 0.8, 0.5, sigma_min])
-    terms = OpspaceTerms(A, J, np.zeros(7), np.zeros(7), np.zeros(6), config=CONFIG)
+    terms = OpspaceTerms(A, J, np.zeros(7), np.zeros(7), np.zeros(6), *INERTIA)
     assert terms.damped
     expected = TaskSpaceInertia(A, J)
     # (rtol: σ_min of Λ⁻¹ is known to ~1e-16 σ_max by either route and enters Λ as

@@ -34,7 +34,8 @@ def perturbed(tmp_path_factory):
 def test_every_parity_test_fails_when_the_reference_path_is_perturbed(perturbed):
     data, proc = perturbed
     tests = {k: v for k, v in data["tests"].items() if v["parity"]}
-    assert len(tests) >= 30, (len(tests), proc.stdout[-3000:])
+    # at least one parity test per reference path (the selection is not empty)
+    assert len(tests) >= len(parity.REFERENCE_PATHS), (len(tests), proc.stdout[-3000:])
     passed = sorted(k for k, v in tests.items() if v["outcome"] != "failed")
     assert not passed, f"{len(passed)} of {len(tests)} parity tests pass under a {DELTA} " \
                        f"perturbation of their reference path: {passed}"
