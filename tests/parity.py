@@ -76,8 +76,6 @@ REFERENCE_PATHS = (
     # Pure NumPy functions a compiled one restates; the laws' tests call them too, so
     # reaching them does not make a test a parity test.
     ReferencePath("pa10_drake.truth.sensors", "SensorRotation", guard=False),
-    ReferencePath("pa10_drake.control.opspace", "_DampedSymmetricInverse.py_func",
-                  guard=False),
 )
 
 

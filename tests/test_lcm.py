@@ -352,10 +352,16 @@ echo "robot $?"
 """
 
 
+# The robot at half real time: the test is of the boundary, and a loaded 2-core machine (two
+# suites at once) made the controller fall behind a real-time robot, its commands late by more
+# than the tuned gains' delay margin (docs/hardware.md: 1.5 ms gives a limit cycle, 2 mm RMS).
+UDP_TEXT = "{inherit: [diagrams/fragments/truth_rigid.yaml], hardware: {realtime_rate: 0.5}}"
+
+
 @pytest.mark.skipif(bool(NAMESPACE), reason=f"no private network namespace: {NAMESPACE}")
 def test_two_processes_over_udp_in_a_namespace_and_the_watchdog(tmp_path):
     env = dict(os.environ, PY=sys.executable, FIG4=str(FIG4), OUT=str(tmp_path),
-               URL="udpm://239.255.76.67:7667?ttl=0", RIGID=RIGID)
+               URL="udpm://239.255.76.67:7667?ttl=0", RIGID=UDP_TEXT)
     proc = subprocess.run([*UNSHARE, "bash", "-c", TWO_PROCESSES], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=150)
     logs = {name: (tmp_path / f"{name}.txt").read_text()

@@ -54,6 +54,9 @@ class HardwareConfig:
     # [s] a message is published this long after the sample or the controller update it
     # carries (their computation time), so it carries that update and not the previous one.
     publish_offset: float = 1e-5
+    # the robot process's pace (Drake's target_realtime_rate): 1 is a real arm's; below 1 a
+    # slow or loaded machine still gives the controller its period of wall time per tick.
+    realtime_rate: float = 1.0
 
     def __post_init__(self):
         CheckLcmUrl("lcm_url", self.lcm_url)
@@ -63,5 +66,6 @@ class HardwareConfig:
         if self.status_channel == self.command_channel:
             raise ConfigError(f"command_channel: '{self.command_channel}' is also "
                               "status_channel; use two channels")
-        for name in ("watchdog_timeout", "startup_timeout", "status_timeout", "publish_offset"):
+        for name in ("watchdog_timeout", "startup_timeout", "status_timeout", "publish_offset",
+                     "realtime_rate"):
             CheckPositive("", name, getattr(self, name))

@@ -110,9 +110,9 @@ def AlignStatusLogs(logs: dict, utime_origin: float) -> None:
 
 
 def _RealTime(scenario: Scenario):
-    """The scenario's simulator config, paced to real time (target_realtime_rate 1)."""
+    """The scenario's simulator config, paced to hardware.realtime_rate (1: real time)."""
     config = copy.copy(scenario.simulator)
-    config.target_realtime_rate = 1.0
+    config.target_realtime_rate = scenario.hardware.realtime_rate
     return config
 
 
