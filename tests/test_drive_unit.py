@@ -1,8 +1,9 @@
 """The flexible drive units (pa10_drake.truth.drive_unit) against closed forms.
 
 Two rigs: 7 independent discs (no gravity, link inertias like the PA10's at the experiments'
-pose) driven by a `DriveUnits` through the plant's applied generalized force, and the PA10
-truth robot itself (`MakeRobot`, the default flexible path).
+pose) driven by the drive units (`plant_rate.PlantRateTruth` without a wrist sensor) through the
+plant's applied generalized force, and the PA10 truth robot itself (`MakeRobot`, the default
+flexible path).
 """
 
 import math
@@ -27,7 +28,7 @@ from pa10_drake.scenario.scenario import CommandDelaySteps, InherentLatency, Loa
 from pa10_drake.truth.drive import DriveConfig
 from pa10_drake.truth.drive_unit import (
     AmplifierDecay,
-    DriveUnits,
+    DriveUnitsModel,
     ImplicitLinkStiffness,
     MakeSpringCurve,
     SpringDeflection,
@@ -36,6 +37,7 @@ from pa10_drake.truth.drive_unit import (
     SpringTorque,
 )
 from pa10_drake.truth.friction import PA10_MOTOR_INERTIA, FrictionConfig, FrictionWarmup
+from pa10_drake.truth.plant_rate import PlantRateTruth
 from pa10_drake.truth.robot import MakeRobot, RobotConfig, SetRobotInitialState
 from pa10_drake.truth.sensors import EncoderConfig
 from pa10_drake.truth.wall import WallConfig
@@ -49,9 +51,14 @@ IDEAL_DRIVE = dict(torque_constant_gain=[1.0] * N, amplifier_bandwidth_hz=0.0)
 REPO_DIAGRAMS = __import__("pathlib").Path(__file__).resolve().parent.parent / "diagrams"
 
 
+def DriveUnits(*args, **kwargs) -> PlantRateTruth:
+    """The drive units alone: the plant-rate system without a wrist sensor."""
+    return PlantRateTruth(DriveUnitsModel(*args, **kwargs))
+
+
 def _Rig(h, drive, friction, command, *, link=LINK, external=None, servo_kd=None,
          servo_velocity=None, delay=0):
-    """7 discs + DriveUnits. `command`: a source system for τ_c, or None with `servo_kd`
+    """7 discs + drive units. `command`: a source system for τ_c, or None with `servo_kd`
     (a motor velocity loop τ_c = K_d (v_d − θ̇)). `external`: constant link torques."""
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(
@@ -252,7 +259,7 @@ def test_locked_motor_link_rings_at_sqrt_k_over_i(joint):
     v = np.zeros(N)
     v[joint] = v0
     plant.SetVelocities(plant_context, instance, v)
-    units = diagram.GetSubsystemByName("robot").GetSubsystemByName("drive_units")
+    units = diagram.GetSubsystemByName("robot").GetSubsystemByName("plant_rate_truth")
     units.SetMotorState(units.GetMyMutableContextFromRoot(context), np.zeros(N), np.zeros(N))
     periods = 12
     simulator.AdvanceTo(periods * 2 * math.pi / omega)
@@ -482,12 +489,12 @@ def test_controller_latency_maps_to_command_delay():
 
 @pytest.mark.parametrize("case", ["default", "delay2", "ideal_encoders", "friction_off"])
 def test_compiled_kernel_equals_the_numpy_step(case):
-    """`drive_kernel.DriveStep` (numba) and `DriveUnits._StepNumPy` give the same state from
+    """`drive_kernel.DriveStep` (numba) and `DriveUnitsModel.StepNumPy` give the same state from
     random states, commands and link states, over many steps (to round-off)."""
     from pa10_drake.truth.drive_kernel import CompiledDriveStep
 
     if CompiledDriveStep is None:
-        pytest.skip("numba not installed: DriveUnits runs its NumPy step")
+        pytest.skip("numba not installed: the drive units run their NumPy step")
     h = 5e-4
     friction = FrictionConfig(enabled=case != "friction_off",
                               warmup=FrictionWarmup(time_since_power_on=100.0))
@@ -507,9 +514,9 @@ def test_compiled_kernel_equals_the_numpy_step(case):
         cmd = rng.normal(scale=30.0, size=N) * (k % 50 < 25)  # slides and sticks
         link = np.r_[rng.normal(scale=1e-3, size=N), rng.normal(scale=0.3, size=N)]
         t = k * h
-        s_numpy, m_numpy, f_numpy = units.StepOnce(s_numpy, m_numpy, cmd, link, t + h,
+        s_numpy, m_numpy, f_numpy = units.drives().StepOnce(s_numpy, m_numpy, cmd, link, t + h,
                                                    compiled=False)
-        s_kernel, m_kernel, f_kernel = units.StepOnce(s_kernel, m_kernel, cmd, link, t + h,
+        s_kernel, m_kernel, f_kernel = units.drives().StepOnce(s_kernel, m_kernel, cmd, link, t + h,
                                                       compiled=True)
         np.testing.assert_allclose(s_kernel, s_numpy, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(m_kernel, m_numpy, rtol=1e-9, atol=1e-12)

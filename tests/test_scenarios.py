@@ -178,18 +178,18 @@ def test_nan_from_the_wrist_sensor_stops_the_run_and_keeps_the_results(
 ):
     """A sensor that starts returning NaN (at t = 0, or mid-run) stops the run, the status
     and message say what and when, and summary.json, log.npz and the plots are written."""
-    from pa10_drake.truth import sensors
+    from pa10_drake.truth.plant_rate import PlantRateTruth
 
-    weld_inputs = sensors.WristForceSensor._WeldInputs
+    weld_reaction = PlantRateTruth._WeldReaction
 
     def FaultyReaction(self, context):
-        F_C, x = weld_inputs(self, context)
+        F_C = weld_reaction(self, context)
         if context.get_time() >= t_fault - 1e-12:
             F_C = F_C.copy()
             F_C[5] = np.nan  # the weld's force along the sensor's z: the whole force is NaN
-        return F_C, x
+        return F_C
 
-    monkeypatch.setattr(sensors.WristForceSensor, "_WeldInputs", FaultyReaction)
+    monkeypatch.setattr(PlantRateTruth, "_WeldReaction", FaultyReaction)
     scenario = LoadScenario(filename=DIAGRAMS / "fig4_line.yaml", scenario_name="multirate")
     out = tmp_path / "out"
     s = Run(scenario=scenario, duration=0.3, out_dir=out).summary

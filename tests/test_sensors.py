@@ -205,13 +205,15 @@ class _Hold(LeafSystem):
 
 def _SimulateHeld(
     ft: ForceSensorConfig, wall: WallConfig, F_push, duration: float, log_period: float,
-    compiled: bool = True,
+    compiled: bool = True, elastic: bool = False, extra_logs: tuple = (),
 ):
-    """Robot (rigid joints, no friction, exact drive without lag, ideal encoders) held at
-    Q0 by `_Hold`, which uses the exact rigid model: the sensor is all that is tested."""
+    """Robot (no friction, exact drive without lag, ideal encoders; rigid joints, or the
+    default flexible drives with `elastic`) held at Q0 by `_Hold`, which uses the exact rigid
+    model: the sensor is all that is tested. The rigid truth has its own `WristForceSensor`,
+    the flexible one samples it in `PlantRateTruth` with the drive units."""
     config = RobotConfig(
         wall=wall,
-        drive=DriveConfig(torque_constant_gain=[1.0] * N, elastic=False,
+        drive=DriveConfig(torque_constant_gain=[1.0] * N, elastic=elastic,
                           amplifier_bandwidth_hz=0.0),
         friction=FrictionConfig(enabled=False),
         encoders=EncoderConfig(ideal=True),
@@ -229,9 +231,14 @@ def _SimulateHeld(
         name: LogVectorOutput(robot.GetOutputPort(name), builder, log_period)
         for name in ("measured_wrench", "contact_wrench", "true_state", "measured_state")
     }
+    for name, port in extra_logs:  # (name, callable robot → output port)
+        logs[name] = LogVectorOutput(port(builder, robot), builder, log_period)
     diagram = builder.Build()
     if not compiled:  # the NumPy reference path of the wrist sensor
-        robot_diagram.GetSubsystemByName("ft_sensor")._compiled = None
+        if elastic:
+            robot_diagram.GetSubsystemByName("plant_rate_truth").use_compiled_step(False)
+        else:
+            robot_diagram.GetSubsystemByName("ft_sensor").model().compiled = False
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     SetRobotInitialState(plant, instance, context, config)
@@ -239,7 +246,8 @@ def _SimulateHeld(
     return {name: log.FindLog(context).data().T for name, log in logs.items()}
 
 
-def test_ft_sensor_reads_zero_at_rest():
+@pytest.mark.parametrize("elastic", [False, True])
+def test_ft_sensor_reads_zero_at_rest(elastic):
     far_wall = WallConfig(enabled=True, position=[2.5, 0.0, 0.75])  # 1.9 m beyond the tip
     logs = _SimulateHeld(
         ForceSensorConfig(ideal=True),
@@ -247,12 +255,13 @@ def test_ft_sensor_reads_zero_at_rest():
         np.zeros(3),
         duration=0.2,
         log_period=0.01,
+        elastic=elastic,
     )
     # Still: the arm does not move under exact gravity compensation.
     assert np.abs(logs["true_state"][:, N:]).max() < 1e-6
     np.testing.assert_allclose(logs["true_state"][-1, :N], Q0, atol=1e-6)
-    # Ideal encoders give the true state.
-    np.testing.assert_array_equal(logs["measured_state"], logs["true_state"])
+    if not elastic:  # ideal encoders give the true state (on the motors when flexible)
+        np.testing.assert_array_equal(logs["measured_state"], logs["true_state"])
     # Tool weight compensated: the sensor reads zero force and moment (from the first plant
     # step on; t = 0 is `test_ft_sensor_reads_zero_before_the_first_plant_step`).
     w = logs["measured_wrench"][1:]
@@ -277,7 +286,8 @@ def test_ft_sensor_reads_zero_before_the_first_plant_step():
     assert np.abs(w).max() <= 1e-3, w
 
 
-def test_ft_sensor_equals_contact_force_when_pushing():
+@pytest.mark.parametrize("elastic", [False, True])
+def test_ft_sensor_equals_contact_force_when_pushing(elastic):
     """The tool points straight down at Q0: a wall whose face touches the bottom of the probe
     sphere (x_Wa = −z_W, i.e. rpy = (0, π/2, 0)), a 10 N downward push, settle 1 s."""
     model = IdentifiedModel(IdentifiedModelConfig(exact=True))
@@ -296,6 +306,7 @@ def test_ft_sensor_equals_contact_force_when_pushing():
         np.array([0.0, 0.0, -10.0]),
         duration=1.0,
         log_period=0.01,
+        elastic=elastic,
     )
     f_contact = logs["contact_wrench"][-1]
     f_sensor = logs["measured_wrench"][-1]
@@ -305,7 +316,8 @@ def test_ft_sensor_equals_contact_force_when_pushing():
     np.testing.assert_allclose(f_sensor, f_contact, atol=1e-3)
 
 
-def test_ft_sensor_bias_noise_resolution():
+@pytest.mark.parametrize("elastic", [False, True])
+def test_ft_sensor_bias_noise_resolution(elastic):
     """α = exp(−2π·10⁶·5e-4) = 0: y_k = Q(F + b + w_k) exactly, F ≈ 0 at rest.
 
     Mean ≈ b (±4σ/√n), std ≈ √(σ² + r²/12) (±10 %), every value a multiple of r.
@@ -324,7 +336,8 @@ def test_ft_sensor_bias_noise_resolution():
         tare_at_start=False,  # the raw electronics (the tare has its own test)
         bias_drift=[0.0] * 6,  # (the drift has its own test)
     )
-    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0, log_period=5e-4)
+    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0, log_period=5e-4,
+                         elastic=elastic)
     # Skip the start: the initial state (F + b, unquantised) and the t = 0 sample, taken
     # before the plant's first step (`test_ft_sensor_reads_zero_before_the_first_plant_step`).
     y = logs["measured_wrench"][10:]
@@ -336,7 +349,8 @@ def test_ft_sensor_bias_noise_resolution():
     np.testing.assert_allclose(y.std(axis=0), std, rtol=0.1)
 
 
-def test_ft_sensor_low_pass_and_seed():
+@pytest.mark.parametrize("elastic", [False, True])
+def test_ft_sensor_low_pass_and_seed(elastic):
     """y⁺ = α y + (1 − α) u with white u (var σ²): var y = σ² (1 − α)/(1 + α).
 
     f_c = 100 Hz, T = 5e-4 s: α = exp(−0.3141593) = 0.7304027, √((1−α)/(1+α)) = 0.39472.
@@ -354,19 +368,21 @@ def test_ft_sensor_low_pass_and_seed():
         tare_at_start=False,
         bias_drift=[0.0] * 6,
     )
-    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0, log_period=5e-4)
+    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=1.0, log_period=5e-4,
+                         elastic=elastic)
     y = logs["measured_wrench"][20:]
     # Unit DC gain: the mean of n filtered samples still has variance ≈ σ²/n.
     assert np.all(np.abs(y.mean(axis=0)) <= 4 * sigma / np.sqrt(len(y))), y.mean(axis=0)
     # The std estimate of an AR(1) series has fewer effective samples (≈ n(1−α²)/(1+α²)).
     np.testing.assert_allclose(y.std(axis=0), 0.39472 * sigma, rtol=0.12)
     again = _SimulateHeld(
-        ft, WallConfig(enabled=False), np.zeros(3), duration=0.05, log_period=5e-4
-    )["measured_wrench"]
+        ft, WallConfig(enabled=False), np.zeros(3), duration=0.05, log_period=5e-4,
+        elastic=elastic)["measured_wrench"]
     np.testing.assert_array_equal(again, logs["measured_wrench"][: len(again)])
 
 
-def test_ft_sensor_tares_at_start():
+@pytest.mark.parametrize("elastic", [False, True])
+def test_ft_sensor_tares_at_start(elastic):
     """With a 5 N offset the tared sensor reads 0 during the 50 ms window, then the reading
     minus the window's mean: ≈ 0 at rest (within 4σ/√n_tare), every axis."""
     bias = [5.0, -3.0, 2.0, 0.1, -0.2, 0.3]
@@ -374,7 +390,7 @@ def test_ft_sensor_tares_at_start():
     ft = ForceSensorConfig(ideal=False, period=5e-4, bias=bias, noise_std=list(sigma),
                            resolution=[0.0] * 6, cutoff_hz=1e6, seed=3, tare_duration=0.05)
     logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=0.5,
-                         log_period=5e-4)
+                         log_period=5e-4, elastic=elastic)
     y = logs["measured_wrench"]
     t = np.arange(len(y)) * 5e-4  # the loggers sample at t = 0, 5e-4, …
     np.testing.assert_array_equal(y[t < 0.049], 0.0)  # taring
@@ -384,7 +400,7 @@ def test_ft_sensor_tares_at_start():
                   / np.sqrt(len(after))), after.mean(axis=0)
     untared = _SimulateHeld(dataclasses.replace(ft, tare_at_start=False),
                             WallConfig(enabled=False), np.zeros(3), duration=0.2,
-                            log_period=5e-4)["measured_wrench"][20:]
+                            log_period=5e-4, elastic=elastic)["measured_wrench"][20:]
     np.testing.assert_allclose(untared.mean(axis=0), bias, atol=0.02)
 
 
@@ -417,10 +433,12 @@ def test_ft_bias_drift_is_a_random_walk_of_the_documented_rate():
     np.testing.assert_array_equal(electronics.Next(y, x), readings[0])
 
 
-def test_compiled_ft_sample_equals_the_numpy_path():
+@pytest.mark.parametrize("elastic", [False, True])
+def test_compiled_ft_sample_equals_the_numpy_path(elastic):
     """Pushing on a wall (rotated sensor, contact wrench non-zero), with noise, drift,
     quantisation and filter: the compiled `sensor_kernel` wrench and electronics read
-    exactly what the NumPy TrueWrench + SensorElectronics read."""
+    exactly what the NumPy TrueWrench + SensorElectronics read (flexible truth: the whole
+    `PlantRateStep` against the NumPy laws, drive units included)."""
     from pa10_drake.truth.sensor_kernel import CompiledElectronics
 
     if CompiledElectronics is None:
@@ -431,10 +449,12 @@ def test_compiled_ft_sample_equals_the_numpy_path():
                       rpy=[0.0, np.pi / 2, 0.0], size=[0.05, 0.3, 0.3])
     ft = ForceSensorConfig(seed=4, tare_at_start=False)  # default electronics, drift on
     runs = [_SimulateHeld(ft, wall, np.array([3.0, -2.0, -10.0]), duration=0.3,
-                          log_period=5e-4, compiled=c) for c in (True, False)]
+                          log_period=5e-4, compiled=c, elastic=elastic) for c in (True, False)]
     a, b = runs[0]["measured_wrench"], runs[1]["measured_wrench"]
     assert np.abs(a[-1, :3]).max() > 5.0  # in contact
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    for name in ("true_state", "measured_state"):
+        np.testing.assert_allclose(runs[0][name], runs[1][name], rtol=1e-12, atol=1e-12)
 
 
 def test_sensor_rotation_from_the_joint_angles_equals_the_plant_body_pose():
@@ -458,3 +478,84 @@ def test_sensor_rotation_from_the_joint_angles_equals_the_plant_body_pose():
             R = np.empty((3, 3))
             CompiledSensorRotation(x, chain, chain_q, R)
             np.testing.assert_allclose(R, expected, atol=1e-14)
+
+
+def test_tool_tip_position_from_the_joint_angles_equals_the_plant_pose():
+    """p_WP(q) of the sensor's kinematic chain (`sensor_kernel.TipPosition`, the moment
+    point of the default truth's contact wrench) is the plant's tool-tip position."""
+    from pa10_drake.truth.sensor_kernel import TipPosition
+    from pa10_drake.truth.sensors import KinematicChain, WristSensorModel
+
+    robot, plant, instance = MakeRobot(RobotConfig())
+    context = plant.CreateDefaultContext()
+    chain, chain_q = KinematicChain(plant, plant.GetBodyByName("ft_sensor"))
+    p_SP = WristSensorModel(plant, ForceSensorConfig()).p_SP
+    tip = plant.GetFrameByName("tool_tip")
+    rng = np.random.default_rng(9)
+    for _ in range(20):
+        q = rng.uniform(-3.0, 3.0, N)
+        plant.SetPositions(context, instance, q)
+        expected = tip.CalcPoseInWorld(context).translation()
+        np.testing.assert_allclose(TipPosition(np.r_[q, np.zeros(N)], chain, chain_q, p_SP),
+                                   expected, atol=1e-14)
+
+
+def test_default_truth_contact_wrench_equals_the_contact_results_summed_at_the_tip():
+    """The flexible truth's contact wrench (`PlantRateTruth`: tip from the joint angles)
+    equals `ContactWrench` on the same plant (tip from the plant's body poses), pushing on a
+    tilted wall: force exactly, moment about the tip to round-off."""
+    from pa10_drake.truth.sensors import ContactWrench
+
+    model = IdentifiedModel(IdentifiedModelConfig(exact=True))
+    p_WP = model.ToolTipPose(Q0).translation()
+    wall = WallConfig(enabled=True, position=list(p_WP - [0.0, 0.0, TIP_RADIUS]),
+                      rpy=[0.0, np.pi / 2 - 0.2, 0.1], size=[0.05, 0.3, 0.3])
+
+    def Reference(builder, robot):
+        plant = robot.GetSubsystemByName("plant")
+        cw = builder.AddSystem(ContactWrench(plant))
+        builder.Connect(robot.GetOutputPort("contact_results"), cw.GetInputPort("contact_results"))
+        builder.Connect(robot.GetOutputPort("body_poses"), cw.GetInputPort("body_poses"))
+        return cw.get_output_port()
+
+    logs = _SimulateHeld(ForceSensorConfig(ideal=True), wall, np.array([2.0, -1.0, -10.0]),
+                         duration=0.3, log_period=5e-3, elastic=True,
+                         extra_logs=(("reference", Reference),))
+    got, expected = logs["contact_wrench"], logs["reference"]
+    assert np.abs(got[-1, :3]).max() > 5.0 and np.abs(got[-1, 3:]).max() > 1e-4  # in contact
+    np.testing.assert_array_equal(got[:, :3], expected[:, :3])
+    np.testing.assert_allclose(got[:, 3:], expected[:, 3:], rtol=0, atol=1e-14)
+
+
+def test_default_truth_ft_sensor_samples_at_its_period():
+    """`ft_sensor.period` = 2 h in the plant-rate system: the reading changes only at
+    multiples of 2 h (noise on every sample), and every such sample is a new reading."""
+    h = RobotConfig().plant.time_step
+    ft = ForceSensorConfig(period=2 * h, tare_at_start=False, seed=2)
+    logs = _SimulateHeld(ft, WallConfig(enabled=False), np.zeros(3), duration=0.05,
+                         log_period=h, elastic=True)
+    y = logs["measured_wrench"][:, 0]
+    changes = np.flatnonzero(np.diff(y) != 0.0) + 1  # the log index where a new value shows
+    # A sample taken by the update at t = 2kh shows from the next step on: index 2k + 1.
+    np.testing.assert_array_equal(changes % 2, 1)
+    assert len(changes) >= len(y) // 2 - 2
+
+
+def test_plant_rate_noise_blocks_are_one_draw_per_sample():
+    """The plant-rate system's sensor draws its normals in blocks of `DRAW_BLOCK` samples:
+    the same sequence as one `standard_normal(draws)` per sample, across a refill and after a
+    re-initialization."""
+    from pa10_drake.truth.plant_rate import DRAW_BLOCK
+
+    config = RobotConfig(ft_sensor=ForceSensorConfig(seed=5))
+    robot, plant, instance = MakeRobot(config)
+    truth = robot.GetSubsystemByName("plant_rate_truth")
+    context = robot.CreateDefaultContext()
+    robot.GetInputPort("actuation").FixValue(context, np.zeros(N))
+    for _ in range(2):
+        robot.ExecuteInitializationEvents(context)
+        rng = np.random.default_rng(5)
+        n = truth.sensor().draws
+        assert n == 12  # noise and drift
+        for k in range(DRAW_BLOCK + 3):
+            np.testing.assert_array_equal(truth._NextDraws(), rng.standard_normal(n))

@@ -23,15 +23,17 @@ def _SystemClasses() -> dict:
     from pa10_drake.control.multirate_osc import InnerVelocityLoop, OuterOsc
     from pa10_drake.control.osc import OperationalSpaceController
     from pa10_drake.references.task import TaskReferenceLaw
-    from pa10_drake.truth.drive_unit import DriveUnits
-    from pa10_drake.truth.sensors import WristForceSensor
+    from pa10_drake.truth.plant_rate import PlantRateTruth
 
     return {
         "outer_osc": (OuterOsc, ["_Update"]),
         "inner_loop": (InnerVelocityLoop, ["_Update"]),
         "conventional_osc": (OperationalSpaceController, ["_Update"]),
-        "drive_units": (DriveUnits, ["_Update"]),
-        "ft_sensor": (WristForceSensor, ["_Update"]),
+        # the plant-rate truth's one update: drive units, motor encoders and the F/T sample
+        "drive_units": (PlantRateTruth, ["_Update"]),
+        # inside it, the F/T sensor's own read: the plant's reaction forces (its arithmetic
+        # is in the update's one compiled call)
+        "ft_sensor": (PlantRateTruth, ["_WeldReaction"]),
         "reference": (TaskReferenceLaw, ["_CalcReference"]),
         "computed_torque": (ComputedTorqueController, ["_Update"]),
         "joint_pid": (JointPidController, ["_Update"]),
@@ -54,9 +56,9 @@ def _AccountingTargets() -> dict:
     import pa10_drake.references.task  # noqa: F401
     import pa10_drake.simulation.diagram  # noqa: F401
     import pa10_drake.simulation.safety  # noqa: F401
-    import pa10_drake.truth.drive_unit  # noqa: F401
     import pa10_drake.truth.friction  # noqa: F401
     import pa10_drake.truth.joint_friction  # noqa: F401
+    import pa10_drake.truth.plant_rate  # noqa: F401
     import pa10_drake.truth.sensors  # noqa: F401
 
     targets = {}

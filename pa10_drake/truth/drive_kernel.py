@@ -1,7 +1,7 @@
 """One plant step of the 7 drive units as a single compiled function (numba), the hot path of
-`drive_unit.DriveUnits`. The same equations as `DriveUnits._StepNumPy` (the reference,
-used when numba is not installed), written as a loop over the joints; the tests check that
-the two agree to round-off.
+`plant_rate.PlantRateTruth`. The same equations as `drive_unit.DriveUnitsModel.StepNumPy`
+(the reference, used when numba is not installed), written as a loop over the joints; the
+tests check that the two agree to round-off.
 
 State, in three discrete-state groups updated in place (Drake hands the update the
 current values): the private state (`LAYOUT`, 7 entries each unless noted): θ, θ̇, w, ẇ,
@@ -141,7 +141,7 @@ def DriveStep(x, meas, tau_out, cmd, link, t_next, P, S, ripple_a, ripple_f, rip
         x[8 * N] = 0.0 if sample else count
 
 
-try:  # the compiled kernel; DriveUnits falls back to its NumPy step without numba
+try:  # the compiled kernel; the drive units fall back to their NumPy step without numba
     import numba
 
     _Spring = numba.njit(cache=True)(_Spring)

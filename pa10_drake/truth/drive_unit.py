@@ -43,17 +43,9 @@ update — so the scheme neither damps nor excites the drive's modes (stable for
    is damped instead of unstable). The transmission torque (logs, load dependence) is
    τ_t = S_{k+1} + d (θ̇⁺ − q̇⁺).
 
-.. pydrake_system::
-    name: drive_units
-    input_ports:
-    - actuation (τ_c, the controllers' joint torque commands [N·m], 7)
-    - link_state ([q; q̇] of the plant [rad, rad/s], 14)
-    output_ports:
-    - generalized_force (τ_out to the plant's applied generalized force [N·m], 7)
-    - measured_state ([θ̃; ṽ] of the motor encoders [rad, rad/s], 14)
-    - motor_state ([θ; θ̇] true, 14)
-    - applied_torque (τ_a, the motors' torque after the amplifier [N·m], 7)
-    - transmission_torque (τ_t, the harmonic drives' torque on the links [N·m], 7)
+The system stepping them is `plant_rate.PlantRateTruth` (its ports there), which samples the
+wrist F/T sensor in the same update; `DriveUnitsModel` here holds their parameters, their
+initial state and one step (the compiled `drive_kernel.DriveStep`, or `StepNumPy`).
 """
 
 from __future__ import annotations
@@ -61,7 +53,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
 
 from pa10_drake.common.filters import LowPassCoefficient
 from pa10_drake.common.spring_curve import (  # noqa: F401  (re-exported for the truth's users)
@@ -156,8 +147,9 @@ def _Layout(*fields):
     return out, i
 
 
-class DriveUnits(LeafSystem):
-    """The 7 drive units (module docstring)."""
+class DriveUnitsModel:
+    """The 7 drive units' law (module docstring): parameters, state layout, initial state and
+    one step; `plant_rate.PlantRateTruth` steps it."""
 
     def __init__(self, drive: DriveConfig, friction: FrictionConfig, encoders: EncoderConfig,
                  *, time_step: float, motor_inertia: np.ndarray, effort_limit: np.ndarray,
@@ -175,9 +167,8 @@ class DriveUnits(LeafSystem):
             command_delay_steps: whole plant steps the command waits before the amplifier
                 (the controller's latency beyond the encoders' sample-and-hold).
         """
-        super().__init__()
         h = float(time_step)
-        self._h = h
+        self._h = self.time_step = h
         self._curve = MakeSpringCurve(drive)
         self._J = np.asarray(motor_inertia, float) * drive.motor_inertia_scale
         self._d = np.asarray(drive.transmission_damping, float)
@@ -205,57 +196,22 @@ class DriveUnits(LeafSystem):
         self._res = float(encoders.resolution)
         self._alpha = LowPassCoefficient(encoders.velocity_cutoff_hz, self._enc_T) \
             if not encoders.ideal else 0.0
-        self._L, size = _Layout(
+        # The private state (`drive_kernel`'s docstring); the encoders' reading and τ_out
+        # are two more state groups of the system stepping it.
+        self.L, self.state_size = _Layout(
             ("theta", N), ("theta_dot", N), ("w", N), ("w_dot", N), ("tau_a", N),
             ("tau_t", N), ("spring", N), ("enc_prev", N),
             ("enc_count", 1), ("delay", N * max(self._delay, 1)),
         )
-        self._cmd_port = self.DeclareVectorInputPort(name="actuation", size=N)
-        self._link_port = self.DeclareVectorInputPort(name="link_state", size=2 * N)
-        # Three groups (`drive_kernel`'s docstring): the private state, the encoders' reading
-        # and τ_out — the two the diagram reads at every step are state output ports.
-        self._state = self.DeclareDiscreteState(size)
-        self._measured = self.DeclareDiscreteState(2 * N)
-        self._tau_out = self.DeclareDiscreteState(N)
-        # An unrestricted initialization: Drake applies those before the discrete ones, so a
-        # controller initialising from `measured_state` sees the drives already in place.
-        self.DeclareInitializationUnrestrictedUpdateEvent(update=self._Initialize)
-        assert tuple(self._L)[:len(KERNEL_LAYOUT)] == KERNEL_LAYOUT
-        self._kernel_args = self._KernelArgs()
-        self.use_compiled_step(True)
-        if self._kernel is not None:  # load the compiled step now (build time), not mid-run
-            self._kernel(np.zeros(size), np.zeros(2 * N), np.zeros(N), np.zeros(N),
-                         np.zeros(2 * N), 0.0, *self._kernel_args)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0, update=self._Update)
-        self._DeclareOutputs()
-
-    def _DeclareOutputs(self):
-        """The state output ports (τ_out, the encoders' reading) and the views of the private
-        state (motor state, applied and transmitted torque)."""
-        L = self._L
-        ticket = {self.xd_ticket()}
-
-        def Output(name, parts):
-            def Calc(context, output):
-                x = context.get_discrete_state(self._state).get_value()
-                output.SetFromVector(np.concatenate([x[L[p]] for p in parts])
-                                     if len(parts) > 1 else x[L[parts[0]]])
-            self.DeclareVectorOutputPort(name=name, size=N * len(parts), calc=Calc,
-                                         prerequisites_of_calc=ticket)
-
-        self.DeclareStateOutputPort("generalized_force", self._tau_out)
-        self.DeclareStateOutputPort("measured_state", self._measured)
-        Output("motor_state", ("theta", "theta_dot"))
-        Output("applied_torque", ("tau_a",))
-        Output("transmission_torque", ("tau_t",))
+        assert tuple(self.L)[:len(KERNEL_LAYOUT)] == KERNEL_LAYOUT
+        self.kernel_args = self._KernelArgs()
+        if CompiledDriveStep is not None:  # load the compiled step now (build time), not mid-run
+            CompiledDriveStep(np.zeros(self.state_size), np.zeros(2 * N), np.zeros(N),
+                              np.zeros(N), np.zeros(2 * N), 0.0, *self.kernel_args)
 
     def joint_damping(self) -> np.ndarray:
         """D = d + h k_ref: the joint damping the plant must carry (module docstring)."""
         return self._D.copy()
-
-    def state_groups(self) -> tuple[int, int, int]:
-        """The discrete-state groups (private state, encoders' reading, τ_out)."""
-        return self._state, self._measured, self._tau_out
 
     def _Reading(self, theta, theta_dot, enc_v):
         """The encoders' reading [θ̃; ṽ] of motors at θ (θ̇ with ideal encoders)."""
@@ -263,39 +219,33 @@ class DriveUnits(LeafSystem):
             return np.concatenate([theta, theta_dot])
         return np.concatenate([self._Quantise(theta), enc_v])
 
-    def SetMotorState(self, context, theta, theta_dot) -> None:
-        """Puts the motors at θ, θ̇ (link units) in this system's `context` (after the
-        simulator's initialization), bristles relaxed, encoders reading θ."""
-        L = self._L
-        state = context.get_mutable_discrete_state(self._state)
-        x = state.get_value().copy()
+    def MotorState(self, x, measured, link, theta, theta_dot, t):
+        """(private state, encoders' reading, τ_out) with the motors put at θ, θ̇ (link units)
+        from the state `x` and reading `measured`, the links at `link` = [q; q̇], at time t:
+        bristles relaxed, encoders reading θ."""
+        L = self.L
+        x = np.array(x, float)
         theta, theta_dot = np.asarray(theta, float), np.asarray(theta_dot, float)
         x[L["theta"]], x[L["theta_dot"]] = theta, theta_dot
-        link = self._link_port.Eval(context)
         spring = SpringTorque(theta - link[:N], self._curve)
         x[L["spring"]] = spring
         x[L["tau_t"]] = spring + self._d * (theta_dot - link[N:])
-        x[L["w"]], x[L["w_dot"]] = self._Anchor(theta, theta_dot, np.zeros(N), x[L["tau_t"]],
-                                                context.get_time())
+        x[L["w"]], x[L["w_dot"]] = self._Anchor(theta, theta_dot, np.zeros(N), x[L["tau_t"]], t)
         x[L["enc_prev"]] = self._Quantise(theta)
-        state.SetFromVector(x)
-        measured = context.get_mutable_discrete_state(self._measured)
-        measured.SetFromVector(self._Reading(theta, theta_dot, measured.get_value()[N:]))
-        context.get_mutable_discrete_state(self._tau_out).SetFromVector(
-            spring + self._D * theta_dot)
+        return x, self._Reading(theta, theta_dot, measured[N:]), spring + self._D * theta_dot
 
     def _Quantise(self, theta):
         return np.rint(theta / self._res) * self._res if self._res > 0 else theta.copy()
 
     # θ₀ = q₀ + φ(τ_static(q₀)), θ̇₀ = q̇₀, τ_a = τ_static, relaxed bristles, encoders read θ₀
-    def _Initialize(self, context, state):
-        L = self._L
-        link = self._link_port.Eval(context)
+    def InitialState(self, link):
+        """(private state, encoders' reading, τ_out) at rest-equilibrium with the links at
+        `link` = [q; q̇] (the springs carry τ_static(q), the motors at θ₀)."""
+        L = self.L
         q, v = link[:N], link[N:]
         tau0 = self._static_torque(q) if self._static_torque else np.zeros(N)
         theta = q + SpringDeflection(tau0, self._curve)
-        discrete_state = state.get_mutable_discrete_state()
-        x = np.zeros(discrete_state.get_vector(self._state).size())
+        x = np.zeros(self.state_size)
         x[L["theta"]], x[L["theta_dot"]] = theta, v
         x[L["tau_a"]] = tau0
         x[L["tau_t"]] = x[L["spring"]] = tau0
@@ -303,9 +253,7 @@ class DriveUnits(LeafSystem):
         x[L["enc_prev"]] = self._Quantise(theta)
         x[L["delay"]] = np.tile(tau0, max(self._delay, 1))
         x[L["enc_count"]] = self._enc_every - 1  # the first update (t = 0) samples
-        discrete_state.set_value(self._state, x)
-        discrete_state.set_value(self._measured, self._Reading(theta, v, np.zeros(N)))
-        discrete_state.set_value(self._tau_out, tau0 + self._D * v)
+        return x, self._Reading(theta, v, np.zeros(N)), tau0 + self._D * v
 
     def _Anchor(self, theta, theta_dot, z, tau_t, t):
         if not self._friction_on:
@@ -313,34 +261,15 @@ class DriveUnits(LeafSystem):
         g = FrictionLevel(theta_dot, theta, t, self._fp, tau_t)
         return LuGreAnchorStep(theta, theta_dot, z, g, self._sigma0, self._h)
 
-    def _Update(self, context, discrete_state):
-        link = self._link_port.Eval(context)
-        cmd = self._cmd_port.Eval(context)
-        t_next = context.get_time() + self._h
-        # Drake hands the update the current values: the step writes them in place
-        x = discrete_state.get_mutable_value(self._state)
-        measured = discrete_state.get_mutable_value(self._measured)
-        tau_out = discrete_state.get_mutable_value(self._tau_out)
-        if self._kernel is not None:
-            self._kernel(x, measured, tau_out, cmd, link, t_next, *self._kernel_args)
-        else:
-            x[:], measured[:], tau_out[:] = self._StepNumPy(x, measured, cmd, link, t_next)
-
-    def use_compiled_step(self, enabled: bool) -> None:
-        """Chooses the compiled kernel (`drive_kernel`, the default when numba is installed)
-        or the NumPy step (the reference the tests compare it with)."""
-        self._kernel = CompiledDriveStep if (enabled and CompiledDriveStep is not None) \
-            else None
-
     def StepOnce(self, s, measured, cmd, link, t_next, compiled: bool):
         """(private state, encoders' reading, τ_out) after one step from state `s` and reading
-        `measured`, with the command and link state at time t_next − h."""
+        `measured`, with the command and link state at time t_next − h (new arrays)."""
         s, measured, cmd, link = (np.array(a, float) for a in (s, measured, cmd, link))
         if compiled:
             tau_out = np.zeros(N)
-            CompiledDriveStep(s, measured, tau_out, cmd, link, t_next, *self._kernel_args)
+            CompiledDriveStep(s, measured, tau_out, cmd, link, t_next, *self.kernel_args)
             return s, measured, tau_out
-        return self._StepNumPy(s, measured, cmd, link, t_next)
+        return self.StepNumPy(s, measured, cmd, link, t_next)
 
     def _KernelArgs(self):
         fp, c = self._fp, self._curve
@@ -368,10 +297,10 @@ class DriveUnits(LeafSystem):
                 np.ascontiguousarray(fp.ripple_frequency.reshape(H)),
                 np.ascontiguousarray(fp.ripple_phase.reshape(H, N)))
 
-    def _StepNumPy(self, s, measured, cmd, link, t_next):
+    def StepNumPy(self, s, measured, cmd, link, t_next):
         """The reference step (module docstring), vectorised over the joints: returns the new
         (private state, encoders' reading, τ_out)."""
-        L = self._L
+        L = self.L
         h = self._h
         x = s.copy()
         meas = measured.copy()

@@ -20,19 +20,22 @@ logging:
     - transmission_torque (the torque the drives put on the links [N·m], 7)
     - query_object, contact_results, body_poses (visualisation and logging)
 
-Default (flexible drives, docs/truth.md): one `DriveUnits` system per plant step holds the
-amplifiers, motors, motor-side LuGre friction, harmonic-drive springs and motor encoders
-(`drive_unit.py`); the plant has no actuators' rotor inertia (it is in the drive units), no
-friction and, in free space, no SAP constraint; the drives' torque enters as applied
-generalized force, with the joint damping `DriveUnits.joint_damping()`.
+Default (flexible drives, docs/truth.md): one `PlantRateTruth` system (`plant_rate.py`), one
+update per plant step, holds the amplifiers, motors, motor-side LuGre friction,
+harmonic-drive springs and motor encoders (`drive_unit.py`), samples the wrist F/T sensor
+(`sensors.py`) and gives the contact-wrench truth; the plant has no actuators' rotor inertia
+(it is in the drive units), no friction and, in free space, no SAP constraint; the drives'
+torque enters as applied generalized force, with the joint damping
+`PlantRateTruth.joint_damping()`.
 
 Rigid (`drive: {elastic: false}`, diagrams/fragments/truth_rigid.yaml): saturation and
 torque-constant error (C++), optional amplifier lag (a discrete `LinearSystem`), the joint
 friction at the joints with its stiff part implicit through SAP (`joint_friction.py`), and
-the `JointEncoders` on the joints.
+the `JointEncoders` on the joints, the wrist F/T sensor and the contact wrench as their own
+systems (`sensors.py`).
 
 Both: a discrete MultibodyPlant (SAP family solver) with the PA10 welded to the world and a
-box wall welded at the scenario's pose, the wrist F/T sensor (`sensors.py`). A command delay
+box wall welded at the scenario's pose. A command delay
 line of `command_delay_steps` plant steps (the controller's latency beyond the encoders'
 sample-and-hold) sits before the amplifier.
 """
@@ -60,7 +63,7 @@ from pa10_drake.common.pa10 import ArmJoints, ParsePa10
 from pa10_drake.truth.drive import AddDrive, DriveConfig
 from pa10_drake.truth.drive_unit import (
     AmplifierDecay,
-    DriveUnits,
+    DriveUnitsModel,
     ImplicitLinkStiffness,
     JointDamping,
     MakeSpringCurve,
@@ -71,12 +74,14 @@ from pa10_drake.truth.joint_friction import (
     ConnectJointFriction,
     JointFriction,
 )
+from pa10_drake.truth.plant_rate import PlantRateTruth
 from pa10_drake.truth.sensors import (
     ContactWrench,
     EncoderConfig,
     ForceSensorConfig,
     JointEncoders,
     WristForceSensor,
+    WristSensorModel,
 )
 from pa10_drake.truth.wall import AddWall, WallConfig
 
@@ -188,13 +193,19 @@ def MakeRobot(config: RobotConfig, command_delay_steps: int = 0,
     n_act = plant.num_actuated_dofs(instance)
 
     if elastic:
-        units = builder.AddNamedSystem("drive_units", DriveUnits(
+        drives = DriveUnitsModel(
             config.drive, config.friction, config.encoders, time_step=h, motor_inertia=J_m,
             effort_limit=effort_limit, implicit_stiffness=k_ref,
             static_torque=_GravityTorque(plant, instance),  # start at static equilibrium
-            command_delay_steps=command_delay_steps))
+            command_delay_steps=command_delay_steps)
+        units = builder.AddNamedSystem("plant_rate_truth", PlantRateTruth(
+            drives, WristSensorModel(plant, config.ft_sensor), plant))
         builder.ExportInput(units.GetInputPort("actuation"), "actuation")
         builder.Connect(state_port, units.GetInputPort("link_state"))
+        builder.Connect(plant.get_reaction_forces_output_port(),
+                        units.GetInputPort("reaction_forces"))
+        builder.Connect(plant.get_contact_results_output_port(),
+                        units.GetInputPort("contact_results"))
         if external_torque:
             adder = builder.AddNamedSystem("external_torque_sum", Adder(2, N_JOINTS))
             builder.Connect(units.GetOutputPort("generalized_force"), adder.get_input_port(0))
@@ -211,6 +222,8 @@ def MakeRobot(config: RobotConfig, command_delay_steps: int = 0,
         applied = units.GetOutputPort("applied_torque")
         transmission = units.GetOutputPort("transmission_torque")
         motor_state = units.GetOutputPort("motor_state")
+        wrench = units.GetOutputPort("measured_wrench")
+        contact_wrench = units.GetOutputPort("contact_wrench")
     else:
         # Command delay → saturation → torque-constant error → amplifier lag
         drive_in, drive_out = AddDrive(builder, config.drive, effort_limit)
@@ -256,20 +269,22 @@ def MakeRobot(config: RobotConfig, command_delay_steps: int = 0,
             encoders = builder.AddNamedSystem("encoders", JointEncoders(config.encoders))
             builder.Connect(state_port, encoders.get_input_port())
             measured = encoders.GetOutputPort("measured_state")
+        ft = builder.AddNamedSystem("ft_sensor", WristForceSensor(plant, config.ft_sensor))
+        builder.Connect(plant.get_reaction_forces_output_port(),
+                        ft.GetInputPort("reaction_forces"))
+        builder.Connect(state_port, ft.GetInputPort("link_state"))
+        wrench = ft.GetOutputPort("measured_wrench")
+        cw = builder.AddNamedSystem("contact_wrench", ContactWrench(plant))
+        builder.Connect(plant.get_contact_results_output_port(),
+                        cw.GetInputPort("contact_results"))
+        builder.Connect(plant.get_body_poses_output_port(), cw.GetInputPort("body_poses"))
+        contact_wrench = cw.get_output_port()
 
     builder.ExportOutput(state_port, "true_state")
     builder.ExportOutput(measured, "measured_state")
     builder.ExportOutput(motor_state, "motor_state")
-
-    ft = builder.AddNamedSystem("ft_sensor", WristForceSensor(plant, config.ft_sensor))
-    builder.Connect(plant.get_reaction_forces_output_port(), ft.GetInputPort("reaction_forces"))
-    builder.Connect(state_port, ft.GetInputPort("link_state"))
-    builder.ExportOutput(ft.GetOutputPort("measured_wrench"), "measured_wrench")
-
-    cw = builder.AddNamedSystem("contact_wrench", ContactWrench(plant))
-    builder.Connect(plant.get_contact_results_output_port(), cw.GetInputPort("contact_results"))
-    builder.Connect(plant.get_body_poses_output_port(), cw.GetInputPort("body_poses"))
-    builder.ExportOutput(cw.get_output_port(), "contact_wrench")
+    builder.ExportOutput(wrench, "measured_wrench")
+    builder.ExportOutput(contact_wrench, "contact_wrench")
 
     builder.ExportOutput(applied, "applied_torque")
     builder.ExportOutput(transmission, "transmission_torque")

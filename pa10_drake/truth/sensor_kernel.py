@@ -3,10 +3,14 @@
 the kinematic chain's fixed rotations and joint axes taken from the plant), the
 weight-compensated weld wrench (`sensors.CompensatedToolWrench`), the 6-entry electronics
 (`sensors.SensorElectronics.Next`) and the tare. The tests check R_WS against the plant's
-body pose and the compiled sample against the NumPy path of `sensors.WristForceSensor`.
+body pose and the compiled sample against the NumPy path of `sensors.WristSensorModel`.
 
-Sensor state `x` (`STATE`, written in place): the filtered raw reading y (6), the tare's
-running sum Σy (6), its sample count n (1), done (1), and the offset ȳ (6).
+Sensor state `x` (`STATE`, then the drift; written in place): the filtered raw reading y (6),
+the tare's running sum Σy (6), its sample count n (1), done (1), the offset ȳ (6), and the
+bias drift b_d (6).
+
+`SensorPose` adds the translations to `SensorRotation` (X_WS(q), for the tool tip's position
+the contact-wrench truth takes its moment about).
 """
 
 from __future__ import annotations
@@ -91,6 +95,73 @@ def SensorRotation(q, chain, chain_q, R):
                 R[i, k] = out[i, k]
 
 
+def SensorPose(q, chain, chain_q, R, p):
+    """X_WS(q) into (R, p): `SensorRotation` with the translations, X_PB = X_PF X_FM X_MB
+    composed from the world (p_PB = p_PF + R_PF R_FM p_MB for a revolute joint, X_FM a pure
+    rotation; a weld's fixed p_PB in row 7), where `chain[j]` also holds p_PF (row 7) and
+    p_MB (row 8)."""
+    for i in range(3):
+        p[i] = 0.0
+        for k in range(3):
+            R[i, k] = 1.0 if i == k else 0.0
+    R_FM = np.empty((3, 3))
+    R_PB = np.empty((3, 3))
+    p_PB = np.empty(3)
+    tmp = np.empty((3, 3))
+    out = np.empty((3, 3))
+    for j in range(chain.shape[0]):
+        if chain_q[j] >= 0:
+            angle = q[chain_q[j]]
+            c, s = np.cos(angle), np.sin(angle)
+            a0, a1, a2 = chain[j, 6, 0], chain[j, 6, 1], chain[j, 6, 2]
+            R_FM[0, 0] = (1.0 - c) * a0 * a0 + c
+            R_FM[1, 1] = (1.0 - c) * a1 * a1 + c
+            R_FM[2, 2] = (1.0 - c) * a2 * a2 + c
+            R_FM[0, 1] = (1.0 - c) * a0 * a1 - s * a2
+            R_FM[1, 0] = (1.0 - c) * a0 * a1 + s * a2
+            R_FM[0, 2] = (1.0 - c) * a0 * a2 + s * a1
+            R_FM[2, 0] = (1.0 - c) * a0 * a2 - s * a1
+            R_FM[1, 2] = (1.0 - c) * a1 * a2 - s * a0
+            R_FM[2, 1] = (1.0 - c) * a1 * a2 + s * a0
+            for i in range(3):
+                for k in range(3):
+                    tmp[i, k] = (chain[j, i, 0] * R_FM[0, k] + chain[j, i, 1] * R_FM[1, k]
+                                 + chain[j, i, 2] * R_FM[2, k])
+            for i in range(3):
+                for k in range(3):
+                    R_PB[i, k] = (tmp[i, 0] * chain[j, 3, k] + tmp[i, 1] * chain[j, 4, k]
+                                  + tmp[i, 2] * chain[j, 5, k])
+            # p_PB = p_PF + (R_PF R_FM) p_MB
+            for i in range(3):
+                p_PB[i] = chain[j, 7, i] + (tmp[i, 0] * chain[j, 8, 0] + tmp[i, 1] * chain[j, 8, 1]
+                                            + tmp[i, 2] * chain[j, 8, 2])
+        else:
+            for i in range(3):
+                p_PB[i] = chain[j, 7, i]
+                for k in range(3):
+                    R_PB[i, k] = chain[j, i, k]
+        # p_WB = p_WP + R_WP p_PB;  R_WB = R_WP R_PB
+        for i in range(3):
+            p[i] += R[i, 0] * p_PB[0] + R[i, 1] * p_PB[1] + R[i, 2] * p_PB[2]
+        for i in range(3):
+            for k in range(3):
+                out[i, k] = R[i, 0] * R_PB[0, k] + R[i, 1] * R_PB[1, k] + R[i, 2] * R_PB[2, k]
+        for i in range(3):
+            for k in range(3):
+                R[i, k] = out[i, k]
+
+
+def TipPosition(q, chain, chain_q, p_SP):
+    """p_WP(q): the tool tip P (p_SP in the sensor frame) in world, p_WS + R_WS p_SP."""
+    R = np.empty((3, 3))
+    p = np.empty(3)
+    SensorPose(q, chain, chain_q, R, p)
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = p[i] + R[i, 0] * p_SP[0] + R[i, 1] * p_SP[1] + R[i, 2] * p_SP[2]
+    return out
+
+
 def TrueWrench(F_C, q, chain, chain_q, geometry):
     """The exact compensated wrench from the weld reaction F_C [n; f] (sensor frame) and the
     joint angles q (zero before the plant's first step, when F_C is all zero)."""
@@ -119,10 +190,10 @@ def Electronics(x, y, bias, sigma, drift, walk, xi, res, alpha):
     return out
 
 
-def SensorSample(F_C, q, chain, chain_q, geometry, x, out, electronics, drift, xi, alpha, t,
+def SensorSample(F_C, q, chain, chain_q, geometry, x, out, electronics, xi, alpha, t,
                  tare_until):
     """One sample of the wrist sensor, in place on its state `x` (`STATE`) and its output
-    `out` (= `WristForceSensor._Update`'s NumPy path):
+    `out` (= `WristSensorModel.Sample`'s NumPy path):
 
         y⁺ = α y + (1 − α) Q(F_true + b + b_d + w)
         taring (t < tare_until): Σy += y⁺, n += 1, out unchanged (zero) unless y⁺ is not finite
@@ -132,10 +203,11 @@ def SensorSample(F_C, q, chain, chain_q, geometry, x, out, electronics, drift, x
         F_C, q: the weld reaction [n; f] (sensor frame) and the joint angles (`TrueWrench`).
         chain, chain_q: the kinematic chain (`SensorRotation`). geometry: rows p_PS, p_PCm,
             m g (`ToolWrench`). electronics: rows bias, σ, σ_d √T, resolution (4×6).
-        drift: b_d (in place). xi: the sample's normal draws (6 or 12).
+        xi: the sample's normal draws (6 or 12).
         tare_until: the tare window's end [s], < 0 without a tare.
     """
     w = TrueWrench(F_C, q, chain, chain_q, geometry)
+    drift = x[20:26]  # b_d, in place
     y = Electronics(w, x, electronics[0], electronics[1], drift, electronics[2], xi,
                     electronics[3], alpha)
     for i in range(6):
@@ -171,8 +243,11 @@ try:
     ToolWrench = CompiledToolWrench = numba.njit(cache=True)(ToolWrench)
     Electronics = CompiledElectronics = numba.njit(cache=True)(Electronics)
     SensorRotation = CompiledSensorRotation = numba.njit(cache=True)(SensorRotation)
+    SensorPose = CompiledSensorPose = numba.njit(cache=True)(SensorPose)
+    TipPosition = CompiledTipPosition = numba.njit(cache=True)(TipPosition)
     TrueWrench = CompiledTrueWrench = numba.njit(cache=True)(TrueWrench)
     CompiledSensorSample = numba.njit(cache=True)(SensorSample)
 except ImportError:  # pragma: no cover
     CompiledToolWrench = CompiledElectronics = CompiledSensorRotation = None
+    CompiledSensorPose = CompiledTipPosition = None
     CompiledTrueWrench = CompiledSensorSample = None

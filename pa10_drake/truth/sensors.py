@@ -249,23 +249,26 @@ class SensorElectronics:
 
 
 def KinematicChain(plant, body) -> tuple[np.ndarray, np.ndarray]:
-    """The rotations from the world to `body` as `sensor_kernel.SensorRotation` reads them:
-    per joint, root first, R_PF, R_MB and the revolute axis (a (joints, 7, 3) array; a weld's
-    fixed R_PF R_FM R_MB in rows 0–2) and the joint's angle index in q (−1: a weld)."""
+    """The poses from the world to `body` as `sensor_kernel.SensorRotation`/`SensorPose` read
+    them: per joint, root first, R_PF (rows 0–2), R_MB (3–5), the revolute axis (6), p_PF (7)
+    and p_MB (8) — a (joints, 9, 3) array; a weld's fixed R_PB in rows 0–2 and p_PB in row 7
+    — and the joint's angle index in q (−1: a weld)."""
     joints = {plant.get_joint(j).child_body().index(): plant.get_joint(j)
               for j in plant.GetJointIndices()}
     chain, chain_q = [], []
     while body.index() != plant.world_body().index():
         joint = joints[body.index()]
-        R_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame().rotation().matrix()
-        R_MB = joint.frame_on_child().GetFixedPoseInBodyFrame().rotation().inverse().matrix()
-        entry = np.zeros((7, 3))
-        if joint.num_positions() == 0:  # a weld: R_PB fixed
-            entry[:3] = R_PF @ joint.X_FM().rotation().matrix() @ R_MB
+        X_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame()
+        X_MB = joint.frame_on_child().GetFixedPoseInBodyFrame().inverse()
+        entry = np.zeros((9, 3))
+        if joint.num_positions() == 0:  # a weld: X_PB fixed
+            X_PB = X_PF @ joint.X_FM() @ X_MB
+            entry[:3], entry[7] = X_PB.rotation().matrix(), X_PB.translation()
             chain_q.append(-1)
         else:
-            entry[:3], entry[3:6] = R_PF, R_MB
+            entry[:3], entry[3:6] = X_PF.rotation().matrix(), X_MB.rotation().matrix()
             entry[6] = joint.revolute_axis()
+            entry[7], entry[8] = X_PF.translation(), X_MB.translation()
             chain_q.append(joint.position_start())
         chain.append(entry)
         body = joint.parent_body()
@@ -290,8 +293,135 @@ def SensorRotation(x: np.ndarray, chain: np.ndarray, chain_q: np.ndarray) -> np.
     return R
 
 
+class WristSensorModel:
+    """The wrist F/T sensor's law at the `ft_sensor_weld` of `plant` (module docstring), apart
+    from any system: the assembly's geometry, the kinematic chain to the sensor body, the
+    electronics and the tare, and one sample (compiled `sensor_kernel.SensorSample`, or the
+    NumPy reference path). Held by `WristForceSensor` (the rigid truth) and by
+    `plant_rate.PlantRateTruth` (the default truth, fused with the drive units).
+
+    Sample state (`sensor_kernel.STATE`): y, Σy, n, done, ȳ; then the drift b_d (6).
+    """
+
+    def __init__(self, plant, config: ForceSensorConfig):
+        self.config = config
+        self.weld_index = int(plant.GetJointByName("ft_sensor_weld").index())
+        sensor = plant.GetBodyByName("ft_sensor")
+        tool = plant.GetBodyByName("tool")
+        self.tool_index = tool.index()
+        tip = plant.GetFrameByName("tool_tip")
+        X_TP = tip.GetFixedPoseInBodyFrame()
+        self.p_TP = X_TP.translation()
+        # Fixed geometry of the sensor+tool assembly, from the model's default inertias.
+        m_s = sensor.default_mass()
+        m_t = tool.default_mass()
+        p_SScm = sensor.default_com()
+        p_TTcm = tool.default_com()
+        # Pose of tool body in sensor frame (welded): from the default context.
+        ctx = plant.CreateDefaultContext()
+        X_WS = plant.EvalBodyPoseInWorld(ctx, sensor)
+        X_WT = plant.EvalBodyPoseInWorld(ctx, tool)
+        X_ST = X_WS.inverse() @ X_WT
+        mass = m_s + m_t
+        p_SCm = (m_s * p_SScm + m_t * (X_ST @ p_TTcm)) / mass
+        self.p_SP = (X_ST @ X_TP).translation()  # the tool tip in S
+        self._weight = mass * plant.gravity_field().gravity_vector()
+        self._p_PS = -self.p_SP  # sensor origin from the tip, in S
+        self._p_PCm = p_SCm - self.p_SP  # assembly COM from the tip, in S
+        self.electronics = SensorElectronics(config, 6)
+        e = self.electronics
+        # The compiled sample's constants: the electronics rows bias, σ, σ_d √T, resolution
+        self.electronics_rows = np.array([e._bias, e._noise, e._walk, e._res])
+        self.geometry = np.array([self._p_PS, self._p_PCm, self._weight])
+        self.chain, self.chain_q = KinematicChain(plant, sensor)
+        self.tare_until = config.tare_duration if config.tare_at_start else -1.0
+        self.draws = 12 if e._drifting else 6  # normal draws per sample (noise, drift)
+        self.L = {}
+        i = 0
+        for name, size in STATE + (("drift", 6),):
+            self.L[name] = slice(i, i + size)
+            i += size
+        self.state_size = i
+        self.compiled = CompiledSensorSample is not None  # False: the NumPy reference path
+        if self.compiled:  # load the compiled sample now (build time)
+            F, q = np.ones(6), np.zeros(2 * N_JOINTS)
+            CompiledTrueWrench(F, q, self.chain, self.chain_q, self.geometry)
+            CompiledSensorSample(F, q, self.chain, self.chain_q, self.geometry,
+                                 np.zeros(self.state_size), np.zeros(6), self.electronics_rows,
+                                 np.zeros(12), 0.5, 0.0, 1.0)
+
+    def TrueWrench(self, F_C: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """The exact compensated wrench from the weld reaction F_C [n; f] (sensor frame) and
+        the plant's [q; v] (`CompensatedToolWrench` inlined with the sensor-frame offsets
+        precomputed)."""
+        if self.compiled:
+            return CompiledTrueWrench(F_C, x, self.chain, self.chain_q, self.geometry)
+        if not F_C.any():  # sampled port before the plant's first step: all zeros
+            return np.zeros(6)  # (a weld carrying the tool is never exactly zero afterwards)
+        R_WS = SensorRotation(x, self.chain, self.chain_q)
+        # f = R f_pc + m g;  n = R n_pc + (p_Co − p_P) × R f_pc + (p_Cm − p_P) × m g
+        f_pc_W = R_WS @ F_C[3:]
+        out = np.empty(6)
+        out[:3] = f_pc_W + self._weight
+        out[3:] = (R_WS @ F_C[:3] + Cross(R_WS @ self._p_PS, f_pc_W)
+                   + Cross(R_WS @ self._p_PCm, self._weight))
+        return out
+
+    def InitialState(self, F_C: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(sample state, reading) at initialization: y₀ = F_true + b, the noise restarted,
+        the reading zero while taring (y₀ without a tare)."""
+        self.electronics.Reset()  # same noise on every run
+        y0 = self.electronics.Initial(self.TrueWrench(F_C, x))
+        s = np.zeros(self.state_size)
+        s[self.L["y"]] = y0
+        return s, (np.zeros(6) if self.tare_until > 0.0 else y0)
+
+    def Draws(self) -> np.ndarray:
+        """The next sample's normal draws (6 noise, then 6 drift when drifting)."""
+        return self.electronics._rng.standard_normal(self.draws)
+
+    # y⁺ = α y + (1 − α) · Q(F_true + b + b_d + w),  w ~ N(0, σ²);  output y⁺ − ȳ_tare
+    def Sample(self, F_C, x, s, out, xi, t) -> None:
+        """One sample in place on the sample state `s` and the reading `out`, with the normal
+        draws `xi` (`Draws`), at time t (compiled, or the NumPy reference path)."""
+        e = self.electronics
+        if self.compiled:
+            CompiledSensorSample(F_C, x, self.chain, self.chain_q, self.geometry, s, out,
+                                 self.electronics_rows, xi, e._alpha, t, self.tare_until)
+            return
+        L = self.L
+        w = self.TrueWrench(F_C, x)
+        raw = w + e._bias + e._noise * xi[:6]
+        if e._drifting:
+            s[L["drift"]] += e._walk * xi[6:]
+            raw = raw + s[L["drift"]]
+        raw = np.round(raw / e._res) * e._res if e._quantise_all else Quantise(raw, e._res)
+        y = e._alpha * s[L["y"]] + (1.0 - e._alpha) * raw
+        s[L["y"]] = y
+        if self.tare_until < 0.0:  # no tare
+            out[:] = y
+        elif s[L["tare_done"]][0] > 0.5:  # tared: subtract the offset
+            out[:] = y - s[L["offset"]]
+        elif t < self.tare_until - 1e-12:  # taring: accumulate, read zero
+            s[L["tare_sum"]] += y
+            s[L["tare_count"]] += 1.0
+            if not np.isfinite(y).all():  # a faulty reading is never hidden by the tare
+                out[:] = y
+        else:  # the tare window is over: offset = mean reading over it
+            offset = s[L["tare_sum"]] / max(s[L["tare_count"]][0], 1.0)
+            s[L["offset"]] = offset
+            s[L["tare_done"]] = 1.0
+            out[:] = y - offset
+
+
+def WeldReaction(reaction_forces, weld_index: int) -> np.ndarray:
+    """The weld's reaction [n; f] in its child frame from the plant's `reaction_forces`."""
+    return reaction_forces[weld_index].get_coeffs()
+
+
 class WristForceSensor(LeafSystem):
-    """Wrist F/T sensor at the `ft_sensor_weld` (law in the module docstring).
+    """Wrist F/T sensor at the `ft_sensor_weld` (law in the module docstring), for the rigid
+    truth (the default truth samples it in `plant_rate.PlantRateTruth`).
 
     .. pydrake_system::
         name: ft_sensor
@@ -304,47 +434,10 @@ class WristForceSensor(LeafSystem):
 
     def __init__(self, plant, config: ForceSensorConfig):
         super().__init__()
-        self._config = config
-        self._weld_index = int(plant.GetJointByName("ft_sensor_weld").index())
-        self._sensor_body = int(plant.GetBodyByName("ft_sensor").index())
-        tool = plant.GetBodyByName("tool")
-        self._tool_body = int(tool.index())
-        sensor = plant.GetBodyByName("ft_sensor")
-        tip = plant.GetFrameByName("tool_tip")
-        X_TP = tip.GetFixedPoseInBodyFrame()
-        # Fixed geometry of the sensor+tool assembly, from the model's default inertias.
-        m_s = sensor.default_mass()
-        m_t = tool.default_mass()
-        p_SScm = sensor.default_com()
-        p_TTcm = tool.default_com()
-        # Pose of tool body in sensor frame (welded): from the default context.
-        ctx = plant.CreateDefaultContext()
-        X_WS = plant.EvalBodyPoseInWorld(ctx, sensor)
-        X_WT = plant.EvalBodyPoseInWorld(ctx, tool)
-        X_ST = X_WS.inverse() @ X_WT
-        self._mass = m_s + m_t
-        self._p_SCm = (m_s * p_SScm + m_t * (X_ST @ p_TTcm)) / self._mass
-        self._p_SP = (X_ST @ X_TP).translation()
-        self._gravity = plant.gravity_field().gravity_vector()
-        self._weight = self._mass * self._gravity
-        self._p_PS = -self._p_SP  # sensor origin from the tip, in S
-        self._p_PCm = self._p_SCm - self._p_SP  # assembly COM from the tip, in S
-        self._electronics = SensorElectronics(config, 6)
-        self._compiled = CompiledSensorSample  # None: the NumPy reference path
-        # The compiled sample's constants: the electronics rows bias, σ, σ_d √T, resolution
-        e = self._electronics
-        self._electronics_rows = np.array([e._bias, e._noise, e._walk, e._res])
-        self._geometry = np.array([self._p_PS, self._p_PCm, self._weight])
-        self._chain, self._chain_q = KinematicChain(plant, sensor)
-        if self._compiled is not None:  # load the compiled sample now (build time)
-            F, q = np.ones(6), np.zeros(2 * N_JOINTS)
-            CompiledTrueWrench(F, q, self._chain, self._chain_q, self._geometry)
-            self._compiled(F, q, self._chain, self._chain_q, self._geometry,
-                           np.zeros(sum(n for _, n in STATE)), np.zeros(6),
-                           self._electronics_rows, np.zeros(6), np.zeros(12), 0.5, 0.0, 1.0)
-
+        self._model = WristSensorModel(plant, config)
         self._reaction_port = self.DeclareAbstractInputPort(
             name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate())
+        tool = plant.GetBodyByName("tool")
         self._state_port = self.DeclareVectorInputPort(
             name="link_state", size=plant.num_multibody_states(tool.model_instance()))
         if config.ideal:
@@ -352,88 +445,62 @@ class WristForceSensor(LeafSystem):
                 name="measured_wrench", size=6, calc=self._CalcIdeal
             )
         else:
-            # The private state `sensor_kernel.STATE`: y, the filtered raw reading; the tare's
-            # running sum and sample count and whether it is done; the offset (the tare's
-            # mean, 0 without a tare). The output y − offset (zero while taring).
-            self._L = {}
-            i = 0
-            for name, size in STATE:
-                self._L[name] = slice(i, i + size)
-                i += size
-            self._x = self.DeclareDiscreteState(i)
+            # The private state (`WristSensorModel`); the output y − ȳ (zero while taring).
+            self._x = self.DeclareDiscreteState(self._model.state_size)
             self._out = self.DeclareDiscreteState(6)
-            self._tare_until = config.tare_duration if config.tare_at_start else -1.0
             self.DeclarePeriodicDiscreteUpdateEvent(
                 period_sec=config.period, offset_sec=0.0, update=self._Update
             )
             self.DeclareInitializationDiscreteUpdateEvent(update=self._Initialize)
             self.DeclareStateOutputPort("measured_wrench", self._out)
 
+    def model(self) -> WristSensorModel:
+        return self._model
+
     def _WeldInputs(self, context):
         """(F_C, x): the weld reaction [n; f] in the sensor frame and the plant's [q; v]."""
-        F_C = self._reaction_port.Eval(context)[self._weld_index].get_coeffs()
+        F_C = WeldReaction(self._reaction_port.Eval(context), self._model.weld_index)
         return F_C, self._state_port.Eval(context)
 
     def TrueWrench(self, context) -> np.ndarray:
-        """The exact compensated wrench (no sensor effects; `CompensatedToolWrench` inlined
-        with the sensor-frame offsets precomputed)."""
-        F_C, x = self._WeldInputs(context)
-        if self._compiled is not None:
-            return CompiledTrueWrench(F_C, x, self._chain, self._chain_q, self._geometry)
-        if not F_C.any():  # sampled port before the plant's first step: all zeros
-            return np.zeros(6)  # (a weld carrying the tool is never exactly zero afterwards)
-        R_WS = SensorRotation(x, self._chain, self._chain_q)
-        # f = R f_pc + m g;  n = R n_pc + (p_Co − p_P) × R f_pc + (p_Cm − p_P) × m g
-        f_pc_W = R_WS @ F_C[3:]
-        out = np.empty(6)
-        out[:3] = f_pc_W + self._weight
-        out[3:] = (R_WS @ F_C[:3] + Cross(R_WS @ self._p_PS, f_pc_W)
-                   + Cross(R_WS @ self._p_PCm, self._weight))
-        return out
+        """The exact compensated wrench (no sensor effects)."""
+        return self._model.TrueWrench(*self._WeldInputs(context))
 
     def _CalcIdeal(self, context, output):
         output.SetFromVector(self.TrueWrench(context))
 
     def _Initialize(self, context, discrete_state):
-        self._electronics.Reset()  # same noise on every run
-        y0 = self._electronics.Initial(self.TrueWrench(context))
-        x = np.zeros(discrete_state.get_vector(self._x).size())
-        x[self._L["y"]] = y0
-        discrete_state.set_value(self._x, x)
-        taring = self._tare_until > 0.0
-        discrete_state.set_value(self._out, np.zeros(6) if taring else y0)
+        s, out = self._model.InitialState(*self._WeldInputs(context))
+        discrete_state.set_value(self._x, s)
+        discrete_state.set_value(self._out, out)
 
     # y⁺ = α y + (1 − α) · Q(F_true + b + w),  w ~ N(0, σ²);  output y⁺ − ȳ_tare
     def _Update(self, context, discrete_state):
-        e = self._electronics
         # the state on entry holds the current values (Drake's update buffer); updated in place
-        x = discrete_state.get_mutable_value(self._x)
-        out = discrete_state.get_mutable_value(self._out)
-        if self._compiled is not None:
-            F_C, q = self._WeldInputs(context)
-            xi = e._rng.standard_normal(12 if e._drifting else 6)
-            self._compiled(F_C, q, self._chain, self._chain_q, self._geometry, x, out,
-                           self._electronics_rows, e._drift, xi, e._alpha, context.get_time(),
-                           self._tare_until)
-            return
-        # The NumPy reference path (the same sample, step by step)
-        L = self._L
-        y = e.Next(x[L["y"]], self.TrueWrench(context))
-        x[L["y"]] = y
-        if self._tare_until < 0.0:  # no tare
-            out[:] = y
-        elif x[L["tare_done"]][0] > 0.5:  # tared: subtract the offset
-            out[:] = y - x[L["offset"]]
-        elif context.get_time() < self._tare_until - 1e-12:  # taring: accumulate, read zero
-            x[L["tare_sum"]] += y
-            x[L["tare_count"]] += 1.0
-            if not np.isfinite(y).all():  # a faulty reading is never hidden by the tare
-                out[:] = y
-        else:  # the tare window is over: offset = mean reading over it
-            offset = x[L["tare_sum"]] / max(x[L["tare_count"]][0], 1.0)
-            x[L["offset"]] = offset
-            x[L["tare_done"]] = 1.0
-            out[:] = y - offset
+        F_C, x = self._WeldInputs(context)
+        self._model.Sample(F_C, x, discrete_state.get_mutable_value(self._x),
+                           discrete_state.get_mutable_value(self._out), self._model.Draws(),
+                           context.get_time())
+
+
+def ToolContactWrench(results, tool_index, p_WP: np.ndarray) -> np.ndarray:
+    """The wrench the tool exerts on the rest of the world, [f; n about P] in world: the sum
+    of `results`' point-contact forces that involve the tool body (`tool_index`)."""
+    f = np.zeros(3)
+    n = np.zeros(3)
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        # contact_force() is the force on body B, applied at the contact point, in W.
+        f_B = info.contact_force()
+        if info.bodyA_index() == tool_index:
+            f_tool_on_env = f_B  # force on B (environment) from A (tool)
+        elif info.bodyB_index() == tool_index:
+            f_tool_on_env = -f_B
+        else:
+            continue
+        f += f_tool_on_env
+        n += Cross(info.contact_point() - p_WP, f_tool_on_env)
+    return np.concatenate([f, n])
 
 
 class ContactWrench(LeafSystem):
@@ -471,19 +538,4 @@ class ContactWrench(LeafSystem):
             output.SetFromVector(self._zero6)
             return
         X_WT = self._poses_port.Eval(context)[self._tool_int]
-        p_WP = X_WT @ self._p_TP
-        f = np.zeros(3)
-        n = np.zeros(3)
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            # contact_force() is the force on body B, applied at the contact point, in W.
-            f_B = info.contact_force()
-            if info.bodyA_index() == self._tool:
-                f_tool_on_env = f_B  # force on B (environment) from A (tool)
-            elif info.bodyB_index() == self._tool:
-                f_tool_on_env = -f_B
-            else:
-                continue
-            f += f_tool_on_env
-            n += Cross(info.contact_point() - p_WP, f_tool_on_env)
-        output.SetFromVector(np.concatenate([f, n]))
+        output.SetFromVector(ToolContactWrench(results, self._tool, X_WT @ self._p_TP))
