@@ -496,8 +496,9 @@ def test_tool_tip_position_from_the_joint_angles_equals_the_plant_pose():
         q = rng.uniform(-3.0, 3.0, N)
         plant.SetPositions(context, instance, q)
         expected = tip.CalcPoseInWorld(context).translation()
-        np.testing.assert_allclose(TipPosition(np.r_[q, np.zeros(N)], chain, chain_q, p_SP),
-                                   expected, atol=1e-14)
+        p_WP = np.empty(3)
+        TipPosition(np.r_[q, np.zeros(N)], chain, chain_q, p_SP, p_WP)
+        np.testing.assert_allclose(p_WP, expected, atol=1e-14)
 
 
 def test_default_truth_contact_wrench_equals_the_contact_results_summed_at_the_tip():

@@ -296,6 +296,7 @@ class TaskReferenceLaw(LeafSystem):
         )
         self._zero3 = np.zeros(3)
         self._zero6 = np.zeros(6)
+        self._p_m = None  # (t_m, p_m) of the latest main-phase start (`_MainStartPosition`)
 
         # Latch state [t_c, t_fail, f_engage] and its periodic update.
         self.DeclareDiscreteState(np.array([-1.0, -1.0, 0.0, 0.0]))
@@ -367,34 +368,36 @@ class TaskReferenceLaw(LeafSystem):
         t_c = x[_T_CONTACT]
         return t_c if t_c >= 0.0 else None
 
-    def _Translation(self, t: float, x: np.ndarray, order: int) -> np.ndarray:
-        """p_d, ṗ_d or p̈_d (order 0, 1, 2) [m, m/s, m/s²]."""
+    def _Translation(self, t: float, x: np.ndarray) -> tuple:
+        """(p_d, ṗ_d, p̈_d) [m, m/s, m/s²]."""
         cfg = self._config
         t_m = self._MainStart(x)
         if t_m is None:
             t_fail = x[_T_FAIL]
             if t_fail >= 0.0:  # timed out: hold where the approach stopped
-                if order:
-                    return self._zero3.copy()
                 d, _, _ = ApproachDistance(
                     t_fail - cfg.start_delay, cfg.approach_speed, cfg.approach_ramp_time
                 )
-                return self._p0 + d * self._u
-            # Approach: p₀ + u d(t − t_s)
+                return self._p0 + d * self._u, self._zero3.copy(), self._zero3.copy()
+            # Approach: p₀ + u d(t − t_s), u ḋ, u d̈
             d = ApproachDistance(t - cfg.start_delay, cfg.approach_speed, cfg.approach_ramp_time)
-            return self._p0 * (order == 0) + d[order] * self._u
+            return (self._p0 * True + d[0] * self._u, self._p0 * False + d[1] * self._u,
+                    self._p0 * False + d[2] * self._u)
         tau = t - t_m - cfg.trajectory_delay
-        if order == 1:
-            return self._main.velocity(tau)
-        if order == 2:
-            return self._main.acceleration(tau)
-        p_m = self._p0
-        if cfg.approach_enabled:  # main phase starts where the contact latched
+        return (self._MainStartPosition(t_m) + self._main.position(tau),
+                self._main.velocity(tau), self._main.acceleration(tau))
+
+    def _MainStartPosition(self, t_m: float) -> np.ndarray:
+        """p_m: p₀, or where the approach was at the latch t_c = t_m (cached per t_m)."""
+        if not self._config.approach_enabled:
+            return self._p0
+        if self._p_m is None or self._p_m[0] != t_m:
+            cfg = self._config
             d, _, _ = ApproachDistance(
                 t_m - cfg.start_delay, cfg.approach_speed, cfg.approach_ramp_time
             )
-            p_m = self._p0 + d * self._u
-        return p_m + self._main.position(tau)
+            self._p_m = (t_m, self._p0 + d * self._u)
+        return self._p_m[1]
 
     def _Operator(self, port, context, value: float) -> float:
         """An optional operator input's value, or the config's `value` when unconnected."""
@@ -422,13 +425,11 @@ class TaskReferenceLaw(LeafSystem):
         value = output.get_mutable_value()
         S = self._slices
         pose = value[S["pose_desired"]]
-        pose[:3] = self._Translation(t, x, 0)
-        pose[3:] = self._orientation.orientation(t)
         twist = value[S["velocity_desired"]]
-        twist[:3] = self._Translation(t, x, 1)
-        twist[3:] = self._orientation.angular_velocity(t)
         acceleration = value[S["acceleration_desired"]]
-        acceleration[:3] = self._Translation(t, x, 2)
+        pose[:3], twist[:3], acceleration[:3] = self._Translation(t, x)
+        pose[3:] = self._orientation.orientation(t)
+        twist[3:] = self._orientation.angular_velocity(t)
         acceleration[3:] = self._orientation.angular_acceleration(t)
         target = self._Operator(self._force_target_port, context, cfg.force_target)
         f_d = self._ForceMagnitude(t, x, target)
@@ -445,6 +446,9 @@ class TaskReferenceLaw(LeafSystem):
             null[:7] = self._q_rest_hold if a == cfg.null_amplitude else \
                 SinusoidalRestPosture(0.0, self._q_rest0, cfg.null_joint, a, 0.0,
                                       cfg.null_phase)[0]
+            null[7:] = 0.0
+        elif a == 0.0:  # q_rest₀, still (SinusoidalRestPosture with a = 0)
+            null[:7] = self._q_rest0
             null[7:] = 0.0
         else:
             q_rest, q_rest_dot = SinusoidalRestPosture(

@@ -1,5 +1,10 @@
 """`MakeDiagram(scenario, meshcat=None)`: reference → controller → robot, plus loggers.
 
+Every logged signal goes into one sink at `logging.period` (`logs.AddLogs`; `Station.loggers`
+reads each back by name), and the safety monitor takes the tool tip from the plant's compiled
+kinematics (`sensors.ToolTipPosition`): both cost less per step than a sink per signal and a
+plant-context evaluation per check (docs/benchmarks.md).
+
 Ports are wired by name: every controller input is fed by the robot output, the reference
 output or the live controls' output of the same name (`measured_state`, `measured_wrench`,
 `desired_state`, `pose_desired`, `motion_stiffness_scale`, …), so a scenario swaps
@@ -21,7 +26,6 @@ import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.math import RollPitchYaw
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
 
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.common.pa10 import ArmJoints
@@ -38,8 +42,10 @@ from pa10_drake.scenario.scenario import (
     ControllerPeriod,
     Scenario,
 )
+from pa10_drake.simulation.logs import AddLogs
 from pa10_drake.simulation.safety import SafetyMonitor
 from pa10_drake.truth.robot import MakeRobot
+from pa10_drake.truth.sensors import ToolTipPosition
 from pa10_drake.viewing.live_controls import PORTS as LIVE_PORTS
 from pa10_drake.viewing.live_controls import LiveControls, LiveSliders, SampleOffset
 from pa10_drake.viewing.meshcat_scene import (
@@ -66,7 +72,7 @@ class Station:
     reference: object
     safety: SafetyMonitor
     model: IdentifiedModel
-    loggers: dict = field(default_factory=dict)
+    loggers: dict = field(default_factory=dict)  # name → logs.LogSlice
     task_space: bool = False
     live: LiveControls | None = None  # the operator's inputs (task space only)
     view: tuple | None = None  # (camera position, target) set in Meshcat [m]
@@ -103,6 +109,9 @@ def MakeReference(scenario: Scenario, model: IdentifiedModel):
 # What the safety monitor watches besides the actuation and the reference
 # (`SafetyMonitor`'s inputs).
 SAFETY_SIGNALS = ("true_state", "measured_state", "measured_wrench", "contact_wrench")
+# The robot outputs every run logs (`logs.AddLogs`: one sink at `logging.period`).
+ROBOT_LOGS = ("true_state", "measured_state", "measured_wrench", "contact_wrench",
+              "applied_torque")
 # The reference outputs every run logs.
 JOINT_REFERENCE_LOGS = ("desired_state",)
 TASK_REFERENCE_LOGS = ("pose_desired", "velocity_desired", "force_desired", "force_selection",
@@ -111,8 +120,9 @@ TASK_REFERENCE_LOGS = ("pose_desired", "velocity_desired", "force_desired", "for
 
 def AddSafetyMonitor(builder, scenario: Scenario, model: IdentifiedModel, arm: tuple,
                      task_space: bool, signals: dict, controller, reference) -> SafetyMonitor:
-    """Adds the `safety` system and wires it: the joint limits of `arm` = (plant, model
-    instance), the tool tip and effort limits of the identified `model`; each of
+    """Adds the `safety` system and wires it: the joint limits and tool tip (compiled
+    kinematics, `sensors.ToolTipPosition`) of `arm` = (plant, model instance), the effort
+    limits of the identified `model`; each of
     `SAFETY_SIGNALS` from the output port `signals[name]`, the controller's actuation, and
     the reference's `desired_state`, `pose_desired`, `approach_failed` where it watches them.
     """
@@ -123,7 +133,7 @@ def AddSafetyMonitor(builder, scenario: Scenario, model: IdentifiedModel, arm: t
         "safety",
         SafetyMonitor(
             scenario.safety, q_lo, q_hi, task_space=task_space,
-            tip_position=lambda q: model.ToolTipPose(q).translation(),
+            tip_position=ToolTipPosition(arm[0]),
             effort_limit=model.effort_limit,
         ),
     )
@@ -175,18 +185,14 @@ def MakeDiagram(scenario: Scenario, meshcat=None) -> Station:
         {name: robot.GetOutputPort(name) for name in SAFETY_SIGNALS}, controller, reference)
 
     period = scenario.logging.period
-    loggers = {}
-    for name in ("true_state", "measured_state", "measured_wrench", "contact_wrench",
-                 "applied_torque"):
-        loggers[name] = LogVectorOutput(robot.GetOutputPort(name), builder, period)
-    loggers["actuation"] = LogVectorOutput(controller.GetOutputPort("actuation"), builder, period)
+    logged = {name: robot.GetOutputPort(name) for name in ROBOT_LOGS}
+    logged["actuation"] = controller.GetOutputPort("actuation")
     for name in TASK_REFERENCE_LOGS if task_space else JOINT_REFERENCE_LOGS:
-        loggers[name] = LogVectorOutput(reference.GetOutputPort(name), builder, period)
+        logged[name] = reference.GetOutputPort(name)
     if live is not None:  # the operator's inputs (the slider values as the controller saw them)
         for name in LIVE_PORTS:
-            loggers[name] = LogVectorOutput(live.GetOutputPort(name), builder, period)
-    for name in loggers:
-        loggers[name].set_name(f"log_{name}")
+            logged[name] = live.GetOutputPort(name)
+    loggers = AddLogs(builder, logged, period)
 
     view = None
     if meshcat is not None:

@@ -23,7 +23,8 @@ On demand (no state; evaluated by the loggers, the safety monitor and the contro
 
 - `contact_wrench`: the wrench the tool exerts on the wall, the tool's point-contact forces
   of `contact_results` summed, [f; n about the tool tip P] in world, with p_WP(q) through the
-  sensor's kinematic chain (`sensor_kernel.TipPosition`) — logging and safety only;
+  sensor's kinematic chain (`sensor_kernel.TipPosition`) — logging and safety only; zero
+  without reading the contact results while `generalized_contact_forces` is zero (free space);
 - `measured_wrench` of an ideal sensor (`ft_sensor.ideal`): the compensated wrench itself;
 - `motor_state`, `applied_torque`, `transmission_torque`: views of the drive units' state.
 
@@ -34,6 +35,7 @@ On demand (no state; evaluated by the loggers, the safety monitor and the contro
     - link_state ([q; q̇] of the plant [rad, rad/s], 14)
     - reaction_forces (the plant's, abstract; with the sensor)
     - contact_results (the plant's, abstract; with the sensor)
+    - generalized_contact_forces (the plant's on the arm [N·m], 7; with the sensor)
     output_ports:
     - generalized_force (τ_out to the plant's applied generalized force [N·m], 7)
     - measured_state ([θ̃; ṽ] of the motor encoders [rad, rad/s], 14)
@@ -122,6 +124,8 @@ class PlantRateTruth(LeafSystem):
                 model_value=plant.get_reaction_forces_output_port().Allocate())
             self._contact_port = self.DeclareAbstractInputPort(
                 name="contact_results", model_value=AbstractValue.Make(ContactResults()))
+            self._contact_force_port = self.DeclareVectorInputPort(
+                name="generalized_contact_forces", size=N)
             self._ft_every = max(1, int(round(sensor.config.period / h)))
             self._draws = np.zeros(0)
             self._draw_at = 0
@@ -177,7 +181,8 @@ class PlantRateTruth(LeafSystem):
         self.DeclareVectorOutputPort(
             name="contact_wrench", size=6, calc=self._CalcContactWrench,
             prerequisites_of_calc=inputs | {
-                self.input_port_ticket(self._contact_port.get_index())})
+                self.input_port_ticket(self._contact_port.get_index()),
+                self.input_port_ticket(self._contact_force_port.get_index())})
 
     # --- handles for builders and tests --------------------------------------------------
 
@@ -293,10 +298,13 @@ class PlantRateTruth(LeafSystem):
                                                      self._link_port.Eval(context)))
 
     def _CalcContactWrench(self, context, output):
-        results = self._contact_port.Eval(context)
-        if results.num_point_pair_contacts() == 0:  # free space: no kinematics
+        # Free space (no contact force on any joint): zero, without copying the contact
+        # results into Python
+        if not self._contact_force_port.Eval(context).any():
             output.SetFromVector(np.zeros(6))
             return
+        results = self._contact_port.Eval(context)
         s = self._sensor
-        p_WP = TipPosition(self._link_port.Eval(context), s.chain, s.chain_q, s.p_SP)
+        p_WP = np.empty(3)
+        TipPosition(self._link_port.Eval(context), s.chain, s.chain_q, s.p_SP, p_WP)
         output.SetFromVector(ToolContactWrench(results, s.tool_index, p_WP))

@@ -206,6 +206,8 @@ def MakeRobot(config: RobotConfig, command_delay_steps: int = 0,
                         units.GetInputPort("reaction_forces"))
         builder.Connect(plant.get_contact_results_output_port(),
                         units.GetInputPort("contact_results"))
+        builder.Connect(plant.get_generalized_contact_forces_output_port(instance),
+                        units.GetInputPort("generalized_contact_forces"))
         if external_torque:
             adder = builder.AddNamedSystem("external_torque_sum", Adder(2, N_JOINTS))
             builder.Connect(units.GetOutputPort("generalized_force"), adder.get_input_port(0))

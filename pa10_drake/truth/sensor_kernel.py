@@ -151,15 +151,14 @@ def SensorPose(q, chain, chain_q, R, p):
                 R[i, k] = out[i, k]
 
 
-def TipPosition(q, chain, chain_q, p_SP):
-    """p_WP(q): the tool tip P (p_SP in the sensor frame) in world, p_WS + R_WS p_SP."""
+def TipPosition(q, chain, chain_q, p_SP, out):
+    """p_WP(q) into `out`: the tool tip P (p_SP in the frame S at the chain's end) in world,
+    p_WS + R_WS p_SP."""
     R = np.empty((3, 3))
     p = np.empty(3)
     SensorPose(q, chain, chain_q, R, p)
-    out = np.empty(3)
     for i in range(3):
         out[i] = p[i] + R[i, 0] * p_SP[0] + R[i, 1] * p_SP[1] + R[i, 2] * p_SP[2]
-    return out
 
 
 def TrueWrench(F_C, q, chain, chain_q, geometry):

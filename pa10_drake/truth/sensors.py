@@ -275,6 +275,25 @@ def KinematicChain(plant, body) -> tuple[np.ndarray, np.ndarray]:
     return np.array(chain[::-1]), np.array(chain_q[::-1], dtype=np.int64)
 
 
+def ToolTipPosition(plant):
+    """q → p_WP: the tool tip `tool_tip` in world from the plant's joint angles, by the
+    kinematic chain to the tool (`KinematicChain`, `sensor_kernel.TipPosition`, compiled):
+    no plant context is touched (the safety monitor's tip)."""
+    from pa10_drake.truth.sensor_kernel import TipPosition
+
+    tip = plant.GetFrameByName("tool_tip")
+    chain, chain_q = KinematicChain(plant, tip.body())
+    p_BP = tip.GetFixedPoseInBodyFrame().translation()
+    p_WP = np.zeros(3)
+    TipPosition(np.zeros(plant.num_positions()), chain, chain_q, p_BP, p_WP)  # compile now
+
+    def Position(q):
+        TipPosition(q, chain, chain_q, p_BP, p_WP)
+        return p_WP.copy()
+
+    return Position
+
+
 def SensorRotation(x: np.ndarray, chain: np.ndarray, chain_q: np.ndarray) -> np.ndarray:
     """R_WS(q) from the chain of `KinematicChain` (NumPy; `sensor_kernel.SensorRotation`
     compiled): R_PB = R_PF R_FM(q) R_MB per joint, R_FM = cos q I + (1 − cos q) â âᵀ +
