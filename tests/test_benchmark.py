@@ -1,7 +1,8 @@
 """scripts/benchmark.py --quick writes a benchmark.json of the documented structure.
 
 Structure only: no assertion on any timing (they depend on the machine and its load).
-One subprocess run of the quick benchmark (~30 s on the 2-core machine).
+One subprocess run of the quick benchmark (~1.5 min on the 2-core machine: the side-by-side,
+the study and Monte-Carlo in small, the throughput block, every section of issue 16).
 """
 
 import json
@@ -65,7 +66,7 @@ def quick(tmp_path_factory):
         [sys.executable, str(REPO / "scripts" / "benchmark.py"), "--quick", "--out", str(out)],
         capture_output=True,
         text=True,
-        timeout=170,
+        timeout=600,
         cwd=REPO,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -74,10 +75,45 @@ def quick(tmp_path_factory):
 
 def test_top_level_keys_and_markdown(quick):
     data, out = quick
-    for key in ("machine", "real_time_factor", "tick_us", "floor_us", "rate_sweep"):
+    for key in ("machine", "real_time_factor", "tick_us", "floor_us", "rate_sweep", "mujoco",
+                "study", "montecarlo", "throughput", "conclusions"):
         assert key in data, key
     text = (out / "benchmarks.md").read_text()
     assert "| system |" in text and "Rate sweep" in text and "8 kHz" in text
+    assert "## Targets (issue 25)" in text and "Tuning throughput" in text
+    assert data["settings"]["section_load_average"]["mujoco"]  # the load at each section
+
+
+def test_side_by_side_with_mujoco(quick):
+    """The MuJoCo job beside Fig 4 / Fig 7 multi-rate and their ratios, or (without mujoco)
+    a note that says how to install it."""
+    mj, targets = quick[0]["mujoco"], quick[0]["conclusions"]["targets"]
+    if not mj["available"]:
+        assert "pip install" in mj["note"]
+        return
+    for experiment in ("free", "contact"):
+        assert _Positive(mj[experiment]["rtf_median"])
+        assert _Positive(mj[experiment]["outer_tick_us_median"])
+    for key in ("fig4_multirate", "fig7_1N_multirate"):
+        ratio = mj["ratios"][key]
+        assert _Positive(ratio["wall"]) and _Positive(ratio["cpu"])
+        assert targets[f"mujoco_ratio_{key}"]["target"] == ratio["target"]
+    rtf = targets["real_time_factor"]
+    assert _Positive(rtf["threshold"]) and rtf["fraction"] == 0.4
+    assert not any(name.endswith("_ideal") for name in rtf["below"])
+
+
+def test_batch_jobs_and_throughput(quick):
+    data = quick[0]
+    for key in ("study", "montecarlo"):
+        job = data[key]
+        assert job["returncode"] == 0, job.get("error")
+        assert _Positive(job["wall_s"]) and job["runs"] >= 1
+    assert data["montecarlo"]["runs"] == 6  # --quick: one sample × the six scenarios
+    tp = data["throughput"]
+    assert _Positive(tp["after"]["pairs_per_hour"]) and tp["after"]["pairs"] == 2
+    assert tp["after"]["statuses"] == ["ok"]
+    assert "skipped" in tp["before"]  # the full run measures the before tree
 
 
 def test_machine(quick):

@@ -34,18 +34,10 @@ EXPERIMENT_FILES = (
 )
 
 
-# Issue 16's targets: in-diagram tick medians [µs]; real-time factor of every paper
-# experiment, the multi-rate OSC's experiments at least RTF_TARGET_MULTIRATE
-TICK_TARGETS_US = {"outer_osc": 80.0, "inner_loop": 15.0, "conventional_osc": 80.0}
-
-
-RTF_TARGET = 3.0
-RTF_TARGET_MULTIRATE = 4.0
-
-
-def RtfTarget(controller: str | None) -> float:
-    """The real-time factor an experiment of this controller must reach."""
-    return RTF_TARGET_MULTIRATE if controller == "multirate_osc" else RTF_TARGET
+# Issue 25's targets: in-diagram tick medians [µs] (the real-time factors' targets are
+# relative to the MuJoCo job of the same run: `side_by_side.RATIO_TARGETS`,
+# `EXPERIMENT_FRACTION`)
+TICK_TARGETS_US = {"outer_osc": 60.0, "inner_loop": 10.0, "conventional_osc": 60.0}
 
 
 DEFAULT_SENSOR_PERIOD = 5e-4  # [s] encoders and F/T of the default truth
@@ -85,6 +77,10 @@ class Options:
     sweep_fig4_duration: float  # [s]
     sweep_fig7_duration: float  # [s]
     profile_duration: float  # [s]
+    mujoco_rounds: int  # rounds of the side-by-side (MuJoCo and project runs alternated)
+    mujoco_cap: float | None  # [s] each MuJoCo run at most (None: its whole experiment)
+    mujoco_project_cap: float  # [s] each project run of the side-by-side at most
+    throughput_pairs: int  # tuning pairs per worker of the throughput block
 
 
 def MakeOptions(quick: bool) -> Options:
@@ -102,6 +98,10 @@ def MakeOptions(quick: bool) -> Options:
             sweep_fig4_duration=0.7,
             sweep_fig7_duration=0.3,
             profile_duration=0.3,
+            mujoco_rounds=1,
+            mujoco_cap=0.3,
+            mujoco_project_cap=0.3,
+            throughput_pairs=1,
         )
     return Options(
         quick=False,
@@ -116,6 +116,10 @@ def MakeOptions(quick: bool) -> Options:
         sweep_fig4_duration=3.0,
         sweep_fig7_duration=6.0,
         profile_duration=3.0,
+        mujoco_rounds=3,
+        mujoco_cap=None,
+        mujoco_project_cap=float("inf"),
+        throughput_pairs=3,
     )
 
 
@@ -192,6 +196,7 @@ def MachineInfo() -> dict:
         "python": platform.python_version(),
         "drake": Version("drake"),
         "numpy": np.__version__,
+        "mujoco": Version("mujoco"),
         "platform": platform.platform(),
         "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         "load_average_start": list(os.getloadavg()),

@@ -7,14 +7,36 @@ from pa10_drake.benchmarks.common import (
     DEFAULT_PLANT_STEP,
     DEFAULT_SENSOR_PERIOD,
     REACH_TOLERANCE,
-    RTF_TARGET,
-    RTF_TARGET_MULTIRATE,
     TICK_TARGETS_US,
-    RtfTarget,
     _Find,
     _Finite,
     _Nan,
 )
+from pa10_drake.benchmarks.side_by_side import EXPERIMENT_FRACTION
+
+
+def _ExperimentsAgainstMujoco(data: dict) -> dict:
+    """Every paper experiment but the `*_ideal` rows against EXPERIMENT_FRACTION × the MuJoCo
+    job's free-motion RTF of the same run (wall against wall, CPU against CPU)."""
+    rtf = {k: v for k, v in data.get("real_time_factor", {}).items()
+           if not k.endswith("_ideal")}
+    free = data.get("mujoco", {}).get("free", {})
+    wall_ref, cpu_ref = free.get("rtf_median", _Nan()), free.get("cpu_rtf_median", _Nan())
+    out = {"target": f"≥ {EXPERIMENT_FRACTION} × the MuJoCo job's free-motion RTF",
+           "fraction": EXPERIMENT_FRACTION, "mujoco_free_rtf": wall_ref,
+           "mujoco_free_cpu_rtf": cpu_ref, "threshold": EXPERIMENT_FRACTION * wall_ref,
+           "threshold_cpu": EXPERIMENT_FRACTION * cpu_ref, "experiments": len(rtf)}
+    for key, ref, label in (("median", wall_ref, "below"), ("cpu_median", cpu_ref, "below_cpu")):
+        threshold = EXPERIMENT_FRACTION * ref
+        out[label] = sorted(k for k, v in rtf.items()
+                            if not (_Finite(v.get(key)) and _Finite(threshold)
+                                    and v[key] >= threshold))
+    meds = [v["median"] for v in rtf.values() if _Finite(v.get("median"))]
+    out.update(min_median=min(meds) if meds else _Nan(), max_median=max(meds) if meds else _Nan(),
+               experiments_below=len(out["below"]), experiments_below_cpu=len(out["below_cpu"]),
+               met=bool(rtf) and _Finite(cpu_ref) and not out["below_cpu"],
+               met_wall=bool(rtf) and _Finite(wall_ref) and not out["below"])
+    return out
 
 
 def Conclusions(data: dict) -> dict:
@@ -31,26 +53,27 @@ def Conclusions(data: dict) -> dict:
             "met": bool(_Finite(m) and m <= target),
             "met_isolated": bool(_Finite(iso) and iso <= target),
         }
-    rtf = data.get("real_time_factor", {})
-
-    def Below(key: str) -> list[str]:
-        return sorted(k for k, v in rtf.items()
-                      if not (_Finite(v.get(key)) and v[key] >= RtfTarget(v.get("controller"))))
-
-    below = Below("median")
-    meds = [v["median"] for v in rtf.values() if _Finite(v.get("median"))]
-    out["targets"]["real_time_factor"] = {
-        "target": RTF_TARGET,
-        "target_multirate": RTF_TARGET_MULTIRATE,
-        "met": bool(rtf) and not below,
-        "below": below,
-        # simulated s / process CPU s: what an unshared core would give
-        "experiments_below_cpu": len(Below("cpu_median")),
-        "min_median": min(meds) if meds else _Nan(),
-        "max_median": max(meds) if meds else _Nan(),
-        "experiments_below": len(below),
-        "experiments": len(rtf),
-    }
+    out["targets"]["real_time_factor"] = _ExperimentsAgainstMujoco(data)
+    mj = data.get("mujoco", {})
+    for key, r in mj.get("ratios", {}).items():
+        out["targets"][f"mujoco_ratio_{key}"] = {
+            "target": r["target"], "wall": r["wall"], "cpu": r["cpu"],
+            "met": bool(_Finite(r["cpu"]) and r["cpu"] >= r["target"]),
+            "met_wall": bool(_Finite(r["wall"]) and r["wall"] >= r["target"]),
+        }
+    for key, name in (("study", "study_s"), ("montecarlo", "montecarlo_s")):
+        job = data.get(key)
+        if job:
+            out["targets"][name] = {"target": job.get("target_s"), "wall": job.get("wall_s"),
+                                    "cpu": job.get("cpu_s"), "met": bool(job.get("met")),
+                                    "quick": bool(job.get("quick"))}
+    tp = data.get("throughput")
+    if tp:
+        out["targets"]["throughput_pairs_per_hour"] = {
+            "before": tp.get("before", {}).get("pairs_per_hour"),
+            "after": tp.get("after", {}).get("pairs_per_hour"),
+            "speedup": tp.get("speedup"),
+        }
     cells = data.get("rate_sweep", [])
     scenario_gains = [c for c in cells if not c.get("paper_gains")]
     conv8 = _Find(scenario_gains, "osc", 8000.0, None, sensor=1.25e-4)
@@ -90,25 +113,29 @@ def Conclusions(data: dict) -> dict:
 
 
 def Markdown(data: dict) -> str:
+    """The report: one named part per section, in reading order."""
+    parts = (_Header, _Machine, _Targets, _SideBySide, _BatchJobs, _Truth, _RealTime,
+             _Ticks, _Floor, _RateSweep, _Ablation, _Accounting, _SamplingProfile)
+    L = []
+    for part in parts:
+        L += part(data)
+    return "\n".join(L) + "\n"
+
+
+def _Header(data: dict) -> list[str]:
     m = data.get("machine", {})
-    L = ["# Benchmark: speed of the PA10 simulation", ""]
-    mode = "quick (structure check, not representative)" if data["settings"]["quick"] else "full"
-    L += [
-        f"Run: **{mode}**, {m.get('date', '')}. Command: `python scripts/benchmark.py"
-        f"{' --quick' if data['settings']['quick'] else ''}`.",
-        "",
-    ]
-    L += ["## Machine", "", "| | |", "|---|---|"]
-    for k in (
-        "cpu",
-        "cores",
-        "python",
-        "drake",
-        "numpy",
-        "platform",
-        "load_average_start",
-        "load_average_end",
-    ):
+    quick = data["settings"]["quick"]
+    mode = "quick (structure check, not representative)" if quick else "full"
+    return ["# Benchmark: speed of the PA10 simulation", "",
+            f"Run: **{mode}**, {m.get('date', '')}. Command: `python scripts/benchmark.py"
+            f"{' --quick' if quick else ''}`.", ""]
+
+
+def _Machine(data: dict) -> list[str]:
+    m = data.get("machine", {})
+    L = ["## Machine", "", "| | |", "|---|---|"]
+    for k in ("cpu", "cores", "python", "drake", "numpy", "mujoco", "platform",
+              "load_average_start", "load_average_end"):
         if k in m:
             v = m[k]
             if isinstance(v, list):
@@ -120,78 +147,174 @@ def Markdown(data: dict) -> str:
             f"| code measured | {code['package']}, {code['files']} files, sha256 "
             f"{code['sha256']}…, newest {code['newest_file']} |"
         )
+    loads = data.get("settings", {}).get("section_load_average", {})
+    if loads:
+        L.append("| load average at each section's start | " + ", ".join(
+            f"{k} {v[0]:.1f}" for k, v in loads.items()) + " |")
     L += [
         "",
-        "Timings are wall-clock on a shared 2-core machine with other simulations "
-        "running: medians are meaningful to ~±20 %, p99 and real-time factors less so.",
+        "Wall-clock figures on a shared machine depend on its load (above); the CPU columns "
+        "(simulated s / process CPU s) less so. Medians are meaningful to ~±20 % when the "
+        "machine is shared, p99 less so.",
+        "",
+    ]
+    return L
+
+
+def _Targets(data: dict) -> list[str]:
+    t = data.get("conclusions", {}).get("targets", {})
+    if not t:
+        return []
+    L = ["## Targets (issue 25)", "", "| target | measured | met |", "|---|---|---|"]
+    yes = lambda ok: "yes" if ok else "no"  # noqa: E731
+    for name in TICK_TARGETS_US:
+        d = t.get(f"{name}_tick_us")
+        if d:
+            L.append(f"| {name} tick ≤ {d['target']:.0f} µs | in diagram "
+                     f"{_F(d['in_diagram_median'])} µs, isolated {_F(d['isolated_median'])} µs "
+                     f"| {yes(d['met'])} |")
+    for key, label in (("fig4_multirate", "Fig 4 multi-rate"),
+                       ("fig7_1N_multirate", "Fig 7 1 N multi-rate")):
+        d = t.get(f"mujoco_ratio_{key}")
+        if d:
+            L.append(f"| {label} RTF / MuJoCo job's ≥ {d['target']:g} | CPU "
+                     f"{_F(d['cpu'], '{:.2f}')}, wall {_F(d['wall'], '{:.2f}')} | "
+                     f"{yes(d['met'])} (wall: {yes(d['met_wall'])}) |")
+    r = t.get("real_time_factor")
+    if r:
+        L.append(f"| every paper experiment (not `*_ideal`) RTF {r['target']} | threshold CPU "
+                 f"{_F(r['threshold_cpu'], '{:.2f}')} / wall {_F(r['threshold'], '{:.2f}')}; "
+                 f"below: {r['experiments_below_cpu']} of {r['experiments']} on CPU, "
+                 f"{r['experiments_below']} on wall | {yes(r['met'])} "
+                 f"(wall: {yes(r['met_wall'])}) |")
+    for key, label in (("study_s", "paper study"), ("montecarlo_s", "Monte-Carlo (2 workers)")):
+        d = t.get(key)
+        if d:
+            q = " (quick: not the target's job)" if d.get("quick") else ""
+            L.append(f"| {label} < {_F(d['target'], '{:.0f}')} s | {_F(d['wall'], '{:.1f}')} s "
+                     f"wall, {_F(d['cpu'], '{:.1f}')} s CPU{q} | {yes(d['met'])} |")
+    d = t.get("throughput_pairs_per_hour")
+    if d:
+        L.append(f"| tuning throughput (pairs per hour, 2 workers) | before "
+                 f"{_F(d['before'], '{:.0f}')}, after {_F(d['after'], '{:.0f}')}, ×"
+                 f"{_F(d['speedup'], '{:.2f}')} | |")
+    return L + [""]
+
+
+def _SideBySide(data: dict) -> list[str]:
+    mj = data.get("mujoco")
+    if not mj:
+        return []
+    L = ["## Side by side with the MuJoCo job", ""]
+    if not mj.get("available"):
+        return L + [mj.get("note", "mujoco not available"), ""]
+    L += [
+        f"`pa10_drake/benchmarks/mujoco_job.py` (mujoco {mj['version']}; the arm generated "
+        "from models/pa10.urdf, the multi-rate OSC at 500 Hz / 2 kHz in Python), "
+        f"{mj['rounds']} round(s) alternating MuJoCo free → Fig 4 multi-rate → MuJoCo contact "
+        "→ Fig 7 1 N multi-rate, each a whole run (build excluded).", "",
+        "| | MuJoCo job: RTF wall / CPU | project: RTF wall / CPU | ratio wall / CPU "
+        "(median of rounds) | target |",
+        "|---|---|---|---|---|",
+    ]
+    for experiment, key, stem, name in (("free", "fig4_multirate", "fig4_line", "multirate"),
+                                        ("contact", "fig7_1N_multirate", "fig7_force",
+                                         "multirate_1N")):
+        m, p, r = mj[experiment], mj["project"][f"{stem}/{name}"], mj["ratios"][key]
+        L.append(f"| {experiment} · {stem}/{name} | {_F(m['rtf_median'], '{:.2f}')} / "
+                 f"{_F(m['cpu_rtf_median'], '{:.2f}')} | {_F(p['rtf_median'], '{:.2f}')} / "
+                 f"{_F(p['cpu_rtf_median'], '{:.2f}')} | {_F(r['wall'], '{:.2f}')} / "
+                 f"{_F(r['cpu'], '{:.2f}')} | ≥ {r['target']:g} |")
+    L += ["", "| MuJoCo job tick (median) | free | contact |", "|---|---|---|"]
+    for tick, label in (("outer_tick_us", "outer (OSC + model) [µs]"),
+                        ("inner_tick_us", "inner (PI) [µs]"),
+                        ("physics_us_per_step", "physics per step [µs]")):
+        L.append(f"| {label} | {_F(mj['free'].get(tick + '_median'))} | "
+                 f"{_F(mj['contact'].get(tick + '_median'))} |")
+    return L + [""]
+
+
+def _BatchJobs(data: dict) -> list[str]:
+    L = []
+    rows = [(k, data[k]) for k in ("study", "montecarlo") if data.get(k)]
+    if rows:
+        L += ["## Batch jobs", "", "| job | command | wall [s] | CPU [s] | runs | load | "
+              "status |", "|---|---|---|---|---|---|---|"]
+        for k, d in rows:
+            load = d.get("load_average", [_Nan()])[0]
+            L.append(f"| {k} | `{d.get('command', '')}` | {_F(d.get('wall_s'))} | "
+                     f"{_F(d.get('cpu_s'))} | {d.get('runs', '')} | {_F(load)} | "
+                     f"{d.get('error', 'ok')} |")
+        L.append("")
+    tp = data.get("throughput")
+    if tp:
+        L += ["## Tuning throughput", "", f"{tp['what']}; {tp['pairs_per_worker']} pair(s) per "
+              f"worker. Before: commit {tp['before_commit']} (git archive, PYTHONPATH on the "
+              "copy).", "", "| code | pairs | wall [s] | CPU [s] | pairs per hour | statuses | "
+              "load |", "|---|---|---|---|---|---|---|"]
+        for k in ("before", "after"):
+            d = tp.get(k, {})
+            if "error" in d or "skipped" in d:
+                L.append(f"| {k} | {d.get('error') or d.get('skipped')} | | | | | |")
+                continue
+            L.append(f"| {k} ({', '.join(d.get('packages', []))}) | {d.get('pairs')} | "
+                     f"{_F(d.get('wall_s'))} | {_F(d.get('cpu_s'))} | "
+                     f"{_F(d.get('pairs_per_hour'), '{:.0f}')} | "
+                     f"{', '.join(d.get('statuses', []))} | "
+                     f"{_F(d.get('load_average', [_Nan()])[0])} |")
+        L += ["", f"Speed-up after / before: ×{_F(tp.get('speedup'), '{:.2f}')}.", ""]
+    return L
+
+
+def _Truth(data: dict) -> list[str]:
+    truth = data.get("truth", {})
+    if not truth or "error" in truth:
+        return []
+    return [
+        "## The truth robot alone",
+        "",
+        "The default truth (flexible drives, motor-side friction, sensors) commanded its "
+        "gravity torque, no controller, against its bare MultibodyPlant in the same run "
+        "(`pa10_drake/benchmarks/truth.py`):",
+        "",
+        "| | RTF | µs per step |",
+        "|---|---|---|",
+        f"| truth robot (`MakeRobot`) | {truth['rtf']:.2f} | {truth['us_per_step']:.1f} |",
+        f"| its MultibodyPlant alone | {truth['plant_only_rtf']:.2f} | "
+        f"{truth['plant_only_us_per_step']:.1f} |",
         "",
     ]
 
-    truth = data.get("truth", {})
-    if truth and "error" not in truth:
-        L += [
-            "## The truth robot alone",
-            "",
-            "The default truth (flexible drives, motor-side friction, sensors) commanded its "
-            "gravity torque, no controller, against its bare MultibodyPlant in the same run "
-            "(`pa10_drake/benchmarks/truth.py`; target RTF ≥ 5):",
-            "",
-            "| | RTF | µs per step |",
-            "|---|---|---|",
-            f"| truth robot (`MakeRobot`) | {truth['rtf']:.2f} | {truth['us_per_step']:.1f} |",
-            f"| its MultibodyPlant alone | {truth['plant_only_rtf']:.2f} | "
-            f"{truth['plant_only_us_per_step']:.1f} |",
-            "",
-        ]
-    c = data.get("conclusions", {})
-    t = c.get("targets", {})
-    if t:
-        L += ["## Targets", "", "| target | measured | met |", "|---|---|---|"]
-        for name in TICK_TARGETS_US:
-            d = t.get(f"{name}_tick_us")
-            if d:
-                L.append(
-                    f"| {name} tick ≤ {d['target']:.0f} µs | in diagram "
-                    f"{_F(d['in_diagram_median'])} µs, isolated "
-                    f"{_F(d['isolated_median'])} µs | "
-                    f"{'yes' if d['met'] else 'no'} |"
-                )
-        r = t.get("real_time_factor")
-        if r:
-            L.append(
-                f"| every paper experiment RTF ≥ {r['target']:.0f} (multi-rate ≥ "
-                f"{r.get('target_multirate', r['target']):.0f}) | medians "
-                f"{_F(r['min_median'], '{:.2f}')} … {_F(r['max_median'], '{:.2f}')}; "
-                f"{r['experiments_below']} of {r['experiments']} below "
-                f"({r.get('experiments_below_cpu', '–')} on CPU time) | "
-                f"{'yes' if r['met'] else 'no'} |"
-            )
-        L.append("")
 
+def _RealTime(data: dict) -> list[str]:
     rtf = data.get("real_time_factor", {})
-    if rtf:
-        L += [
-            "## Real-time factor (simulated s / wall s)",
-            "",
-            f"{data['settings']['rtf_runs']} run(s) each of min(scenario duration, "
-            f"{data['settings']['rtf_cap']:g} s); build excluded.",
-            "",
-            "'CPU' = simulated s / process CPU s: what the machine would give were it not shared.",
-            "",
-            "| experiment | controller | plant step [s] | simulated [s] | median | min | "
-            "max | CPU median | runs | status |",
-            "|---|---|---|---|---|---|---|---|---|---|",
-        ]
-        for label, e in rtf.items():
-            status = ", ".join(sorted(set(e.get("status", [])))) or e.get("error", "")
-            L.append(
-                f"| {label} | {e.get('controller', '')} | {e.get('plant_step_s', '')} | "
-                f"{_F(e.get('duration_s'), '{:g}')} | {_F(e.get('median'), '{:.2f}')} | "
-                f"{_F(e.get('min'), '{:.2f}')} | {_F(e.get('max'), '{:.2f}')} | "
-                f"{_F(e.get('cpu_median'), '{:.2f}')} | {e.get('runs', 0)} | {status} |"
-            )
-        L.append("")
+    if not rtf:
+        return []
+    L = [
+        "## Real-time factor (simulated s / wall s)",
+        "",
+        f"{data['settings']['rtf_runs']} run(s) each of min(scenario duration, "
+        f"{data['settings']['rtf_cap']:g} s); build excluded.",
+        "",
+        "'CPU' = simulated s / process CPU s: what the machine would give were it not shared.",
+        "",
+        "| experiment | controller | plant step [s] | simulated [s] | median | min | "
+        "max | CPU median | runs | status |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for label, e in rtf.items():
+        status = ", ".join(sorted(set(e.get("status", [])))) or e.get("error", "")
+        L.append(
+            f"| {label} | {e.get('controller', '')} | {e.get('plant_step_s', '')} | "
+            f"{_F(e.get('duration_s'), '{:g}')} | {_F(e.get('median'), '{:.2f}')} | "
+            f"{_F(e.get('min'), '{:.2f}')} | {_F(e.get('max'), '{:.2f}')} | "
+            f"{_F(e.get('cpu_median'), '{:.2f}')} | {e.get('runs', 0)} | {status} |"
+        )
+    return L + [""]
 
+
+def _Ticks(data: dict) -> list[str]:
+    L = []
     for key, title in (
         ("tick_us", "Tick cost per update [µs]"),
         ("tick_us_contact", "Tick cost in Fig 7 contact [µs]"),
@@ -224,13 +347,18 @@ def Markdown(data: dict) -> str:
                 f"{_F(i.get('cold_median'))} | {'≤ %.0f' % target if target else ''} |"
             )
         L.append("")
-    if data.get("tick_us", {}).get("reference"):
+    if data.get("tick_us"):
         L += [
-            "`reference` is one output calc of the task reference source; a controller "
-            "tick evaluates six of them (`task_frame` is cached).",
+            "`reference`: the task reference's one calc per time (every output at once); "
+            "`drive_units`: the plant-rate truth's one update (drive units, motor encoders, "
+            "F/T sample); `ft_sensor`: inside it, the read of the plant's reaction forces.",
             "",
         ]
+    return L
 
+
+def _Floor(data: dict) -> list[str]:
+    L = []
     floor = data.get("floor_us", {})
     if floor:
         L += [
@@ -249,6 +377,12 @@ def Markdown(data: dict) -> str:
             )
         L.append("")
 
+    return L
+
+
+def _RateSweep(data: dict) -> list[str]:
+    L = []
+    c = data.get("conclusions", {})
     cells = data.get("rate_sweep", [])
     if cells:
         L += [
@@ -300,6 +434,11 @@ def Markdown(data: dict) -> str:
                 )
             L.append("")
 
+    return L
+
+
+def _Ablation(data: dict) -> list[str]:
+    L = []
     abl = data.get("ablation", [])
     if abl:
         L += [
@@ -320,6 +459,11 @@ def Markdown(data: dict) -> str:
             )
         L.append("")
 
+    return L
+
+
+def _Accounting(data: dict) -> list[str]:
+    L = []
     acc = data.get("profile", {}).get("accounting", {})
     if acc:
         L += [
@@ -343,6 +487,11 @@ def Markdown(data: dict) -> str:
                 f"{r['us_per_sim_ms']:.1f} | {100 * r['share_of_cpu']:.1f} % |"
             )
         L.append("")
+    return L
+
+
+def _SamplingProfile(data: dict) -> list[str]:
+    L = []
     prof = data.get("profile", {})
     if prof.get("top_self"):
         L += [
@@ -356,4 +505,4 @@ def Markdown(data: dict) -> str:
         for r in prof["top_self"][:15]:
             L.append(f"| `{r['function']}` | {r['self_s']:.3f} | {100 * r['share']:.1f} % |")
         L.append("")
-    return "\n".join(L) + "\n"
+    return L

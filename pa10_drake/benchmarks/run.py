@@ -1,38 +1,36 @@
-"""Speed benchmark (issue 7): real-time factors, per-tick costs, their floor, the rate sweep.
+"""Speed benchmark (issues 7, 16, 25): the project side by side with the MuJoCo job, per-tick
+costs, real-time factors, the batch jobs' times, the tuning's throughput, the rate sweep.
 
-    python scripts/benchmark.py --quick --out /tmp/bench    # every key, tiny runs (~1 min)
-    python scripts/benchmark.py --out results/benchmark      # the full run (~20–30 min)
+    python scripts/benchmark.py --quick --out /tmp/bench    # every key, tiny runs (~3 min)
+    python scripts/benchmark.py --out results/benchmark      # the full run (~40 min)
 
-Writes DIR/benchmark.json and DIR/benchmarks.md (a markdown report; docs/benchmarks.md is
-the committed copy of a full run). Sections (`--sections`, default all):
+Writes DIR/benchmark.json and DIR/benchmarks.md (a markdown report; docs/benchmarks.md keeps
+the reading of a full run). Sections (`--sections`, default all, in this order):
 
-- `truth` — the default truth robot alone (`MakeRobot`, flexible drives, friction, sensors)
-  under constant gravity-holding torques, no controller: `{"rtf", "us_per_step",
-  "plant_only_us_per_step"}` with its bare MultibodyPlant measured in the same run
-  (`pa10_drake/benchmarks/truth.py`).
-- `real_time_factor` — every PA10 scenario of the six paper-experiment files, default
-  fidelity, simulated s / wall s of `simulation.runner.Run` (build excluded, Initialize included):
-  median, min, max over `runs` runs, each of min(scenario duration, cap) simulated seconds.
-- `tick_us` — µs per update of every sampled system, in the running diagram (class methods
-  wrapped by `pa10_drake.benchmarks.instrument.InstrumentMethods` before the build; inclusive of the
-  Python outputs its port evaluations trigger, with the exclusive `self_median` beside it)
-  and isolated (the same system outside any diagram, inputs fixed to the values they had at
-  the end of the in-diagram run, its unique periodic update evaluated many times with the
-  context time toggled by 1 ns so nothing is cached). `tick_us_contact`: the same in Fig 7
-  contact (full run only).
-- `floor_us` — the bare pydrake / NumPy calls a tick cannot avoid, each timed alone
-  ("cold": right after a fresh SetPositions/SetVelocities, so kinematics are recomputed).
-- `rate_sweep` — the conventional OSC at 0.5–8 kHz and the multi-rate OSC at outer
-  250/500/1000 Hz × inner 2/4 kHz on the Fig 4 move and the Fig 7 1 N regulation, default
-  truth. Plant step = min(5e-4 s, fastest controller period); encoder and F/T periods =
-  min(5e-4 s, fastest controller period); one control cell runs the default multi-rate OSC
-  at the 8 kHz cell's plant step and sensors at 2 kHz.
-- `profile` — where the time of one multi-rate Fig 4 run goes: exclusive time of every
-  instrumented Python method per simulated ms (the accounting), and a sampling profile
-  (pyinstrument if installed, else cProfile).
+- `truth` — the default truth robot alone (`MakeRobot`: flexible drives, friction, sensors)
+  under constant gravity-holding torques, no controller, and its bare MultibodyPlant
+  (`truth.py`): `{"rtf", "us_per_step", "plant_only_us_per_step"}`.
+- `mujoco` — rounds of the MuJoCo job (`mujoco_job.py`, free and contact) alternated with the
+  project's Fig 4 multi-rate and Fig 7 1 N multi-rate runs; their RTFs (wall, CPU) and ratios
+  (`side_by_side.py`); without mujoco (`pip install -e ".[bench]"`) a note says so.
+- `ticks` (`tick_us`, `tick_us_contact`, `profile.accounting`) — µs per update of every
+  sampled system in the running diagram (`instrument.InstrumentMethods`: inclusive, with the
+  exclusive `self_median`) and isolated (the system alone, inputs fixed from the run), and
+  the instrumented accounting of one multi-rate Fig 4 run per simulated ms (`ticks.py`).
+- `rtf` (`real_time_factor`) — every PA10 scenario of the six paper-experiment files:
+  simulated s / wall s and / CPU s, build excluded, Initialize included (`realtime.py`).
+- `study`, `montecarlo`, `throughput` — `scripts/reproduce_paper.py` and the Monte-Carlo
+  sweep (192 runs, 2 workers) timed as a user runs them, and the tuning's pairs per hour on 2
+  workers for this code and for `--before COMMIT` (`batch_jobs.py`).
+- `floor` (`floor_us`) — the bare pydrake / NumPy calls a tick cannot avoid.
+- `ablation` — the multi-rate Fig 4 run with one part of the truth removed.
+- `sweep` (`rate_sweep`) — the conventional OSC at 0.5–8 kHz and the multi-rate OSC at outer
+  250/500/1000 Hz × inner 2/4 kHz on Fig 4 and Fig 7 (`rate_sweep.py`).
+- `profile` — a sampling profile of one multi-rate Fig 4 run (pyinstrument if installed,
+  else cProfile; `profile.py`).
 
-Timings are wall-clock (`time.perf_counter_ns`) on a shared machine: medians are robust,
-p99 and RTF are not (`machine.load_average_*` records how busy it was).
+`conclusions.targets` judges issue 25's targets (CPU figures; wall beside them), and
+`machine` / `settings.section_load_average` record the machine and how busy it was.
 """
 
 from __future__ import annotations
@@ -45,16 +43,19 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+from pa10_drake.benchmarks.batch_jobs import BEFORE_COMMIT, MonteCarlo, Study, Throughput
 from pa10_drake.benchmarks.common import CodeState, FreezeScenarios, MachineInfo, MakeOptions, _Err
 from pa10_drake.benchmarks.profile import Profile
 from pa10_drake.benchmarks.rate_sweep import RateSweep
 from pa10_drake.benchmarks.realtime import Ablation, RealTimeFactors
 from pa10_drake.benchmarks.report import Conclusions, Markdown
+from pa10_drake.benchmarks.side_by_side import SideBySide
 from pa10_drake.benchmarks.ticks import FloorCosts, TickCosts
 from pa10_drake.benchmarks.truth import TruthRobotCost
 from pa10_drake.common.jsonable import Jsonable
 
-SECTIONS = ("truth", "floor", "ticks", "ablation", "rtf", "sweep", "profile")
+SECTIONS = ("truth", "mujoco", "ticks", "rtf", "study", "montecarlo", "throughput", "floor",
+            "ablation", "sweep", "profile")
 
 
 def run(
@@ -63,6 +64,7 @@ def run(
     out_dir: str | Path | None = None,
     sections: tuple[str, ...] = SECTIONS,
     verbose: bool = True,
+    before: str = BEFORE_COMMIT,
 ) -> dict:
     """Runs the benchmark sections and returns the data (and writes it when out_dir)."""
 
@@ -90,49 +92,53 @@ def run(
         "isolated": "EvalUniquePeriodicDiscreteUpdate on a standalone "
         "context, time toggled by 1 ns per call",
     }
-    timings = {}
-    if "truth" in sections:
+    timings, loads = {}, {}
+
+    def Section(name: str, work) -> None:
+        if name not in sections:
+            return
+        loads[name] = list(os.getloadavg())
         t0 = time.perf_counter()
+        work()
+        timings[name] = time.perf_counter() - t0
+        log(f"{name} done ({timings[name]:.0f} s)")
+
+    def Truth():
         try:
             data["truth"] = TruthRobotCost(duration=0.5 if quick else 2.0,
                                            repeats=1 if quick else 3)
         except Exception as e:
             data["truth"] = {"error": _Err(e)}
-        timings["truth"] = time.perf_counter() - t0
-        log(f"truth done ({timings['truth']:.0f} s)")
-    if "floor" in sections:
-        t0 = time.perf_counter()
-        data["floor_us"] = FloorCosts(opts)
-        timings["floor"] = time.perf_counter() - t0
-        log(f"floor done ({timings['floor']:.0f} s)")
-    if "ticks" in sections:
-        t0 = time.perf_counter()
+
+    def Ticks():
         ticks = TickCosts(opts, log)
         data["tick_us"] = ticks["tick_us"]
         data["tick_us_contact"] = ticks["tick_us_contact"]
         data["profile"]["accounting"] = ticks["accounting"]
-        timings["ticks"] = time.perf_counter() - t0
-    if "ablation" in sections:
-        t0 = time.perf_counter()
-        data["ablation"] = Ablation(opts, log)
-        timings["ablation"] = time.perf_counter() - t0
-    if "rtf" in sections:
-        t0 = time.perf_counter()
-        data["real_time_factor"] = RealTimeFactors(opts, log)
-        timings["rtf"] = time.perf_counter() - t0
-    if "sweep" in sections:
-        t0 = time.perf_counter()
-        data["rate_sweep"] = RateSweep(opts, log)
-        timings["sweep"] = time.perf_counter() - t0
-    if "profile" in sections:
-        t0 = time.perf_counter()
+
+    def Profiled():
         try:
             data["profile"].update(Profile(opts, log))
         except Exception as e:
             data["profile"]["error"] = _Err(e)
-        timings["profile"] = time.perf_counter() - t0
+
+    def Set(key, fn):
+        return lambda: data.__setitem__(key, fn())
+
+    Section("truth", Truth)
+    Section("mujoco", Set("mujoco", lambda: SideBySide(opts, log)))
+    Section("ticks", Ticks)
+    Section("rtf", Set("real_time_factor", lambda: RealTimeFactors(opts, log)))
+    Section("study", Set("study", lambda: Study(opts, log)))
+    Section("montecarlo", Set("montecarlo", lambda: MonteCarlo(opts, log)))
+    Section("throughput", Set("throughput", lambda: Throughput(opts, log, before)))
+    Section("floor", Set("floor_us", lambda: FloorCosts(opts)))
+    Section("ablation", Set("ablation", lambda: Ablation(opts, log)))
+    Section("sweep", Set("rate_sweep", lambda: RateSweep(opts, log)))
+    Section("profile", Profiled)
     data["machine"]["load_average_end"] = list(os.getloadavg())
     data["settings"]["section_wall_s"] = timings
+    data["settings"]["section_load_average"] = loads
     data["settings"]["total_wall_s"] = time.perf_counter() - t_start
     data["conclusions"] = Conclusions(data)
     shutil.rmtree(frozen, ignore_errors=True)
