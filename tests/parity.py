@@ -52,9 +52,9 @@ class ReferencePath:
         return f"{self.module.rsplit('.', 1)[-1]}.{self.attribute}"
 
 
-def _NumPyBranch(flag: str) -> Callable:
-    """active(self) for a method whose NumPy branch runs when `self.<flag>` is None."""
-    return lambda self: getattr(self, flag) is None
+def _NumPyModel(self) -> bool:
+    """active(self) for a truth model whose NumPy reference path runs when not `compiled`."""
+    return not self.compiled
 
 
 REFERENCE_PATHS = (
@@ -66,13 +66,14 @@ REFERENCE_PATHS = (
     ReferencePath("pa10_drake.control.joint_pid", "PidTick.py_func", outputs=(3,)),
     ReferencePath("pa10_drake.control.computed_torque", "ComputedTorqueTick.py_func",
                   outputs=(5,)),
-    # The drive units' NumPy step (truth/drive_kernel).
-    ReferencePath("pa10_drake.truth.drive_unit", "DriveUnits._StepNumPy"),
-    # The wrist sensor's NumPy sample and wrench (truth/sensor_kernel).
-    ReferencePath("pa10_drake.truth.sensors", "WristForceSensor._Update", outputs=(1,),
-                  active=_NumPyBranch("_compiled")),
-    ReferencePath("pa10_drake.truth.sensors", "WristForceSensor.TrueWrench",
-                  active=_NumPyBranch("_compiled")),
+    # The drive units' NumPy step (truth/drive_kernel, inside plant_rate.PlantRateStep).
+    ReferencePath("pa10_drake.truth.drive_unit", "DriveUnitsModel.StepNumPy"),
+    # The wrist sensor's NumPy sample and wrench (truth/sensor_kernel), selected by
+    # `WristSensorModel.compiled = False` (`use_compiled_step(False)` on the plant-rate truth).
+    ReferencePath("pa10_drake.truth.sensors", "WristSensorModel.Sample", outputs=(3,),
+                  active=_NumPyModel),
+    ReferencePath("pa10_drake.truth.sensors", "WristSensorModel.TrueWrench",
+                  active=_NumPyModel),
     # Pure NumPy functions a compiled one restates; the laws' tests call them too, so
     # reaching them does not make a test a parity test.
     ReferencePath("pa10_drake.truth.sensors", "SensorRotation", guard=False),
