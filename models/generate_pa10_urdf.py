@@ -1,9 +1,15 @@
 #!/usr/bin/env python3
 """Write ``models/pa10.urdf``: the Mitsubishi PA10-7C arm built from primitives.
 
-Every number comes from ``/work/shared/reference/pa10_parameters.md`` (set-B kinematics,
-MHI masses and centres of mass, joint limits, rotor inertias) or is marked *estimated*
-here and in ``models/README.md``. Drake is not needed to run this script.
+Every number comes from ``/work/shared/reference/pa10_parameters.md`` and the files behind
+it (set-B kinematics, MHI masses and centres of mass, joint limits, rotor inertias; the
+sources in ``models/README.md``) or is marked *estimated* here and there. Drake is not
+needed to run this script.
+
+Masses and centres of mass are MHI's, published with the set-A kinematics (OpenHRP /
+Choreonoid ``PA10.body``, whose ``centerOfMass`` entries are world-frame heights at the
+zero pose); they are placed here on the set-B kinematics as offsets from the nearest joint
+axis, COM_z(world, set A) − z_axis(set A).
 
 Frame layout (zero pose: arm straight up along +z, every frame parallel to the world):
 
@@ -66,7 +72,10 @@ JOINTS = (
     ("joint7", "W2", "z", 255.0, 2.0 * math.pi, 17.0),
 )
 
-# Drive train: motor rotor inertia [kg·m²] (Choreonoid PA10.body) and gear ratio [-].
+# Drive train: motor rotor inertia [kg·m²] (Choreonoid PA10.body `rotorInertia`) and gear
+# ratio [-]. ρ = 50 is inferred from two sources: HuMAnS `modele.sci` adds the reflected,
+# link-side motor inertias 0.75 / 0.2125 / 0.00575 kg·m² ("motor constants, link-
+# referenced"), and 0.75 / 3.0e-4 = 0.2125 / 8.5e-5 = 0.00575 / 2.3e-6 = 2500 = 50².
 ROTOR_INERTIA = (3.0e-4, 3.0e-4, 8.5e-5, 8.5e-5, 2.3e-6, 2.3e-6, 2.3e-6)
 GEAR_RATIO = 50.0
 
@@ -244,9 +253,14 @@ def make_bodies() -> list[Body]:
                 # turning column from the S1 bearing (z = 0.200) up to S2
                 Cylinder(0.075, shoulder_column, _z(-shoulder_column / 2), "z", "white"),
                 Cylinder(0.085, 0.180, _z(0.0), "y", "grey"),  # S2 housing
+                # S1 motor and gear, turning inside the fixed column (hidden by it)
+                Cylinder(0.065, 0.150, _z(-0.240), "z", "dark"),
             ],
             mass=9.78,
-            com_z=-0.052,  # 0.052 below S1/S2
+            # MHI: world z 0.14818 at the zero pose, S1/S2 at 0.315 (set A): 0.1668 below
+            # S1/S2, inside the base column (the S1 motor and gear turn with link 1). On the
+            # S1 axis, so it moves no gravity torque.
+            com_z=-0.1668,
         ),
         Body(
             "link2",
@@ -256,7 +270,7 @@ def make_bodies() -> list[Body]:
                 Cylinder(0.065, 0.020, _z(s2_to_s3 - 0.010), "z", "grey"),  # S3 bearing
             ],
             mass=8.41,
-            com_z=0.062,  # ~0.062 above S2
+            com_z=0.0618,  # MHI world 0.37675 − S2 0.315: above S2
         ),
         Body(
             "link3",
@@ -265,7 +279,7 @@ def make_bodies() -> list[Body]:
                 Cylinder(0.070, 0.140, _z(0.0), "y", "grey"),  # E1 housing
             ],
             mass=3.52,
-            com_z=-0.090,  # ~0.09 below E1
+            com_z=-0.0929,  # MHI world 0.672141 − E1 0.765: below E1
         ),
         Body(
             "link4",
@@ -275,7 +289,7 @@ def make_bodies() -> list[Body]:
                 Cylinder(0.060, 0.020, _z(E2_ABOVE_E1 - 0.010), "z", "grey"),  # E2 bearing
             ],
             mass=4.31,
-            com_z=0.045,  # ~0.045 above E1
+            com_z=0.0446,  # MHI world 0.80959 − E1 0.765: above E1
         ),
         Body(
             "link5",
@@ -286,19 +300,21 @@ def make_bodies() -> list[Body]:
                 Cylinder(0.055, 0.110, _z(0.0), "y", "grey"),  # W1 housing
             ],
             mass=3.45,
-            com_z=-0.165,  # ~0.165 below W1
+            com_z=-0.1663,  # MHI world 1.09875 − W1 1.265: below W1
         ),
         Body(
             "link6",
             [
                 Cylinder(0.035, 0.070, _z(0.0), "y", "white"),  # W1 hub
-                Cylinder(0.050, 0.040, _z(0.030), "z", "white"),  # W2 motor
-                Cylinder(0.050, 0.010, _z(0.055), "z", "grey"),  # W2 bearing
+                # W2 motor, below W1 inside the forearm's fork (MHI's link 6 reaches 0.145
+                # below W1: PA10.body's J6 collision shapes)
+                Cylinder(0.030, 0.090, _z(-0.080), "z", "white"),
+                Cylinder(0.045, 0.030, _z(0.045), "z", "grey"),  # W2 bearing housing
             ],
             mass=1.46,
-            # ~0.030 from W1; sources differ in sign. Link 6 reaches from W1 up to the
-            # flange and carries the W2 motor, so its COM is above W1: +0.030.
-            com_z=0.030,
+            # MHI world 1.2335 − W1 1.265: 0.0315 *below* W1 (the world-frame reading that
+            # fits links 2–5 and 7; an earlier reading took +0.030 above)
+            com_z=-0.0315,
         ),
         Body(
             "link7",
@@ -307,7 +323,7 @@ def make_bodies() -> list[Body]:
                 Cylinder(0.030, 0.050, _z(-0.035), "z", "white"),  # W2 output shaft
             ],
             mass=0.24,
-            com_z=-0.029,  # ~0.029 below the flange
+            com_z=-0.0305,  # MHI world 1.3145 − flange 1.345: below the flange
         ),
         Body(
             "ft_sensor",

@@ -33,9 +33,9 @@
   </link>
   <link name="link1">
     <inertial>
-      <origin xyz="0 0 -0.052" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.1668" rpy="0 0 0"/>
       <mass value="9.78"/>
-      <inertia ixx="0.0303443516667" ixy="0" ixz="0" iyy="0.0293731433333" iyz="0" izz="0.0293467916667"/>
+      <inertia ixx="0.119854570573" ixy="0" ixz="0" iyy="0.119013597196" iyz="0" izz="0.0248027173576"/>
     </inertial>
     <visual name="link1_visual0">
       <origin xyz="0 0 -0.0585" rpy="0 0 0"/>
@@ -47,12 +47,17 @@
       <geometry><cylinder radius="0.085" length="0.18"/></geometry>
       <material name="grey"/>
     </visual>
+    <visual name="link1_visual2">
+      <origin xyz="0 0 -0.24" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.065" length="0.15"/></geometry>
+      <material name="dark"/>
+    </visual>
   </link>
   <link name="link2">
     <inertial>
-      <origin xyz="0 0 0.062" rpy="0 0 0"/>
+      <origin xyz="0 0 0.0618" rpy="0 0 0"/>
       <mass value="8.41"/>
-      <inertia ixx="0.0627091097653" ixy="0" ixz="0" iyy="0.0628081810782" iyz="0" izz="0.0177627978073"/>
+      <inertia ixx="0.0626922014842" ixy="0" ixz="0" iyy="0.0627916534495" iyz="0" izz="0.0177720878659"/>
     </inertial>
     <visual name="link2_visual0">
       <origin xyz="0 0 0" rpy="1.57079632679 0 0"/>
@@ -72,9 +77,9 @@
   </link>
   <link name="link3">
     <inertial>
-      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0929" rpy="0 0 0"/>
       <mass value="3.52"/>
-      <inertia ixx="0.0223733333333" ixy="0" ixz="0" iyy="0.022112" iyz="0" izz="0.00701333333333"/>
+      <inertia ixx="0.0218217301333" ixy="0" ixz="0" iyy="0.0215982901333" iyz="0" izz="0.00691512"/>
     </inertial>
     <visual name="link3_visual0">
       <origin xyz="0 0 -0.11" rpy="0 0 0"/>
@@ -89,9 +94,9 @@
   </link>
   <link name="link4">
     <inertial>
-      <origin xyz="0 0 0.045" rpy="0 0 0"/>
+      <origin xyz="0 0 0.0446" rpy="0 0 0"/>
       <mass value="4.31"/>
-      <inertia ixx="0.0235731414221" ixy="0" ixz="0" iyy="0.0237354342207" iyz="0" izz="0.0071287625702"/>
+      <inertia ixx="0.023519316168" ixy="0" ixz="0" iyy="0.0236827836" iyz="0" izz="0.00713225608947"/>
     </inertial>
     <visual name="link4_visual0">
       <origin xyz="0 0 0" rpy="1.57079632679 0 0"/>
@@ -111,9 +116,9 @@
   </link>
   <link name="link5">
     <inertial>
-      <origin xyz="0 0 -0.165" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.1663" rpy="0 0 0"/>
       <mass value="3.45"/>
-      <inertia ixx="0.0297202010278" ixy="0" ixz="0" iyy="0.0296534018869" iyz="0" izz="0.004701700267"/>
+      <inertia ixx="0.0292835074687" ixy="0" ixz="0" iyy="0.0292213327075" iyz="0" izz="0.00469802492777"/>
     </inertial>
     <visual name="link5_visual0">
       <origin xyz="0 0 -0.23" rpy="0 0 0"/>
@@ -133,9 +138,9 @@
   </link>
   <link name="link6">
     <inertial>
-      <origin xyz="0 0 0.03" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0315" rpy="0 0 0"/>
       <mass value="1.46"/>
-      <inertia ixx="0.00139707589478" ixy="0" ixz="0" iyy="0.00137675321642" iyz="0" izz="0.00171840962571"/>
+      <inertia ixx="0.00485899481324" ixy="0" ixz="0" iyy="0.0048107836598" iyz="0" izz="0.000930582330052"/>
     </inertial>
     <visual name="link6_visual0">
       <origin xyz="0 0 0" rpy="1.57079632679 0 0"/>
@@ -143,21 +148,21 @@
       <material name="white"/>
     </visual>
     <visual name="link6_visual1">
-      <origin xyz="0 0 0.03" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.04"/></geometry>
+      <origin xyz="0 0 -0.08" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.09"/></geometry>
       <material name="white"/>
     </visual>
     <visual name="link6_visual2">
-      <origin xyz="0 0 0.055" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.01"/></geometry>
+      <origin xyz="0 0 0.045" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.03"/></geometry>
       <material name="grey"/>
     </visual>
   </link>
   <link name="link7">
     <inertial>
-      <origin xyz="0 0 -0.029" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0305" rpy="0 0 0"/>
       <mass value="0.24"/>
-      <inertia ixx="0.00014246" ixy="0" ixz="0" iyy="0.00014246" iyz="0" izz="0.000135"/>
+      <inertia ixx="0.000134465" ixy="0" ixz="0" iyy="0.000134465" iyz="0" izz="0.00012825"/>
     </inertial>
     <visual name="link7_visual0">
       <origin xyz="0 0 -0.005" rpy="0 0 0"/>

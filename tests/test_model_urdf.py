@@ -182,28 +182,28 @@ def test_gravity_torque_with_horizontal_arm(plant):
     tau_g = plant.CalcGravityGeneralizedForces(context)
     # A COM at distance d along +x feels (d,0,0) × (0,0,−m g) = (0, m g d, 0) about S2:
     # τ_g2 = g Σ mᵢ dᵢ, dᵢ from S2 along the arm (COM table; link frames at the axes):
-    #   link2      8.41 × 0.062                     = 0.52142
-    #   link3      3.52 × (0.45 − 0.09  = 0.360)    = 1.26720
-    #   link4      4.31 × (0.45 + 0.045 = 0.495)    = 2.13345
-    #   link5      3.45 × (0.93 − 0.165 = 0.765)    = 2.63925
-    #   link6      1.46 × (0.93 + 0.030 = 0.960)    = 1.40160
-    #   link7      0.24 × (1.00 − 0.029 = 0.971)    = 0.23304
-    #   ft_sensor  0.30 × (1.00 + 0.015 = 1.015)    = 0.30450
-    #   tool     0.152456 × (1.03 + 0.03238 = 1.06238) = 0.16197
-    #   Σ = 8.66243 kg·m  →  τ_g2 = 9.81 × 8.66243 = 84.978 N·m
+    #   link2      8.41 × 0.0618                        = 0.51974
+    #   link3      3.52 × (0.45 − 0.0929 = 0.3571)      = 1.25699
+    #   link4      4.31 × (0.45 + 0.0446 = 0.4946)      = 2.13173
+    #   link5      3.45 × (0.93 − 0.1663 = 0.7637)      = 2.63477
+    #   link6      1.46 × (0.93 − 0.0315 = 0.8985)      = 1.31181
+    #   link7      0.24 × (1.00 − 0.0305 = 0.9695)      = 0.23268
+    #   ft_sensor  0.30 × (1.00 + 0.015 = 1.015)        = 0.30450
+    #   tool     0.152456 × (1.03 + 0.03238 = 1.06238)  = 0.16197
+    #   Σ = 8.55418 kg·m  →  τ_g2 = 9.81 × 8.55418 = 83.916 N·m
     moments = [
-        8.41 * 0.062,
-        3.52 * (0.45 - 0.09),
-        4.31 * (0.45 + 0.045),
-        3.45 * (0.93 - 0.165),
-        1.46 * (0.93 + 0.030),
-        0.24 * (1.00 - 0.029),
+        8.41 * 0.0618,
+        3.52 * (0.45 - 0.0929),
+        4.31 * (0.45 + 0.0446),
+        3.45 * (0.93 - 0.1663),
+        1.46 * (0.93 - 0.0315),
+        0.24 * (1.00 - 0.0305),
         FT_MASS * (1.00 + 0.015),
         TOOL_MASS * (1.03 + TOOL_COM_Z),
     ]
-    assert sum(moments) == pytest.approx(8.66243, abs=1e-5)
+    assert sum(moments) == pytest.approx(8.55418, abs=1e-5)
     assert tau_g[1] == pytest.approx(G * sum(moments), rel=1e-9)
-    assert tau_g[1] == pytest.approx(84.978, abs=1e-3)
+    assert tau_g[1] == pytest.approx(83.916, abs=1e-3)
     # Vertical axes (S1) and axes along the arm (S3, E2, W2) feel no gravity torque.
     np.testing.assert_allclose(tau_g[[0, 2, 4, 6]], 0.0, atol=1e-9)
 

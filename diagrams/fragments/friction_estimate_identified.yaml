@@ -5,4 +5,4 @@
 # defaults (pa10_drake/model/friction_estimate.py); its error against the truth over the
 # experiments' poses, loads and times is in docs/truth.md.
 #   python scripts/identify_friction.py   (results/friction_identification/)
-{friction_estimate: {enabled: true, coulomb: [7.723, 13.46, 5.23, 7.513, 1.686, 1.866, 1.684], viscous: [2.501, 5.876, 0.845, 2.514, 0.0, 0.08791, 0.0], sign_width: 0.01}}
+{friction_estimate: {enabled: true, coulomb: [7.661, 13.32, 5.264, 7.399, 1.686, 1.722, 1.684], viscous: [2.659, 5.741, 0.7056, 2.379, 0.0, 0.09604, 0.0], sign_width: 0.01}}

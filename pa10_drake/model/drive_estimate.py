@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 from pa10_drake.common.spring_curve import CheckSpringFields
 
 # diagrams/fragments/drive_estimate_identified.yaml (scripts/identify_stiffness.py)
-IDENTIFIED_K1 = [53650.0, 53620.0, 25010.0, 25010.0, 3401.0, 3401.0, 3401.0]  # [N·m/rad]
+IDENTIFIED_K1 = [53650.0, 53630.0, 25010.0, 25010.0, 3401.0, 3402.0, 3401.0]  # [N·m/rad]
 IDENTIFIED_K2 = [78120.0, 78160.0, 34010.0, 34010.0, 4702.0, 4701.0, 4703.0]
-IDENTIFIED_K3 = [97940.0, 97640.0, 44250.0, 43970.0, 5696.0, 5695.0, 5695.0]
+IDENTIFIED_K3 = [97940.0, 97660.0, 44250.0, 43990.0, 5696.0, 5696.0, 5695.0]
 # The catalogue breakpoints of the gear sizes 32 / 25 / 14 (CHA manual §3.3.5) [N·m]
 CATALOGUE_T1 = [29.0, 29.0, 14.0, 14.0, 2.0, 2.0, 2.0]
 CATALOGUE_T2 = [108.0, 108.0, 48.0, 48.0, 6.9, 6.9, 6.9]

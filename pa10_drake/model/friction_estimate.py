@@ -18,8 +18,8 @@ from pa10_drake.common.pa10 import N_JOINTS
 # The estimate as identified by scripts/identify_friction.py on the default truth, cold, at
 # the Fig 4 start pose (docs/friction.md, docs/truth.md;
 # diagrams/fragments/friction_estimate_identified.yaml).
-IDENTIFIED_COULOMB = [7.723, 13.46, 5.23, 7.513, 1.686, 1.866, 1.684]  # [N·m]
-IDENTIFIED_VISCOUS = [2.501, 5.876, 0.845, 2.514, 0.0, 0.08791, 0.0]  # [N·m·s/rad]
+IDENTIFIED_COULOMB = [7.661, 13.32, 5.264, 7.399, 1.686, 1.722, 1.684]  # [N·m]
+IDENTIFIED_VISCOUS = [2.659, 5.741, 0.7056, 2.379, 0.0, 0.09604, 0.0]  # [N·m·s/rad]
 
 
 @dataclass
