@@ -33,6 +33,11 @@ _conventional:
   inherit: [fragments/tuned_gains.yaml#_conventional]
 _multirate:
   inherit: [fragments/tuned_gains.yaml#_multirate]
+# The paper's own designs, as written (fragments/paper_designs.yaml).
+_conventional_paper:
+  inherit: [fragments/paper_designs.yaml#_conventional]
+_multirate_paper:
+  inherit: [fragments/paper_designs.yaml#_multirate]
 conventional:
   inherit: [_base, _conventional]
 conventional_ideal:
@@ -41,3 +46,7 @@ multirate:
   inherit: [_base, _multirate]
 multirate_ideal:
   inherit: [_base, _ideal, _multirate]
+conventional_paper:
+  inherit: [_base, _conventional_paper]
+multirate_paper:
+  inherit: [_base, _multirate_paper]

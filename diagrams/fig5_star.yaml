@@ -33,6 +33,10 @@ _conventional:
   inherit: [fragments/tuned_gains.yaml#_conventional]
 _multirate:
   inherit: [fragments/tuned_gains.yaml#_multirate]
+# The paper's multi-rate OSC as written (fragments/paper_designs.yaml): K_mp 4000, K_md 120
+# "for all experiments", the same gains at both speeds.
+_multirate_paper:
+  inherit: [fragments/paper_designs.yaml#_multirate]
 conventional_low_speed:
   inherit: [_base, _low, _conventional]
 conventional_high_speed:
@@ -41,3 +45,7 @@ multirate_low_speed:
   inherit: [_base, _low, _multirate]
 multirate_high_speed:
   inherit: [_base, _high, _multirate]
+multirate_paper_low_speed:
+  inherit: [_base, _low, _multirate_paper]
+multirate_paper_high_speed:
+  inherit: [_base, _high, _multirate_paper]

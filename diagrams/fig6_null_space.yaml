@@ -28,6 +28,9 @@ _conventional:
   inherit: [fragments/tuned_gains.yaml#_conventional]
 _multirate:
   inherit: [fragments/tuned_gains.yaml#_multirate]
+# The paper's multi-rate OSC as written (fragments/paper_designs.yaml).
+_multirate_paper:
+  inherit: [fragments/paper_designs.yaml#_multirate]
 conventional_null_a:
   inherit: [_base, _a, _conventional]
 conventional_null_b:
@@ -36,3 +39,7 @@ multirate_null_a:
   inherit: [_base, _a, _multirate]
 multirate_null_b:
   inherit: [_base, _b, _multirate]
+multirate_paper_null_a:
+  inherit: [_base, _a, _multirate_paper]
+multirate_paper_null_b:
+  inherit: [_base, _b, _multirate_paper]

@@ -37,6 +37,17 @@ _conventional:
   inherit: [fragments/tuned_gains.yaml#_conventional]
 _multirate:
   inherit: [fragments/tuned_gains.yaml#_multirate]
+# The paper's own designs, as written (docs/reproduction.md, "The paper's designs"):
+# fragments/paper_designs.yaml says which config options express each equation, and what the
+# paper leaves open (taken from the tuned blocks). `_8kHz` runs the conventional OSC at the
+# 8 kHz of the paper's ref [15] with the plant step, the encoders and the wrist sensor at
+# 1.25e-4 s too (everything else of the truth unchanged).
+_conventional_paper:
+  inherit: [fragments/paper_designs.yaml#_conventional]
+_multirate_paper:
+  inherit: [fragments/paper_designs.yaml#_multirate]
+_8kHz:
+  inherit: [fragments/paper_designs.yaml#_8kHz]
 conventional_1N:
   inherit: [_base, _conventional]
 conventional_10N:
@@ -49,3 +60,15 @@ multirate_10N:
   inherit: [_base, _10N, _multirate]
 multirate_1N_ideal:
   inherit: [_base, _ideal, _multirate]
+conventional_paper_1N:
+  inherit: [_base, _conventional_paper]
+conventional_paper_10N:
+  inherit: [_base, _10N, _conventional_paper]
+conventional_paper_8kHz_1N:
+  inherit: [_base, _conventional_paper, _8kHz]
+conventional_paper_8kHz_10N:
+  inherit: [_base, _10N, _conventional_paper, _8kHz]
+multirate_paper_1N:
+  inherit: [_base, _multirate_paper]
+multirate_paper_10N:
+  inherit: [_base, _10N, _multirate_paper]

@@ -15,13 +15,15 @@ def _Stats(x: np.ndarray) -> dict:
 
 
 def JointErrorMetrics(t, q_desired, q) -> dict:
-    """joint_error_mrad: rms over all joints and samples, max |e|, final max |e| (mrad)."""
+    """joint_error_mrad: rms over all joints and samples, max |e|, final max |e|, and per
+    joint its RMS and max |e| (mrad)."""
     e = (q_desired - q) * 1e3
     out = {
         "rms": float(np.sqrt(np.mean(e**2))) if e.size else float("nan"),
         "max": float(np.max(np.abs(e))) if e.size else float("nan"),
         "final": float(np.max(np.abs(e[-1]))) if e.size else float("nan"),
         "per_joint_rms": [float(x) for x in np.sqrt(np.mean(e**2, axis=0))] if e.size else [],
+        "per_joint_max": [float(x) for x in np.max(np.abs(e), axis=0)] if e.size else [],
     }
     return out
 
@@ -48,19 +50,28 @@ def TaskErrorMetrics(t, p_desired, p, R_desired, R, motion_mask, window) -> dict
             "orientation_error_mrad": {"rms": o["rms"], "max": o["max"]}}
 
 
-def ForceErrorMetrics(t, f_desired, f_contact, window) -> dict:
-    """force_error_N over the regulation window, along the commanded force direction."""
+def ForceErrorMetrics(t, f_desired, f_contact, window, contact_time=None) -> dict:
+    """force_error_N over the regulation window, along the commanded force direction.
+
+    With `contact_time` [s] also `rms_from_contact`: the tracking RMS of the same error from
+    contact to the window's end — the approach's impact, the set-point ramp and its settling
+    included, which the window (contact + ramp + settle to the end) leaves out (NaN without
+    contact)."""
     sel = (t >= window[0]) & (t <= window[1])
     if not sel.any():
         nan = float("nan")
-        return {"mean": nan, "std": nan, "peak_to_peak": nan, "contact_loss_fraction": nan,
-                "rms": nan, "window_s": [float(window[0]), float(window[1])]}
+        out = {"mean": nan, "std": nan, "peak_to_peak": nan, "contact_loss_fraction": nan,
+               "rms": nan, "window_s": [float(window[0]), float(window[1])]}
+        if contact_time is not None:
+            out["rms_from_contact"] = ForceTrackingRms(t, f_desired, f_contact, contact_time,
+                                                       window[1])
+        return out
     fd = f_desired[sel, :3]
     mag = np.linalg.norm(fd, axis=1)
     d = fd[np.argmax(mag)] / max(np.max(mag), 1e-12)
     f_along = f_contact[sel, :3] @ d
     err = fd @ d - f_along
-    return {
+    out = {
         "mean": float(np.mean(err)),
         "std": float(np.std(f_along)),
         "rms": float(np.sqrt(np.mean(err**2))),
@@ -68,6 +79,27 @@ def ForceErrorMetrics(t, f_desired, f_contact, window) -> dict:
         "contact_loss_fraction": float(np.mean(np.linalg.norm(f_contact[sel, :3], axis=1) < 1e-3)),
         "window_s": [float(window[0]), float(window[1])],
     }
+    if contact_time is not None:
+        out["rms_from_contact"] = ForceTrackingRms(t, f_desired, f_contact, contact_time,
+                                                   window[1])
+    return out
+
+
+def ForceTrackingRms(t, f_desired, f_contact, start: float, end: float) -> float:
+    """RMS of (F_d − F)·d over start ≤ t ≤ end [N], d the unit direction of the largest
+    commanded force in that span (NaN if the span is empty, has no commanded force, or
+    `start` is negative: no contact)."""
+    sel = (t >= start) & (t <= end)
+    if start < 0 or not sel.any():
+        return float("nan")
+    fd = f_desired[sel, :3]
+    mag = np.linalg.norm(fd, axis=1)
+    if not np.max(mag) > 0:
+        return float("nan")
+    d = fd[np.argmax(mag)] / np.max(mag)
+    # e = (F_d − F_contact)·d, every sample from contact on (ramp and settling included)
+    err = (fd - f_contact[sel, :3]) @ d
+    return float(np.sqrt(np.mean(err**2)))
 
 
 def TorqueMetrics(t: np.ndarray, tau: np.ndarray, tau_max: np.ndarray) -> dict:

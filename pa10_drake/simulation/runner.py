@@ -145,7 +145,7 @@ def MetricsFromLogs(scenario: Scenario, logs: dict, *, task_space: bool,
         if cfg.approach_enabled and t_c < 0:
             start = float("inf")
         out["force_error_N"] = metrics.ForceErrorMetrics(
-            t, logs["force_desired"], logs[contact], (start, t_end))
+            t, logs["force_desired"], logs[contact], (start, t_end), contact_time=t_c)
         out["contact_time_s"] = t_c
     return out
 
@@ -245,7 +245,7 @@ def DeviceOutcome(config: ComplianceDevice, handles, logs: dict, root, status: s
     window = [t_c + config.force_ramp_time + config.regulation_settle_time, simulated]
     if t_c < 0.0:
         force = metrics.ForceErrorMetrics(logs["t"], logs["force_desired"], logs["contact_force"],
-                                          [math.inf, math.inf])
+                                          [math.inf, math.inf], contact_time=t_c)
         if status == "ok":
             if simulated < 2.0 * InitialGap(config) / config.approach_speed:
                 # A run shorter than the approach has simply not reached the wall yet.
@@ -254,7 +254,7 @@ def DeviceOutcome(config: ComplianceDevice, handles, logs: dict, root, status: s
                 status, message = "no_contact", "the probe never touched the wall"
     else:
         force = metrics.ForceErrorMetrics(logs["t"], logs["force_desired"], logs["contact_force"],
-                                          window)
+                                          window, contact_time=t_c)
         if status == "ok" and force["contact_loss_fraction"] > 0.0:
             status = "contact_lost"
             message = (f"contact lost for {force['contact_loss_fraction'] * 100:.1f} % of "

@@ -142,12 +142,19 @@ def PlanSweep(spec: SweepSpec) -> SweepPlan:
     if not scenario_file.exists():
         raise ConfigError(f"scenario_file: {spec.scenario_file} does not exist (relative paths "
                           f"are read from the working directory or the repository root)")
-    paths = [(f"grid[{i}].field", a.field) for i, a in enumerate(spec.grid)]
+    # (where, path, the scenario labels it applies to: None for all)
+    paths = []
+    for i, a in enumerate(spec.grid):
+        only = set(a.only) or None
+        paths.append((f"grid[{i}].field", a.field, only))
+        paths += [(f"grid[{i}].also[{j}]", p, only) for j, p in enumerate(a.also)]
+    fields = []
     for i, f in enumerate(spec.random.fields):
-        paths.append((f"random.fields[{i}].field", f.field))
-        paths += [(f"random.fields[{i}].also[{j}]", p) for j, p in enumerate(f.also)]
+        fields.append((f"random.fields[{i}].field", f.field))
+        fields += [(f"random.fields[{i}].also[{j}]", p) for j, p in enumerate(f.also)]
     for i, d in enumerate(spec.derived):
-        paths += [(f"derived[{i}].field", d.field), (f"derived[{i}].source", d.source)]
+        fields += [(f"derived[{i}].field", d.field), (f"derived[{i}].source", d.source)]
+    paths += [(where, path, None) for where, path in fields]
     refs = []
     for i, label in enumerate(spec.scenarios):
         filename, name = scenario_file, label
@@ -159,7 +166,9 @@ def PlanSweep(spec: SweepSpec) -> SweepPlan:
         except ConfigError as e:
             raise ConfigError(f"scenarios[{i}]: {e}") from None
         bases, lists = {}, {}
-        for where, path in paths:
+        for where, path, only in paths:
+            if only is not None and label not in only:
+                continue
             try:
                 bases[path] = FieldBase(scenario, path)
             except ConfigError as e:
@@ -251,8 +260,9 @@ def AppliedValues(plan: SweepPlan, ref: ScenarioRef, grid: dict, draws: dict) ->
     spec = plan.spec
     values = {}
     for axis, col in zip(spec.grid, plan.grid_columns):
-        if col in grid:
-            values[axis.field] = _Apply(ref.bases[axis.field], grid[col], axis.mode == "scale")
+        if col in grid and (not axis.only or ref.label in axis.only):
+            for path in [axis.field] + axis.also:
+                values[path] = _Apply(ref.bases[path], grid[col], axis.mode == "scale")
     for f, col in zip(spec.random.fields, plan.random_columns):
         if col in draws:
             for path in [f.field] + f.also:
@@ -272,6 +282,15 @@ def AppliedValues(plan: SweepPlan, ref: ScenarioRef, grid: dict, draws: dict) ->
                 raise ConfigError(f"{path}: an integer field, got {v}")
             values[path] = int(v)
     return values
+
+
+def RunsIn(plan: SweepPlan, ref: ScenarioRef, cell: Cell) -> bool:
+    """Whether `ref` runs in `cell`: not where an axis it does not take (`only`) is at
+    another value than its first (the run would repeat the first one's)."""
+    for axis, col in zip(plan.spec.grid, plan.grid_columns):
+        if axis.only and ref.label not in axis.only and cell.grid.get(col) != axis.values[0]:
+            return False
+    return True
 
 
 def Overrides(values: dict, lists: dict) -> dict:

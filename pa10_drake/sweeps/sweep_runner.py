@@ -34,7 +34,7 @@ from typing import TextIO
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.common.jsonable import DumpJson, Jsonable
 from pa10_drake.scenario.scenario_files import DumpYaml
-from pa10_drake.sweeps.sweep_plan import AppliedValues, Overrides, PlanSweep, SweepPlan
+from pa10_drake.sweeps.sweep_plan import AppliedValues, Overrides, PlanSweep, RunsIn, SweepPlan
 from pa10_drake.sweeps.sweep_results import ReadRecorded, ResultsWriter, SweepState
 from pa10_drake.sweeps.sweep_spec import LoadSweepSpec
 
@@ -134,6 +134,8 @@ def MakeTasks(plan: SweepPlan, cells: list[int], out_dir: Path, keep_runs: bool)
     for index in cells:
         cell = plan.cells[index]
         for ref in plan.refs:
+            if not RunsIn(plan, ref, cell):
+                continue
             refused, values, overrides = "", {}, "{}"
             try:
                 values = AppliedValues(plan, ref, cell.grid, cell.draws)

@@ -10,12 +10,17 @@ Monte-Carlo `random` block crossed with the grid:
     grid:
       - {field: controller.gains.kp_motion, values: [4.0e3, 1.6e4]}     # every entry set
       - {field: controller.inner_kp, values: [0.5, 1, 2], mode: scale}  # base × value
+      - {field: robot.drive.stiffness_k1, values: [0.5, 1.0], mode: scale,
+         also: [robot.drive.stiffness_k2]}                          # the same factor
+      - {field: robot.wall.stiffness, values: [2.0e4, 2.0e5],
+         only: [conventional_1N]}       # the others keep theirs, run at the first value only
     derived:
       - {field: controller.gains.kd_motion, rule: damping_ratio,
          source: controller.gains.kp_motion, ratio: 1.0}              # K_d = 2 ζ √K_p
     random:
       samples: 32
       seed: 0
+      inherit: [../fragments/truth_distribution.yaml]   # its `fields` first (see below)
       fields:
         - {field: robot.wall.stiffness, distribution: loguniform, low: 2.0e4, high: 2.0e5}
         - {field: robot.friction.coulomb, distribution: scale_uniform, low: 0.7, high: 1.3,
@@ -30,6 +35,12 @@ directory, else from the repository root. A field is a dotted path of the scenar
 (`robot.wall.stiffness`), optionally one list entry (`controller.gains.kp_force[0]`); it is
 checked against each named scenario's loaded config (`controller.inner_kp` exists for
 `!MultirateOsc` only) before anything runs.
+
+`random.inherit` (also the tuning spec's `truths.inherit`) lists distribution fragments —
+YAML files holding one key, `fields` (the same entries), and optionally their own
+`inherit` — read relative to the spec's folder, else the working directory or the
+repository root. Their fields come first, in order; an entry of the spec's own `fields` for
+the same `field` replaces the inherited one in place (the others are appended).
 
 The plan (the loaded scenarios, the draws, the numbered cells) is `sweep_plan.py`.
 """
@@ -75,6 +86,12 @@ class GridAxis:
     values: list[float] = dataclasses.field(default_factory=list)  # [field units] (or [-])
     # "set": the field takes the value (every entry of a list field); "scale": base × value.
     mode: str = "set"
+    # More fields given the same value (the same factor, times their own values, for scale).
+    also: list[str] = dataclasses.field(default_factory=list)
+    # Only these scenarios (labels of `scenarios`) take the axis; the others keep their own
+    # value and run only in the cells at the axis' first value (a field that cannot change
+    # them, e.g. the wall's stiffness for a free-space run, is not run again for nothing).
+    only: list[str] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass
@@ -111,6 +128,9 @@ class RandomSpec:
     samples: int = 0
     seed: int = 0
     fields: list[RandomField] = dataclasses.field(default_factory=list)
+    # Distribution fragments whose fields come first (module docstring); kept as a record,
+    # `fields` holds the expanded list once loaded.
+    inherit: list[str] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass
@@ -159,6 +179,8 @@ def LoadSweepSpec(path: str | Path, *, samples: int | None = None,
     data = ReadSpecMapping(path, "a sweep spec is a mapping of fields (scenario_file, "
                                  "scenarios, grid, random, metrics, ...)")
     try:
+        if isinstance(data.get("random"), dict):
+            data["random"] = ExpandRandomInherit(data["random"], path.parent, "random")
         CheckYamlTypes(data, SweepSpec)
         spec = _LoadTyped(DumpYaml(data))
         if samples is not None:
@@ -178,6 +200,59 @@ def _LoadTyped(text: str) -> SweepSpec:
         return yaml_load_typed(schema=SweepSpec, data=text)
     except (RuntimeError, ValueError) as e:
         raise ConfigError(str(e)) from None
+
+
+MAX_INHERIT_DEPTH = 8
+
+
+def _ResolveFragment(path: str, base_dir: Path) -> Path:
+    """A fragment path: absolute, or from `base_dir`, the working directory, the repository."""
+    p = Path(path)
+    if p.is_absolute():
+        return p
+    for root in (base_dir, Path.cwd(), Path(__file__).resolve().parents[2]):
+        if (root / p).exists():
+            return root / p
+    return base_dir / p
+
+
+def ExpandRandomInherit(block: dict, base_dir: Path, where: str, depth: int = 0) -> dict:
+    """A `random:` (or `truths:`) mapping with the fields of its `inherit` fragments put in
+    front of its own (an own entry for the same field replaces the inherited one in place).
+    Raises ConfigError naming `where`.inherit[i] and the file."""
+    inherit = block.get("inherit") or []
+    if not isinstance(inherit, list) or not all(isinstance(x, str) for x in inherit):
+        raise ConfigError(f"{where}.inherit: a list of fragment files, got {inherit!r}")
+    if not inherit:
+        return block
+    if depth >= MAX_INHERIT_DEPTH:
+        raise ConfigError(f"{where}.inherit: more than {MAX_INHERIT_DEPTH} levels of "
+                          f"fragments (a cycle?)")
+    fields: list = []
+    for i, name in enumerate(inherit):
+        file = _ResolveFragment(name, base_dir)
+        try:
+            data = ReadSpecMapping(file, "a distribution fragment is a mapping with `fields` "
+                                         "(and optionally `inherit`)")
+        except ConfigError as e:
+            raise ConfigError(f"{where}.inherit[{i}]: {e}") from None
+        extra = sorted(set(data) - {"fields", "inherit"})
+        if extra:
+            raise ConfigError(f"{where}.inherit[{i}]: {file}: a distribution fragment holds "
+                              f"only `fields` and `inherit`, not {', '.join(extra)}")
+        data = ExpandRandomInherit(data, file.parent, f"{where}.inherit[{i}]", depth + 1)
+        own = data.get("fields") or []
+        if not isinstance(own, list):
+            raise ConfigError(f"{where}.inherit[{i}]: {file}: `fields` must be a list")
+        fields += own
+    for entry in block.get("fields") or []:
+        key = entry.get("field") if isinstance(entry, dict) else None
+        same = [k for k, f in enumerate(fields) if isinstance(f, dict) and f.get("field") == key]
+        if key is not None and same:
+            fields[same[0]] = entry
+        else:
+            fields.append(entry)
+    return dict(block, fields=fields)
 
 
 def SpecData(spec: SweepSpec) -> dict:
@@ -213,6 +288,12 @@ def ValidateSpec(spec: SweepSpec) -> None:
             raise ConfigError(f"{where}.values: give at least one value")
         if axis.mode not in GRID_MODES:
             raise ConfigError(f"{where}.mode: '{axis.mode}' is not one of {list(GRID_MODES)}")
+        for j, other in enumerate(axis.also):
+            _CheckPathSyntax(f"{where}.also[{j}]", other)
+        for j, name in enumerate(axis.only):
+            if name not in spec.scenarios:
+                raise ConfigError(f"{where}.only[{j}]: '{name}' is not one of scenarios "
+                                  f"({', '.join(spec.scenarios)})")
         for j, v in enumerate(axis.values):
             if not math.isfinite(v):
                 raise ConfigError(f"{where}.values[{j}]: {v} is not finite")
@@ -303,7 +384,10 @@ def _CheckRandomField(where: str, f: RandomField) -> None:
 def _CheckFieldsOnce(spec: SweepSpec) -> None:
     """A field (or a list entry of it) is set by one spec entry only."""
     seen: list[tuple[str, str, int | None]] = []
-    entries = [(f"grid[{i}].field", a.field) for i, a in enumerate(spec.grid)]
+    entries = []
+    for i, a in enumerate(spec.grid):
+        entries.append((f"grid[{i}].field", a.field))
+        entries += [(f"grid[{i}].also[{j}]", p) for j, p in enumerate(a.also)]
     for i, f in enumerate(spec.random.fields):
         entries.append((f"random.fields[{i}].field", f.field))
         entries += [(f"random.fields[{i}].also[{j}]", p) for j, p in enumerate(f.also)]
