@@ -38,10 +38,15 @@ _conventional:
   inherit: [fragments/tuned_gains.yaml#_conventional]
 _multirate:
   inherit: [fragments/tuned_gains.yaml#_multirate]
+# The paper's multi-rate OSC as written (fragments/paper_designs.yaml).
+_multirate_paper:
+  inherit: [fragments/paper_designs.yaml#_multirate]
 multirate:
   inherit: [_base, _multirate]
 conventional:
   inherit: [_base, _conventional]
+multirate_paper:
+  inherit: [_base, _multirate_paper]
 compliance_device:
   inherit: [_base]
   controller: !ComplianceDevice

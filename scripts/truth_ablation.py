@@ -7,6 +7,8 @@ then one controller period of compute latency (pa10_drake/paper/ablation.py).
 
     python scripts/truth_ablation.py                      # results/truth_ablation/, ~10 min
     python scripts/truth_ablation.py --duration 2 --out /tmp/a   # shorter runs
+    python scripts/truth_ablation.py --fig3c              # Fig 3c: one effect off at a time
+                                                          # from the default truth, IJC and CT
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from pa10_drake.paper.ablation import RunAblation  # noqa: E402
+from pa10_drake.paper.ablation import RunAblation, RunFig3cAblation  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -28,14 +30,17 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated s per run (default: each scenario's own)")
+    parser.add_argument("--fig3c", action="store_true",
+                        help="Fig 3c's ablation instead (fig3c_ablation.json and .md)")
     args = parser.parse_args(argv)
     if args.workers < 1:
         parser.error(f"--workers: {args.workers}; must be >= 1")
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration: {args.duration}; must be > 0 s")
-    RunAblation(workers=args.workers, duration=args.duration, out=Path(args.out))
-    print((Path(args.out) / "ablation.md").read_text())
-    print(f"wrote {args.out}/ablation.json and ablation.md")
+    run, name = (RunFig3cAblation, "fig3c_ablation") if args.fig3c else (RunAblation, "ablation")
+    run(workers=args.workers, duration=args.duration, out=Path(args.out))
+    print((Path(args.out) / f"{name}.md").read_text())
+    print(f"wrote {args.out}/{name}.json and {name}.md")
     return 0
 
 

@@ -15,6 +15,7 @@ import pytest
 
 from pa10_drake.paper import claims as claims_module
 from pa10_drake.paper import reproduction_report
+from pa10_drake.paper.paper_experiments import PAPER_8KHZ_RUNS, PAPER_RUNS
 
 REPO = Path(__file__).resolve().parent.parent
 FIELDS = ("id", "figure", "claim", "paper", "measured", "measured_encoder", "unit", "holds")
@@ -39,11 +40,22 @@ def _Force(std, p2p, rms, loss=0.0, status="ok"):
 def _Joint(rms, per_joint):
     return {"status": "ok", "message": "", "simulated_s": 6.0, "wall_s": 6.0,
             "real_time_factor": 1.0,
-            "joint_error_mrad": {"rms": rms, "max": 3 * rms, "per_joint_rms": per_joint}}
+            "joint_error_mrad": {"rms": rms, "max": 3 * rms, "per_joint_rms": per_joint,
+                                 "per_joint_max": [3 * x for x in per_joint]}}
 
 
 def _AllHold() -> dict:
-    """Summaries for which every claim holds (the paper's picture)."""
+    """Summaries for which every claim holds (the paper's picture): the tuned runs, the
+    paper designs' twins with the same numbers, and the 8 kHz conventional runs."""
+    results = _Tuned()
+    for key, paper in PAPER_RUNS.items():
+        results[paper] = copy.deepcopy(results[key])
+    results[PAPER_8KHZ_RUNS["1N"]] = _Force(0.7, 2.5, 0.8)  # p-p 2.5 > 1 N: cannot hold 1 N
+    results[PAPER_8KHZ_RUNS["10N"]] = _Force(0.3, 1.2, 0.35)  # std 0.3 ≤ 2 × 0.2 N
+    return results
+
+
+def _Tuned() -> dict:
     return {
         "fig3c_joint_tracking/ijc": _Joint(10.0, [5, 10, 6, 8, 4, 3, 2]),
         "fig3c_joint_tracking/computed_torque": _Joint(1.0, [0.5, 1, 0.6, 0.8, 0.4, 0.3, 0.2]),
@@ -82,8 +94,11 @@ def test_every_claim_has_the_fields_and_holds_on_the_papers_picture():
     assert by["fig6_null_ratio"]["measured"] == pytest.approx(1.25)
     assert by["fig6_max_mm"]["measured"] == pytest.approx(0.12)
     assert by["fig9_device_rms_N"]["measured"] == pytest.approx(0.6)
+    # every joint's IJC / CT is 10: the worst joint's ratio 10 ≥ 2
+    assert by["fig3c_ct_over_ijc_min_joint_ratio"]["measured"] == pytest.approx(10.0)
+    assert by["fig7_1N_conventional_8kHz_peak_to_peak_N"]["measured"] == pytest.approx(2.5)
     text = reproduction_report.MakeReport(claims, {"Fig 4": "fig4.png"}, "- truth line")
-    assert "15 of 15 claims hold" in text
+    assert "18 of 18 claims hold" in text
     assert "## Claims that do not hold" not in text
     assert "![Fig 4](fig4.png)" in text
     assert text.index("truth line") < text.index("## Claims")
@@ -93,13 +108,19 @@ def test_position_claims_carry_the_error_the_encoders_see():
     """Beside the true tool tip's error, each position claim carries the same metric from
     `position_error_encoder_mm` (the paper's measurement); other claims carry None."""
     results = _AllHold()
-    for key, (rms, mx) in {"fig4_line/conventional": (0.3, 1.0),
-                           "fig4_line/multirate": (0.1, 0.2)}.items():
+    for key, (rms, mx) in {"fig4_line/conventional_paper": (0.3, 1.0),
+                           "fig4_line/multirate_paper": (0.1, 0.2),
+                           "fig4_line/conventional": (0.4, 1.0),
+                           "fig4_line/multirate": (0.05, 0.3)}.items():
         results[key]["position_error_encoder_mm"] = {"rms": rms, "max": mx, "final": rms}
     by = _ById(claims_module.MakeClaims(results))
     assert by["fig4_conventional_over_multirate_rms_ratio"]["measured_encoder"] == \
         pytest.approx(3.0)
     assert by["fig4_multirate_max_mm"]["measured_encoder"] == pytest.approx(0.2)
+    # the tuned twins' encoder view beside: 0.4 / 0.05 = 8, max 0.3 mm
+    assert by["fig4_conventional_over_multirate_rms_ratio"]["tuned"]["measured_encoder"] == \
+        pytest.approx(8.0)
+    assert by["fig4_multirate_max_mm"]["tuned"]["measured_encoder"] == pytest.approx(0.3)
     assert by["fig5_low_speed_max_mm"]["measured_encoder"] is None  # not in its summary
     table = reproduction_report.ClaimsTable(claims_module.MakeClaims(results))
     assert "as the encoders see it" in table and "0.2 mm" in table
@@ -108,7 +129,7 @@ def test_position_claims_carry_the_error_the_encoders_see():
 def test_a_failing_position_claim_gets_a_why_paragraph_naming_the_dominant_axis():
     results = _AllHold()
     # z dominates: 0.3² / (0.01² + 0.02² + 0.3²) = 0.09 / 0.0905 → 99 %.
-    results["fig5_star/multirate_high_speed"] = _Motion(0.2, 0.45, (0.01, 0.02, 0.3))
+    results["fig5_star/multirate_paper_high_speed"] = _Motion(0.2, 0.45, (0.01, 0.02, 0.3))
     claims = claims_module.MakeClaims(results)
     c = _ById(claims)["fig5_high_speed_max_mm"]
     assert c["holds"] is False and c["measured"] == pytest.approx(0.45)
@@ -121,7 +142,7 @@ def test_a_failing_position_claim_gets_a_why_paragraph_naming_the_dominant_axis(
 
 def test_contact_loss_fails_the_1N_claim_and_is_reported():
     results = _AllHold()
-    results["fig7_force/multirate_1N"] = _Force(0.05, 0.3, 0.06, loss=0.12)
+    results["fig7_force/multirate_paper_1N"] = _Force(0.05, 0.3, 0.06, loss=0.12)
     claims = claims_module.MakeClaims(results)
     c = _ById(claims)["fig7_1N_multirate_std_N"]
     assert c["holds"] is False  # std 0.05 ≤ 0.1 N but contact lost for 12 % of the window
@@ -131,7 +152,7 @@ def test_contact_loss_fails_the_1N_claim_and_is_reported():
 
 def test_a_run_that_did_not_end_ok_cannot_support_a_claim():
     results = _AllHold()
-    results["fig4_line/multirate"] = _Motion(0.05, 0.09, status="safety_stop")
+    results["fig4_line/multirate_paper"] = _Motion(0.05, 0.09, status="safety_stop")
     c = _ById(claims_module.MakeClaims(results))["fig4_multirate_max_mm"]
     assert c["measured"] == pytest.approx(0.09) and c["holds"] is False
     assert "ended `safety_stop`" in reproduction_report.WhyParagraph(c)
@@ -156,13 +177,61 @@ def test_an_absent_run_is_not_measured_with_its_reason():
 def test_conventional_chatter_claims_compare_with_the_multirate_run():
     results = _AllHold()
     # conventional 10 N p-p 1.2 N < 2 × multi-rate 0.8 N = 1.6 N: no chatter; std 0.3 > 0.2.
-    results["fig7_force/conventional_10N"] = _Force(0.3, 1.2, 0.4)
+    results["fig7_force/conventional_paper_10N"] = _Force(0.3, 1.2, 0.4)
     by = _ById(claims_module.MakeClaims(results))
     assert by["fig7_10N_conventional_peak_to_peak_N"]["holds"] is False
     assert by["fig7_10N_multirate_std_N"]["holds"] is True
     # the multi-rate std (0.2 N) is not below a conventional std of 0.15 N
-    results["fig7_force/conventional_10N"] = _Force(0.15, 1.2, 0.4)
+    results["fig7_force/conventional_paper_10N"] = _Force(0.15, 1.2, 0.4)
     assert _ById(claims_module.MakeClaims(results))["fig7_10N_multirate_std_N"]["holds"] is False
+
+
+def test_claims_are_judged_on_the_paper_designs_with_the_tuned_twin_beside():
+    """The conventional OSC's 1 N claim is decided by the paper's eq 16 run; the tuned run
+    (which holds 1 N here) is shown beside, in the table and in `tuned`; claims with no tuned
+    twin (the 8 kHz runs, Fig 3c) carry None."""
+    results = _AllHold()
+    results["fig7_force/conventional_1N"] = _Force(0.003, 0.01, 0.03)  # the tuned holds 1 N
+    claims = claims_module.MakeClaims(results)
+    c = _ById(claims)["fig7_1N_conventional_peak_to_peak_N"]
+    assert c["holds"] is True and c["measured"] == pytest.approx(3.0)
+    assert c["evidence"][0]["run"] == "fig7_force/conventional_paper_1N"
+    assert c["tuned"]["holds"] is False and c["tuned"]["measured"] == pytest.approx(0.01)
+    assert c["tuned"]["runs"] == ["fig7_force/conventional_1N"]
+    by = _ById(claims)
+    assert by["fig7_1N_conventional_8kHz_peak_to_peak_N"]["tuned"] is None
+    assert by["fig3c_ct_over_ijc_rms_ratio"]["tuned"] is None
+    table = reproduction_report.ClaimsTable(claims)
+    assert "tuned: measured (encoders)" in table
+    row = next(line for line in table.splitlines()
+               if "`fig7_1N_conventional_peak_to_peak_N`" in line)
+    assert row.endswith("| 0.01 N | **no** |")
+    runs = [dict(s, run=k) for k, s in results.items()]
+    for r in runs:
+        if r["run"] == "fig7_force/conventional_paper_1N":
+            r["force_error_N"]["rms_from_contact"] = 0.8
+    text = reproduction_report.MakeReport(claims, {}, "truth", runs=runs)
+    section = text.split("## The paper's designs and the tuned ones")[1].split("\n## ")[0]
+    assert "measured* joint velocity" in section and "F̂c·tanh(v/w)" in section
+    assert "| `fig7_force/conventional_paper_1N` |" in section and "| 0.8 |" in section
+
+
+def test_fig3c_is_judged_joint_by_joint():
+    """CT ten times better overall but worse than IJC on the wrist: the all-joints ratio
+    holds, the worst joint's (1 / 1.5 = 0.667 < 2) does not; the report tabulates both."""
+    results = _AllHold()
+    results["fig3c_joint_tracking/computed_torque"] = _Joint(
+        1.0, [0.5, 1, 0.6, 0.8, 0.4, 0.3, 3.0])
+    claims = claims_module.MakeClaims(results)
+    by = _ById(claims)
+    assert by["fig3c_ct_over_ijc_rms_ratio"]["holds"] is True
+    c = by["fig3c_ct_over_ijc_min_joint_ratio"]
+    assert c["holds"] is False and c["measured"] == pytest.approx(2 / 3)
+    assert "the worst is joint 7" in c["note"]
+    runs = [dict(s, run=k) for k, s in results.items()]
+    text = reproduction_report.MakeReport(claims, {}, "truth", runs=runs)
+    table = text.split("## Fig 3c joint by joint")[1]
+    assert "| 7 | 2 | 3 | 0.667 | 6 | 9 | 0.667 |" in table
 
 
 def test_truth_differences_ignore_the_experiments_own_fields():

@@ -152,8 +152,11 @@ IDEAL = [pytest.param(p, n, id=f"{p.stem}-{n}") for p, n in _All() if n.endswith
 TEN_N = [pytest.param(p, n, id=f"{p.stem}-{n}") for p, n in _All() if n.endswith("_10N")]
 
 
+PAPER = [pytest.param(p, n, id=f"{p.stem}-{n}") for p, n in _All() if "_paper" in n]
+
+
 def test_the_intent_tests_see_the_scenarios():
-    assert len(IDEAL) == 4 and len(TEN_N) == 2
+    assert len(IDEAL) == 4 and len(TEN_N) == 5 and len(PAPER) == 13
 
 
 @pytest.mark.parametrize("path, name", IDEAL)
@@ -198,7 +201,7 @@ def _Differences(a, b) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("controller", ["conventional", "multirate"])
+@pytest.mark.parametrize("controller", ["conventional", "multirate", "multirate_paper"])
 def test_low_and_high_speed_differ_only_in_speed(controller):
     path = DIAGRAMS / "fig5_star.yaml"
     low = LoadScenario(filename=path, scenario_name=f"{controller}_low_speed")
@@ -211,11 +214,58 @@ def test_low_and_high_speed_differ_only_in_speed(controller):
 
 def test_null_space_scenarios_differ_only_in_the_null_trajectory():
     path = DIAGRAMS / "fig6_null_space.yaml"
-    for c in ("conventional", "multirate"):
+    for c in ("conventional", "multirate", "multirate_paper"):
         a = LoadScenario(filename=path, scenario_name=f"{c}_null_a")
         b = LoadScenario(filename=path, scenario_name=f"{c}_null_b")
         assert sorted(_Differences(a, b)) == ["task_reference.null_amplitude",
                                               "task_reference.null_frequency"]
+
+
+def _Tuned(name: str) -> str:
+    """The tuned sibling of a paper design: `conventional_paper_8kHz_1N` → `conventional_1N`,
+    `multirate_paper_low_speed` → `multirate_low_speed`, `multirate_paper` → `multirate`."""
+    return name.replace("_paper", "").replace("_8kHz", "")
+
+
+# What may differ between a paper design and its tuned sibling (fragments/paper_designs.yaml).
+CONVENTIONAL_AS_WRITTEN = ["controller.deflection_compensation",
+                           "controller.friction_compensation_scale",
+                           "controller.friction_velocity"]
+RATES = ["controller.period", "robot.encoders.period", "robot.ft_sensor.period",
+         "robot.plant.time_step"]
+
+
+@pytest.mark.parametrize("path, name", PAPER)
+def test_every_paper_scenario_is_the_paper_design_on_the_same_experiment(path, name):
+    """A paper design is its tuned sibling with the paper's controller as written: the same
+    experiment and truth; the conventional OSC differs only in eq 16's friction term
+    (measured velocity, the whole estimate) and the link-side estimate (off), and at 8 kHz
+    in its rates; the multi-rate OSC is the paper's eqs 18–21 with K_mp 4000, K_md 120."""
+    s = LoadScenario(filename=path, scenario_name=name)
+    tuned = LoadScenario(filename=path, scenario_name=_Tuned(name))
+    assert s.task_reference == tuned.task_reference
+    assert s.identified_model == tuned.identified_model
+    assert s.friction_estimate == tuned.friction_estimate
+    c = s.controller
+    assert not c.deflection_compensation and c.friction_compensation_scale == 1.0
+    differences = _Differences(tuned, s)
+    if c.kind == "osc":
+        assert c.friction_compensation and c.friction_velocity == "measured"
+        expected = CONVENTIONAL_AS_WRITTEN + (RATES if "8kHz" in name else [])
+        assert sorted(differences) == sorted(expected)
+        if "8kHz" in name:
+            assert c.period == s.robot.plant.time_step == s.robot.encoders.period \
+                == s.robot.ft_sensor.period == 1.25e-4
+        else:
+            assert not [d for d in differences if d.startswith("robot.")]
+    else:
+        assert c.gains.kp_motion == [4000.0] * 6 and c.gains.kd_motion == [120.0] * 6
+        assert c.collocated_kd is None and c.collocated_ki is None  # eqs 18–19 with Â
+        assert c.reference_mode == "hold" and c.integral_policy == "carry"  # eq 21, Euler
+        assert c.friction_velocity == "reference" and not c.improved_force_path
+        assert c.feedforward_cutoff_hz == 0.0
+        assert c.outer_period == 2e-3 and c.inner_period == 5e-4
+        assert all(d.startswith("controller.") for d in differences)
 
 
 # ---------------------------------------------------------------------------------------

@@ -392,3 +392,78 @@ def test_shipped_specs_plan_without_running(path):
         kinds = {(r.filename.stem, type(r.scenario.controller).__name__) for r in plan.refs}
         assert kinds == {(f, c) for f in ("fig4_line", "fig7_force")
                          for c in ("Osc", "MultirateOsc")}
+
+
+def test_grid_also_gives_the_same_factor_and_only_restricts_an_axis():
+    """`also`: the drive's three segments scaled by one factor; `only`: the wall axis varies
+    the force run only, the free-space Fig 4 run keeps its own wall and runs once."""
+    from pa10_drake.sweeps.sweep_plan import RunsIn
+
+    spec = _Spec(scenarios=["conventional_1N", "fig4_line.yaml#multirate"], grid=[
+        GridAxis("robot.drive.stiffness_k1", [0.5, 1.0], mode="scale",
+                 also=["robot.drive.stiffness_k2", "robot.drive.stiffness_k3"]),
+        GridAxis("robot.wall.stiffness", [2e4, 2e5], only=["conventional_1N"])])
+    plan = PlanSweep(spec)
+    force, free = plan.refs
+    assert len(plan.cells) == 4
+    runs = [(c.index, r.label) for c in plan.cells for r in plan.refs if RunsIn(plan, r, c)]
+    # the Fig 4 run only where the wall axis is at its first value (cells 0 and 2)
+    assert runs == [(0, "conventional_1N"), (0, "fig4_line.yaml#multirate"),
+                    (1, "conventional_1N"), (2, "conventional_1N"),
+                    (2, "fig4_line.yaml#multirate"), (3, "conventional_1N")]
+    cell = plan.cells[1]  # stiffness × 0.5, wall 2e5
+    values = AppliedValues(plan, force, cell.grid, cell.draws)
+    d = force.scenario.robot.drive
+    for k in ("k1", "k2", "k3"):
+        assert values[f"robot.drive.stiffness_{k}"] == pytest.approx(
+            [0.5 * x for x in getattr(d, f"stiffness_{k}")])
+    assert values["robot.wall.stiffness"] == 2e5
+    free_values = AppliedValues(plan, free, plan.cells[0].grid, {})
+    assert "robot.wall.stiffness" not in free_values
+    assert free_values["robot.drive.stiffness_k3"] == pytest.approx(
+        [0.5 * x for x in free.scenario.robot.drive.stiffness_k3])
+    # an axis field is checked only against the scenarios it applies to
+    spec = _Spec(scenarios=["conventional_1N", "multirate_1N"], grid=[
+        GridAxis("controller.period", [5e-4], only=["conventional_1N"])])  # an !Osc field
+    assert len(PlanSweep(spec).cells) == 1
+    with pytest.raises(ConfigError, match=r"grid\[0\]\.only\[0\]: 'nope' is not one of"):
+        _Spec(grid=[GridAxis("robot.wall.stiffness", [1.0], only=["nope"])])
+    with pytest.raises(ConfigError, match=r"grid\[0\]\.also\[0\]: robot\.wall\.stiffness is "
+                                          r"already set by grid\[0\]\.field"):
+        _Spec(grid=[GridAxis("robot.wall.stiffness", [1.0], also=["robot.wall.stiffness"])])
+
+
+def test_random_fields_inherit_a_distribution_fragment(tmp_path):
+    """A spec's random.inherit puts the fragment's fields first; an own entry for the same
+    field replaces the inherited one in place; a fragment with other keys is refused."""
+    from pa10_drake.sweeps.sweep_spec import LoadSweepSpec
+
+    _Write(tmp_path / "base.yaml", "fields:\n"
+           "  - {field: robot.wall.stiffness, distribution: loguniform, low: 2.0e4, high: 2.0e5}\n")
+    _Write(tmp_path / "dist.yaml", "inherit: [base.yaml]\nfields:\n"
+           "  - {field: robot.friction.coulomb, distribution: scale_uniform, low: 0.7,"
+           " high: 1.3, also: [robot.friction.static]}\n")
+    spec = _Write(tmp_path / "mc.yaml", f"scenario_file: {FIG7}\nscenarios: [conventional_1N]\n"
+                  "metrics: [force_error_N.std]\nrandom:\n  samples: 3\n  seed: 1\n"
+                  "  inherit: [dist.yaml]\n  fields:\n"
+                  "    - {field: robot.wall.stiffness, distribution: uniform, low: 1.0e4,"
+                  " high: 3.0e4}\n"
+                  "    - {field: robot.wall.dissipation, distribution: uniform, low: 5.0,"
+                  " high: 10.0}\n")
+    loaded = LoadSweepSpec(spec)
+    assert [(f.field, f.distribution) for f in loaded.random.fields] == [
+        ("robot.wall.stiffness", "uniform"), ("robot.friction.coulomb", "scale_uniform"),
+        ("robot.wall.dissipation", "uniform")]
+    assert loaded.random.inherit == ["dist.yaml"]
+    assert len(PlanSweep(loaded).cells) == 3
+    _Write(tmp_path / "bad.yaml", "samples: 4\nfields: []\n")
+    spec = _Write(tmp_path / "mc2.yaml", f"scenario_file: {FIG7}\nscenarios: [conventional_1N]\n"
+                  "metrics: [force_error_N.std]\nrandom: {samples: 1, inherit: [bad.yaml]}\n")
+    with pytest.raises(ConfigError, match=r"random\.inherit\[0\]: .*bad\.yaml: a distribution "
+                                          r"fragment holds only `fields` and `inherit`, not "
+                                          r"samples"):
+        LoadSweepSpec(spec)
+    spec = _Write(tmp_path / "mc3.yaml", f"scenario_file: {FIG7}\nscenarios: [conventional_1N]\n"
+                  "metrics: [force_error_N.std]\nrandom: {samples: 1, inherit: [none.yaml]}\n")
+    with pytest.raises(ConfigError, match=r"random\.inherit\[0\]: .*none\.yaml: cannot read"):
+        LoadSweepSpec(spec)

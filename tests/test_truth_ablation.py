@@ -41,3 +41,24 @@ def test_one_period_latency_row():
     assert CommandDelaySteps(s) == round(s.controller.inner_period / s.robot.plant.time_step)
     c = WithOnePeriodLatency(_Load(name="conventional"))
     assert CommandDelaySteps(c) == round(c.controller.period / c.robot.plant.time_step)
+
+
+def test_fig3c_rows_change_one_thing_each_from_the_default():
+    """Fig 3c's ablation: the first row is the scenario as it is, every other row differs
+    from it (and only the CT rows set the controller, back to ω = 40 rad/s)."""
+    from pa10_drake.paper.ablation import FIG3C_ROWS
+
+    fig3c = REPO / "diagrams" / "fig3c_joint_tracking.yaml"
+    assert FIG3C_ROWS[0][1] == {}
+    for case in ("ijc", "computed_torque"):
+        base = ScenarioData(LoadScenario(filename=fig3c, scenario_name=case))
+        for label, override in FIG3C_ROWS[1:]:
+            if "controller" in override and case != "computed_torque":
+                continue
+            s = LoadScenario(filename=fig3c, scenario_name=case, scenario_text=DumpYaml(override))
+            changed = reproduction_report.TruthDifferences(base, ScenarioData(s))
+            if "controller" in override:
+                assert s.controller.kp == [4800.0] * 7 and s.controller.ki == [64000.0] * 7
+                assert ScenarioData(s)["controller"] != base["controller"], label
+            else:
+                assert changed, f"{label}: changes nothing"

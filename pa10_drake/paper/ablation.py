@@ -6,6 +6,10 @@ Each row is the previous one plus one change (`ROWS`), written as a scenario ove
 of the rigid fragment; the last truth row is the default truth exactly. Rows after it change
 the controllers' compute latency (`controller.latency`: the sensors' sample-and-hold plus
 one controller period — the inner loop's for the multi-rate OSC).
+
+Fig 3c's ablation (`RunFig3cAblation`, issue 26) goes the other way: from the default truth,
+each row switches one effect off (or changes one controller setting), so the table says what
+limits each joint of IJC and computed torque (docs/reproduction.md, "Fig 3c joint by joint").
 """
 
 from __future__ import annotations
@@ -187,4 +191,82 @@ def AblationMarkdown(records: list[dict]) -> str:
     for i, label in rows:
         cells = [Cell(by.get((i, c)), c.startswith("fig7")) for c, _, _ in CASES]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+# Fig 3c: (label, override on the default truth), each row on its own (not cumulative). The
+# last row puts computed torque back on its former gains, ω = 40 rad/s on every joint.
+FIG3C_CASES = (("ijc", "ijc"), ("computed_torque", "computed_torque"))
+_W40 = {"kp": [4800.0] * 7, "kd": [120.0] * 7, "ki": [64000.0] * 7}
+FIG3C_ROWS = (
+    ("default truth", {}),
+    ("rigid drives (truth)", {"robot": {"drive": {"elastic": False}}}),
+    ("no friction (truth), estimate still on", {"robot": {"friction": {"enabled": False}}}),
+    ("no friction, no estimate", {"robot": {"friction": {"enabled": False}},
+                                  "friction_estimate": {"enabled": False}}),
+    ("no friction estimate (truth friction on)", {"friction_estimate": {"enabled": False}}),
+    ("cold arm (no warm-up: the estimate's identification state)",
+     {"robot": {"friction": {"warmup": {"enabled": False}}}}),
+    ("no position ripple", {"robot": {"friction": {"ripple": []}}}),
+    ("no load dependence", {"robot": {"friction": {"load_coefficient": [0.0] * 7}}}),
+    ("ideal encoders", {"robot": {"encoders": {"ideal": True}}}),
+    ("exact identified model", {"identified_model": {"exact": True}}),
+    ("CT at ω = 40 rad/s on every joint (its former gains)", {"controller": _W40}),
+    ("CT at ω = 40, cold arm", {"controller": _W40,
+                                "robot": {"friction": {"warmup": {"enabled": False}}}}),
+)
+
+
+def _RunFig3c(args) -> dict:
+    row, label, override, case, duration = args
+    from pa10_drake.scenario.scenario import LoadScenario
+    from pa10_drake.simulation.runner import Run
+
+    scenario = LoadScenario(filename=REPO / "diagrams" / "fig3c_joint_tracking.yaml",
+                            scenario_name=case, scenario_text=DumpYaml(override))
+    t0 = time.perf_counter()
+    s = Run(scenario=scenario, duration=duration).summary
+    j = s.get("joint_error_mrad") or {}
+    return {"row": row, "label": label, "case": case, "status": s["status"],
+            "message": s.get("message", ""), "wall_s": time.perf_counter() - t0,
+            "rms": j.get("rms"), "per_joint_rms": j.get("per_joint_rms"),
+            "per_joint_max": j.get("per_joint_max")}
+
+
+def RunFig3cAblation(*, workers: int = 2, duration: float | None = None,
+                     out: Path | None = None) -> list[dict]:
+    """Every `FIG3C_ROWS` row × IJC and CT (a controller row only for the controller it
+    sets); returns the records (and writes fig3c_ablation.json and .md to `out`)."""
+    jobs = []
+    for i, (label, override) in enumerate(FIG3C_ROWS):
+        for case, _ in FIG3C_CASES:
+            if "controller" in override and case != "computed_torque":
+                continue
+            jobs.append((i, label, override, case, duration))
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        records = list(pool.map(_RunFig3c, jobs))
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "fig3c_ablation.json").write_text(json.dumps(Jsonable(records), indent=1))
+        (out / "fig3c_ablation.md").write_text(Fig3cAblationMarkdown(records))
+    return records
+
+
+def Fig3cAblationMarkdown(records: list[dict]) -> str:
+    """One line per row: IJC and CT per-joint RMS [mrad] (joints 1–7, then all)."""
+    by = {(r["row"], r["case"]): r for r in records}
+    rows = sorted({(r["row"], r["label"]) for r in records})
+    lines = ["| row | IJC RMS per joint 1–7 (all) [mrad] | CT RMS per joint 1–7 (all) [mrad] |",
+             "|---|---|---|"]
+
+    def Cell(r):
+        if r is None:
+            return "—"
+        flag = "" if r["status"] == "ok" else f" **{r['status']}**"
+        per = " / ".join(_F(x, "{:.2f}") for x in (r.get("per_joint_rms") or []))
+        return f"{per} ({_F(r.get('rms'), '{:.2f}')}){flag}"
+
+    for i, label in rows:
+        lines.append(f"| {label} | " + " | ".join(Cell(by.get((i, c))) for c, _ in FIG3C_CASES)
+                     + " |")
     return "\n".join(lines) + "\n"

@@ -3,6 +3,12 @@
 `holds`), `evidence` (the numbers behind it) and `note`. `holds` is None when the value could
 not be measured (the reason is in `note`).
 
+Every claim is judged on the paper's own designs as written (`paper_experiments.PAPER_RUNS`:
+the conventional OSC with eq 16 at the measured velocity, the multi-rate OSC with its inner
+law and K_mp 4000; diagrams/fragments/paper_designs.yaml); where the same claim can be
+measured on the tuned controllers (diagrams/fragments/tuned_gains.yaml), `tuned` holds that
+measure beside it (`measured`, `measured_encoder`, `holds`, `criterion`, `runs`), else None.
+
 `results` maps run keys `"<file stem>/<scenario name>"` (e.g. `"fig4_line/multirate"`) to
 summaries; a missing key, or a summary with `status: not_run`, makes its claims unmeasured.
 Pure functions on plain dicts, testable without simulating.
@@ -11,7 +17,9 @@ Pure functions on plain dicts, testable without simulating.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
+
+from pa10_drake.paper.paper_experiments import PAPER_8KHZ_RUNS, PAPER_RUNS
 
 OK_STATUSES = ("ok",)
 
@@ -25,6 +33,7 @@ AXES = "xyz"
 
 CLAIM_IDS = (
     "fig3c_ct_over_ijc_rms_ratio",
+    "fig3c_ct_over_ijc_min_joint_ratio",
     "fig4_conventional_over_multirate_rms_ratio",
     "fig4_multirate_max_mm",
     "fig5_low_speed_max_mm",
@@ -33,8 +42,10 @@ CLAIM_IDS = (
     "fig6_max_mm",
     "fig7_1N_multirate_std_N",
     "fig7_1N_conventional_peak_to_peak_N",
+    "fig7_1N_conventional_8kHz_peak_to_peak_N",
     "fig7_10N_multirate_std_N",
     "fig7_10N_conventional_peak_to_peak_N",
+    "fig7_10N_conventional_8kHz_std_N",
     "fig9_multirate_rms_N",
     "fig9_device_rms_N",
     "sanity_ideal_multirate_max_mm",
@@ -44,6 +55,11 @@ CLAIM_IDS = (
 
 # Bounds that decide `holds` (the paper's statement, or the issue's reading of it).
 FIG3C_MIN_RATIO = 5.0  # [-]
+
+
+# [-] the paper's Fig 3c plots each joint's error: CT "significantly" better on every joint,
+# read as every joint's RMS error at least halved (IJC / CT ≥ 2 on the worst joint)
+FIG3C_MIN_JOINT_RATIO = 2.0
 
 
 FIG4_MIN_RATIO = 3.0  # [-]
@@ -71,6 +87,11 @@ FIG7_1N_MIN_CONVENTIONAL_P2P = 1.0  # [N]
 
 
 FIG7_10N_MIN_P2P_FACTOR = 2.0  # [-] conventional p-p ≥ this × multi-rate p-p: "chatter"
+
+
+# [-] ref [15] at 8 kHz: "a similar performance as in Figure 7d" (the multi-rate at 10 N),
+# read as a force std within this factor of the multi-rate's
+FIG7_8KHZ_SIMILAR_FACTOR = 2.0
 
 
 FIG9_SIMILAR_FACTOR = 2.0  # [-] "similar": the larger RMS ≤ this × the smaller
@@ -223,32 +244,68 @@ def _NoContactLoss(s):
     return ok, "contact_loss_fraction = 0", note
 
 
-def _Fig3cClaims(results: Mapping) -> list[dict]:
-    """Fig 3c: computed torque against IJC."""
+def JointRatios(s_ijc: Mapping | None, s_ct: Mapping | None, stat: str = "rms"
+                ) -> list[float] | None:
+    """IJC / CT of each joint's error (`per_joint_rms` or `per_joint_max`), None when either
+    run lacks it."""
+    a = ((s_ijc or {}).get("joint_error_mrad") or {}).get(f"per_joint_{stat}") or []
+    b = ((s_ct or {}).get("joint_error_mrad") or {}).get(f"per_joint_{stat}") or []
+    if len(a) != len(b) or not a or any(_Finite(x) is None for x in a + b) or min(b) <= 0:
+        return None
+    return [float(x) / float(y) for x, y in zip(a, b)]
+
+
+def _Fig3cClaims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
+    """Fig 3c: computed torque against IJC, over all joints and joint by joint."""
     claims = []
+    k_ijc, k_ct = K("fig3c_joint_tracking/ijc"), K("fig3c_joint_tracking/computed_torque")
     claims.append(_RatioClaim(
         results, "fig3c_ct_over_ijc_rms_ratio", "3c",
         "computed torque with the identified model tracks the joint trajectory much better "
         "than independent joint control (IJC RMS / CT RMS joint error)",
-        "CT clearly better than IJC", "fig3c_joint_tracking/ijc",
-        "fig3c_joint_tracking/computed_torque", ("joint_error_mrad", "rms"), FIG3C_MIN_RATIO,
-        "mrad RMS"))
+        "CT clearly better than IJC", k_ijc, k_ct, ("joint_error_mrad", "rms"),
+        FIG3C_MIN_RATIO, "mrad RMS"))
+    s_ijc, s_ct = _Summary(results, k_ijc), _Summary(results, k_ct)
+    ratios = JointRatios(s_ijc, s_ct)
+    ev = [_RunEvidence(k_ijc, s_ijc), _RunEvidence(k_ct, s_ct)]
+    crit = (f"min over joints of {k_ijc} / {k_ct} per-joint RMS error ≥ "
+            f"{FIG3C_MIN_JOINT_RATIO:g} (the paper plots each joint's error)")
+    claim = ("computed torque tracks every joint better than IJC, as Fig 3c's per-joint "
+             "curves show (the worst joint's IJC RMS / CT RMS error)")
+    missing = _Missing(results, (k_ijc, k_ct))
+    if missing or ratios is None:
+        claims.append(_Claim(
+            "fig3c_ct_over_ijc_min_joint_ratio", "3c", claim, "CT clearly better than IJC",
+            None, "-", None, crit, ev,
+            "not measured: " + ("; ".join(missing) or "no per-joint RMS in both runs")))
+        return claims
+    worst = min(range(len(ratios)), key=lambda j: ratios[j])
+    maxima = JointRatios(s_ijc, s_ct, "max")
+    note = ("per-joint IJC / CT RMS " + ", ".join(f"{r:.3g}" for r in ratios)
+            + f" (joints 1–{len(ratios)}); the worst is joint {worst + 1}")
+    if maxima is not None:
+        note += "; of the max errors " + ", ".join(f"{r:.3g}" for r in maxima)
+    claims.append(_Claim(
+        "fig3c_ct_over_ijc_min_joint_ratio", "3c", claim, "CT clearly better than IJC",
+        ratios[worst], "-",
+        bool(ratios[worst] >= FIG3C_MIN_JOINT_RATIO and _Valid(s_ijc) and _Valid(s_ct)),
+        crit, ev, note))
     return claims
 
 
-def _Fig4Claims(results: Mapping) -> list[dict]:
+def _Fig4Claims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
     """Fig 4: the conventional against the multi-rate OSC on the line."""
     claims = []
     claims.append(_RatioClaim(
         results, "fig4_conventional_over_multirate_rms_ratio", "4",
         "the multi-rate OSC tracks the 0.2 m line much better than the conventional OSC "
         "(conventional RMS / multi-rate RMS position error)",
-        "(I) conventional clearly worse than (II) multi-rate", "fig4_line/conventional",
-        "fig4_line/multirate", ("position_error_mm", "rms"), FIG4_MIN_RATIO, "mm RMS"))
+        "(I) conventional clearly worse than (II) multi-rate", K("fig4_line/conventional"),
+        K("fig4_line/multirate"), ("position_error_mm", "rms"), FIG4_MIN_RATIO, "mm RMS"))
     c = _BoundClaim(
         results, "fig4_multirate_max_mm", "4",
         "multi-rate OSC max position error on the line",
-        "≈ 0.1 mm (Fig 4 II)", "fig4_line/multirate", ("position_error_mm", "max"),
+        "≈ 0.1 mm (Fig 4 II)", K("fig4_line/multirate"), ("position_error_mm", "max"),
         FIG4_MAX_MM, "mm")
     if c["measured"] is not None:
         c["note"] = (f"aim {FIG4_AIM_MM:g} mm (the paper's figure): "
@@ -257,7 +314,7 @@ def _Fig4Claims(results: Mapping) -> list[dict]:
     return claims
 
 
-def _Fig5Claims(results: Mapping) -> list[dict]:
+def _Fig5Claims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
     """Fig 5: the star at low and high speed, the same gains."""
     claims = []
     for speed in ("low", "high"):
@@ -265,15 +322,15 @@ def _Fig5Claims(results: Mapping) -> list[dict]:
             results, f"fig5_{speed}_speed_max_mm", "5",
             f"multi-rate OSC max position error on the star at {speed} speed "
             f"({'2' if speed == 'low' else '1'} s per segment)",
-            "≈ 0.1 mm even at ~0.1 m/s", f"fig5_star/multirate_{speed}_speed",
+            "≈ 0.1 mm even at ~0.1 m/s", K(f"fig5_star/multirate_{speed}_speed"),
             ("position_error_mm", "max"), FIG5_MAX_MM, "mm"))
     return claims
 
 
-def _Fig6Claims(results: Mapping) -> list[dict]:
+def _Fig6Claims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
     """Fig 6: two null-space trajectories."""
     claims = []
-    ka, kb = "fig6_null_space/multirate_null_a", "fig6_null_space/multirate_null_b"
+    ka, kb = K("fig6_null_space/multirate_null_a"), K("fig6_null_space/multirate_null_b")
     sa, sb = _Summary(results, ka), _Summary(results, kb)
     ra, rb = _Value(sa, "position_error_mm", "rms"), _Value(sb, "position_error_mm", "rms")
     ev = [_RunEvidence(ka, sa), _RunEvidence(kb, sb)]
@@ -309,21 +366,29 @@ def _Fig6Claims(results: Mapping) -> list[dict]:
     return claims
 
 
-def _Fig7Claims(results: Mapping) -> list[dict]:
+def _Fig7Claims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
     """Fig 7: force regulation at 1 N and 10 N."""
     claims = []
     claims.append(_BoundClaim(
         results, "fig7_1N_multirate_std_N", "7b",
         "the multi-rate OSC holds a light 1 N contact (std of the contact force)",
-        "holds 1 N (Fig 7b)", "fig7_force/multirate_1N", ("force_error_N", "std"),
+        "holds 1 N (Fig 7b)", K("fig7_force/multirate_1N"), ("force_error_N", "std"),
         FIG7_1N_MAX_STD, "N", extra=_NoContactLoss))
     claims.append(_BoundClaim(
         results, "fig7_1N_conventional_peak_to_peak_N", "7",
         "the conventional OSC cannot hold 1 N (peak-to-peak of the contact force)",
-        "nearly impossible to maintain 1 N", "fig7_force/conventional_1N",
+        "nearly impossible to maintain 1 N", K("fig7_force/conventional_1N"),
         ("force_error_N", "peak_to_peak"), FIG7_1N_MIN_CONVENTIONAL_P2P, "N", above=True,
         strict=True))
-    k10c, k10m = "fig7_force/conventional_10N", "fig7_force/multirate_10N"
+    if K is not _Same:  # the 8 kHz conventional exists only as the paper's design
+        claims.append(_BoundClaim(
+            results, "fig7_1N_conventional_8kHz_peak_to_peak_N", "7",
+            "the conventional OSC cannot hold 1 N even at 8 kHz (peak-to-peak of the contact "
+            "force; controller, plant step, encoders and wrist sensor at 1.25e-4 s)",
+            "nearly impossible to maintain 1 N even at 8 kHz", PAPER_8KHZ_RUNS["1N"],
+            ("force_error_N", "peak_to_peak"), FIG7_1N_MIN_CONVENTIONAL_P2P, "N", above=True,
+            strict=True))
+    k10c, k10m = K("fig7_force/conventional_10N"), K("fig7_force/multirate_10N")
     s10c, s10m = _Summary(results, k10c), _Summary(results, k10m)
     conv_std = _Value(s10c, "force_error_N", "std")
     c = _BoundClaim(
@@ -358,13 +423,32 @@ def _Fig7Claims(results: Mapping) -> list[dict]:
     elif not _Valid(s10m):
         c["holds"] = False
     claims.append(c)
+    if K is not _Same:
+        k8 = PAPER_8KHZ_RUNS["10N"]
+        m_std = _Value(s10m, "force_error_N", "std")
+        bound = FIG7_8KHZ_SIMILAR_FACTOR * m_std if m_std is not None else math.nan
+        c = _BoundClaim(
+            results, "fig7_10N_conventional_8kHz_std_N", "7",
+            "at 8 kHz the conventional OSC holds 10 N about as well as the multi-rate OSC "
+            "(std of the contact force; the paper's ref [15])",
+            "[15] needed 8 kHz for a performance similar to Fig 7d", k8,
+            ("force_error_N", "std"), bound, "N")
+        c["evidence"].append(_RunEvidence(k10m, s10m))
+        c["criterion"] = f"{k8} std ≤ {FIG7_8KHZ_SIMILAR_FACTOR:g} × {k10m} std"
+        if m_std is None:
+            c["holds"] = None
+            c["note"] = "not measured: " + ("; ".join(_Missing(results, (k10m,))) or
+                                            f"no force std in {k10m}")
+        elif not _Valid(s10m):
+            c["holds"] = False
+        claims.append(c)
     return claims
 
 
-def _Fig9Claims(results: Mapping) -> list[dict]:
+def _Fig9Claims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
     """Fig 9: 20 N while moving, the multi-rate OSC against the compliance device."""
     claims = []
-    km, kd = "fig9_contour/multirate", "fig9_contour/compliance_device"
+    km, kd = K("fig9_contour/multirate"), "fig9_contour/compliance_device"
     sm, sd = _Summary(results, km), _Summary(results, kd)
     rm, rd = _Value(sm, "force_error_N", "rms"), _Value(sd, "force_error_N", "rms")
     ev = [_RunEvidence(km, sm), _RunEvidence(kd, sd)]
@@ -405,7 +489,7 @@ def _Fig9Claims(results: Mapping) -> list[dict]:
     return claims
 
 
-def _SanityClaims(results: Mapping) -> list[dict]:
+def _SanityClaims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
     """Sanity rows: exact model, no friction, ideal sensors."""
     claims = []
     for name, key in (("multirate", "fig4_line/multirate_ideal"),
@@ -418,16 +502,44 @@ def _SanityClaims(results: Mapping) -> list[dict]:
     return claims
 
 
+def _Same(key: str) -> str:
+    """The tuned runs: every key as it is."""
+    return key
+
+
+def _Paper(key: str) -> str:
+    """The paper's designs: a tuned run's key → its paper twin (PAPER_RUNS), else itself."""
+    return PAPER_RUNS.get(key, key)
+
+
+def _AllClaims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
+    return [*_Fig3cClaims(results, K), *_Fig4Claims(results, K), *_Fig5Claims(results, K),
+            *_Fig6Claims(results, K), *_Fig7Claims(results, K), *_Fig9Claims(results, K),
+            *_SanityClaims(results, K)]
+
+
+def _Runs(claim: Mapping) -> list[str]:
+    return [ev["run"] for ev in claim.get("evidence", [])]
+
+
 def MakeClaims(results: Mapping) -> list[dict]:
-    """The claims of Section III, measured from the run summaries in `results`.
+    """The claims of Section III, measured from the run summaries in `results`: judged on
+    the paper's designs, the tuned twins' measure beside them (module docstring).
 
     Args:
         results: run key `"<file stem>/<scenario>"` → summary dict (`runner.Run`'s
             `summary`, or the device benchmark's); absent or `status: not_run` → unmeasured.
 
     Returns:
-        One dict per id of `CLAIM_IDS`, in that order.
+        One dict per id of `CLAIM_IDS`, in that order, each with `tuned` (or None).
     """
-    return [*_Fig3cClaims(results), *_Fig4Claims(results), *_Fig5Claims(results),
-            *_Fig6Claims(results), *_Fig7Claims(results), *_Fig9Claims(results),
-            *_SanityClaims(results)]
+    paper = _AllClaims(results, _Paper)
+    tuned = {c["id"]: c for c in _AllClaims(results, _Same)}
+    for c in paper:
+        t = tuned.get(c["id"])
+        c["design"] = "paper"
+        c["tuned"] = None if t is None or _Runs(t) == _Runs(c) else {
+            "measured": t["measured"], "measured_encoder": t["measured_encoder"],
+            "holds": t["holds"], "criterion": t["criterion"], "note": t["note"],
+            "runs": _Runs(t)}
+    return paper

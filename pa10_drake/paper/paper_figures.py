@@ -11,15 +11,19 @@ from pa10_drake.paper.paper_experiments import DEVICE_KEY, EXPERIMENTS
 
 FIGURE_CAPTIONS = {
     "fig3c": "Fig 3c — joint tracking errors, independent joint PID (IJC) vs computed torque "
-             "(CT) with the identified model",
+             "(CT) with the identified model (last panel: per-joint RMS and IJC / CT)",
     "fig4": "Fig 4 — tool-tip x/y/z errors on the 0.2 m line in +y: (I) conventional OSC, "
-            "(II) multi-rate OSC (each column on its own scale)",
-    "fig5": "Fig 5 — star trajectory (multi-rate OSC): (a) low speed and (b) high speed "
-            "paths, (c) low and (d) high speed errors",
-    "fig6": "Fig 6 — two null-space sinusoids on joint 1 (multi-rate OSC): q1, x/y/z errors",
-    "fig7": "Fig 7 — contact force along x, 1 N and 10 N, conventional vs multi-rate OSC",
-    "fig9": "Fig 9 — 20 N against the wall while moving 0.2 m along it: multi-rate OSC vs "
-            "the 1-DOF compliance device",
+            "(II) multi-rate OSC, as the paper wrote them and as tuned (each column on its "
+            "own scale)",
+    "fig5": "Fig 5 — star trajectory (multi-rate OSC, tuned; the paper's design dashed): (a) "
+            "low speed and (b) high speed paths, (c) low and (d) high speed errors",
+    "fig6": "Fig 6 — two null-space sinusoids on joint 1 (multi-rate OSC, tuned; the paper's "
+            "design dashed): q1, x/y/z errors",
+    "fig7": "Fig 7 — contact force along x, 1 N and 10 N: the conventional OSC as the paper "
+            "wrote it (eq 16) at 1 and 8 kHz and tuned, the multi-rate OSC as written and "
+            "tuned",
+    "fig9": "Fig 9 — 20 N against the wall while moving 0.2 m along it: multi-rate OSC (tuned "
+            "and as written) vs the 1-DOF compliance device",
 }
 
 
@@ -78,6 +82,10 @@ def PlotFig3c(path: Path, logs: dict) -> None:
     width = 0.4
     for i, (label, r) in enumerate(rms.items()):
         axes[7].bar(np.arange(1, 8) + (i - 0.5) * width, r, width, label=label)
+    if len(rms) == 2:  # IJC / CT per joint above each pair
+        for j, ratio in enumerate(rms["IJC"] / np.maximum(rms["CT"], 1e-12)):
+            axes[7].annotate(f"{ratio:.2g}×", (j + 1, max(rms["IJC"][j], rms["CT"][j])),
+                             ha="center", va="bottom", fontsize=7)
     axes[7].set_xlabel("joint")
     axes[7].set_ylabel("RMS error [mrad]")
     axes[7].grid(alpha=0.3)
@@ -93,8 +101,11 @@ def _TaskError(d: dict) -> np.ndarray:
 
 def PlotFig4(path: Path, logs: dict) -> None:
     plt = _Plt()
-    cols = {"(I) conventional": "fig4_line/conventional", "(II) multi-rate": "fig4_line/multirate"}
-    fig, axes = plt.subplots(3, 2, figsize=(9, 6.5), sharex=True)
+    cols = {"(I) conventional, paper's": "fig4_line/conventional_paper",
+            "(II) multi-rate, paper's": "fig4_line/multirate_paper",
+            "(I) conventional, tuned": "fig4_line/conventional",
+            "(II) multi-rate, tuned": "fig4_line/multirate"}
+    fig, axes = plt.subplots(3, len(cols), figsize=(14, 6.5), sharex=True)
     for c, (label, key) in enumerate(cols.items()):
         axes[0, c].set_title(label, fontsize=10)
         if not _Has(logs, key, "pose_desired", "tip_position"):
@@ -107,9 +118,9 @@ def PlotFig4(path: Path, logs: dict) -> None:
             axes[r, c].plot(d["t"], e[:, r], lw=0.9, color=f"C{c}")
     for r, name in enumerate("xyz"):
         axes[r, 0].set_ylabel(f"({'bcd'[r]}) {name} error [mm]")
-        for c in range(2):
+        for c in range(len(cols)):
             axes[r, c].grid(alpha=0.3)
-    for c in range(2):
+    for c in range(len(cols)):
         axes[2, c].set_xlabel("time [s]")
     fig.suptitle(FIGURE_CAPTIONS["fig4"], fontsize=9)
     _Save(fig, path)
@@ -138,6 +149,14 @@ def PlotFig5(path: Path, logs: dict) -> None:
         e = _TaskError(d)
         for i, name in enumerate("xyz"):
             ax_e.plot(d["t"], e[:, i], lw=0.8, label=name)
+        paper = key.replace("multirate_", "multirate_paper_")
+        if _Has(logs, paper, "pose_desired", "tip_position"):
+            dp = logs[paper]
+            ax_p.plot(dp["tip_position"][:, 1], dp["tip_position"][:, 2], lw=0.7, ls="--",
+                      color="0.5", label="paper's design")
+            ep = _TaskError(dp)
+            for i, name in enumerate("xyz"):
+                ax_e.plot(dp["t"], ep[:, i], lw=0.6, ls="--", color=f"C{i}", alpha=0.6)
         ax_e.set_xlabel("time [s]")
         ax_e.set_ylabel("error [mm]")
         _Legend(ax_e, fontsize=8, ncol=3)
@@ -149,17 +168,19 @@ def PlotFig5(path: Path, logs: dict) -> None:
 
 def PlotFig6(path: Path, logs: dict) -> None:
     plt = _Plt()
-    keys = {"null (a)": "fig6_null_space/multirate_null_a",
-            "null (b)": "fig6_null_space/multirate_null_b"}
+    keys = {"null (a)": ("fig6_null_space/multirate_null_a", "-", "C0"),
+            "null (b)": ("fig6_null_space/multirate_null_b", "-", "C1"),
+            "null (a), paper's": ("fig6_null_space/multirate_paper_null_a", "--", "C0"),
+            "null (b), paper's": ("fig6_null_space/multirate_paper_null_b", "--", "C1")}
     fig, axes = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
-    for label, key in keys.items():
+    for label, (key, ls, color) in keys.items():
         if not _Has(logs, key, "pose_desired", "tip_position", "true_state"):
             continue
         d = logs[key]
-        axes[0].plot(d["t"], d["true_state"][:, 0], lw=0.9, label=label)
+        axes[0].plot(d["t"], d["true_state"][:, 0], lw=0.9, ls=ls, color=color, label=label)
         e = _TaskError(d)
         for i in range(3):
-            axes[i + 1].plot(d["t"], e[:, i], lw=0.8, label=label)
+            axes[i + 1].plot(d["t"], e[:, i], lw=0.8, ls=ls, color=color, label=label)
     axes[0].set_ylabel("q1 [rad]")
     for i, name in enumerate("xyz"):
         axes[i + 1].set_ylabel(f"{name} error [mm]")
@@ -182,13 +203,17 @@ def _ForceAlong(d: dict, contact_key="contact_wrench", measured_key="measured_wr
 
 def PlotFig7(path: Path, logs: dict) -> None:
     plt = _Plt()
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6), sharex=True)
+    cols = (("conventional_paper", "conventional, eq 16, 1 kHz"),
+            ("conventional_paper_8kHz", "conventional, eq 16, 8 kHz"),
+            ("conventional", "conventional, tuned"),
+            ("multirate_paper", "multi-rate, paper's"),
+            ("multirate", "multi-rate, tuned"))
+    fig, axes = plt.subplots(2, len(cols), figsize=(16, 6), sharex=True)
     for r, target in enumerate(("1N", "10N")):
-        for c, ctrl in enumerate(("conventional", "multirate")):
+        for c, (ctrl, words) in enumerate(cols):
             key = f"fig7_force/{ctrl}_{target}"
             ax = axes[r, c]
-            ax.set_title(f"{target[:-1]} N — {'conventional' if c == 0 else 'multi-rate'}",
-                         fontsize=10)
+            ax.set_title(f"{target[:-1]} N — {words}", fontsize=9)
             ax.grid(alpha=0.3)
             if not _Has(logs, key, "force_desired", "contact_wrench"):
                 _Missing(ax, key)
@@ -203,7 +228,7 @@ def PlotFig7(path: Path, logs: dict) -> None:
             top = float(np.max(np.abs(fd))) if len(fd) else 1.0
             ax.set_ylim(-0.5 * top, 2.5 * top)
     _Legend(axes[0, 0], fontsize=7)
-    for c in range(2):
+    for c in range(len(cols)):
         axes[1, c].set_xlabel("time [s]")
     fig.suptitle(FIGURE_CAPTIONS["fig7"], fontsize=9)
     _Save(fig, path)
@@ -213,6 +238,8 @@ def PlotFig9(path: Path, logs: dict, summaries: dict) -> None:
     plt = _Plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     series = (("multi-rate OSC (PA10)", "fig9_contour/multirate", "contact_wrench", "C0", 1.0),
+              ("multi-rate OSC, paper's (PA10)", "fig9_contour/multirate_paper",
+               "contact_wrench", "C2", 0.6),
               ("conventional OSC (PA10)", "fig9_contour/conventional", "contact_wrench", "0.6",
                0.6),
               ("compliance device", DEVICE_KEY, "contact_force", "C3", 1.0))

@@ -18,6 +18,7 @@ start-up transient, is kept as evidence.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import json
 import time
@@ -121,10 +122,52 @@ def _Text(overrides: dict) -> str:
     return DumpYaml(overrides) if overrides else "{}"
 
 
-def OverridesFor(scenario, truth: str = "default", sanity: bool = False) -> dict:
-    """scenario_text for one run: the study's truth (and its gains), the motion window."""
+# What makes a scenario the paper's design rather than the tuned one
+# (fragments/paper_designs.yaml): kept over another study's gains block (the rigid truth's,
+# which sets these too; its gains, K_mp 4000 for the multi-rate OSC, are the study's).
+PAPER_DESIGN_FIELDS = {
+    "osc": ("friction_compensation", "friction_velocity", "friction_compensation_scale",
+            "deflection_compensation"),
+    "multirate_osc": ("reference_mode", "integral_policy", "collocated_kd",
+                      "collocated_ki", "feedforward_cutoff_hz", "friction_velocity",
+                      "friction_compensation_scale", "improved_force_path",
+                      "deflection_compensation"),
+}
+
+
+def IsPaperDesign(name: str) -> bool:
+    """A scenario of the paper's own design (`<...>_paper<...>` names)."""
+    return "_paper" in name or name.endswith("paper")
+
+
+def PaperDesignOverrides(scenario, name: str) -> dict:
+    """The paper design's own controller fields, and for the 8 kHz scenarios its rates
+    (controller period, plant step, encoders, wrist sensor), as scenario_text."""
+    from pa10_drake.common.jsonable import Jsonable
+
+    c = scenario.controller
+    fields = PAPER_DESIGN_FIELDS.get(c.kind, ())
+    out: dict = {"controller": {f: Jsonable(dataclasses.asdict(getattr(c, f)))
+                                if dataclasses.is_dataclass(getattr(c, f))
+                                else Jsonable(getattr(c, f)) for f in fields}}
+    if "8kHz" in name:
+        r = scenario.robot
+        out["controller"]["period"] = c.period
+        out["robot"] = {"plant": {"time_step": r.plant.time_step},
+                        "encoders": {"period": r.encoders.period},
+                        "ft_sensor": {"period": r.ft_sensor.period}}
+    return out
+
+
+def OverridesFor(scenario, truth: str = "default", sanity: bool = False,
+                 name: str = "") -> dict:
+    """scenario_text for one run: the study's truth (and its gains), the motion window. A
+    paper design (`IsPaperDesign(name)`) keeps what makes it the paper's over the study's
+    gains (`PaperDesignOverrides`)."""
     kind = StudyKind(scenario.controller.kind)
     overrides: dict = TruthOverrides(truth, kind, sanity) if kind else {}
+    if overrides and IsPaperDesign(name):
+        overrides = DeepMerge(overrides, PaperDesignOverrides(scenario, name))
     tr = scenario.task_reference
     if scenario.controller.kind in ("osc", "multirate_osc") and not tr.force_enabled:
         overrides = DeepMerge(overrides, {"metrics": {"motion_start": float(tr.start_delay)}})
@@ -227,7 +270,7 @@ def RunExperiment(exp: Experiment, *, quick: bool, meshcat, out_dir: Path,
         return _NotRun(exp.key, f"{path.relative_to(REPO)} has no scenario `{exp.name}`{what} "
                                 f"(it has: {', '.join(names)})"), {}
     base = LoadScenario(filename=path, scenario_name=exp.name)
-    overrides = OverridesFor(base, truth, sanity=exp.figure == "sanity")
+    overrides = OverridesFor(base, truth, sanity=exp.figure == "sanity", name=exp.name)
     text = _Text(overrides)
     scenario = LoadScenario(filename=path, scenario_name=exp.name, scenario_text=text)
     duration = min(exp.quick_duration, scenario.duration) if quick else scenario.duration
@@ -250,20 +293,22 @@ def TruthText(gains_text: str, truth: str = "default") -> tuple[str, list[str]]:
                        scenario_text=_Text(TruthOverrides(truth, "conventional")))
     description = reproduction_report.DescribeTruth(ref)
     ideal = []
+    rates = []
     deviations = []
     for exp in EXPERIMENTS:
         path = DIAGRAMS / f"{exp.file}.yaml"
         if not path.exists() or exp.name not in ScenarioNames(path):
             continue
         s0 = LoadScenario(filename=path, scenario_name=exp.name)
-        kind = StudyKind(s0.controller.kind)
         s = LoadScenario(filename=path, scenario_name=exp.name, scenario_text=_Text(
-            TruthOverrides(truth, kind, exp.figure == "sanity") if kind else {}))
+            OverridesFor(s0, truth, exp.figure == "sanity", exp.name)))
         diff = reproduction_report.TruthDifferences(ScenarioData(ref), ScenarioData(s))
         if not diff:
             continue
         if exp.figure == "sanity":
             ideal.append(f"`{exp.key}`: " + ", ".join(diff))
+        elif "8kHz" in exp.name and all(_RateField(d) for d in diff):
+            rates.append(f"`{exp.key}`: " + ", ".join(diff))
         else:
             deviations.append(f"`{exp.key}`: " + ", ".join(diff))
     notes = [
@@ -276,8 +321,17 @@ def TruthText(gains_text: str, truth: str = "default") -> tuple[str, list[str]]:
     if ideal:
         notes.append("The two sanity rows (only) use the paper's *ideal* case: " +
                      "; ".join(ideal) + ".")
+    if rates:
+        notes.append("The 8 kHz rows (the paper's ref [15]) run the same truth sampled at "
+                     "1.25e-4 s: " + "; ".join(rates) + ".")
     notes.append(gains_text)
     return description, notes
+
+
+def _RateField(difference: str) -> bool:
+    """A truth difference that is only a sampling rate (the 8 kHz rows)."""
+    return difference.split(" = ")[0] in ("robot.plant.time_step", "robot.encoders.period",
+                                          "robot.ft_sensor.period")
 
 
 def Build(study: dict) -> tuple[list[dict], str]:
@@ -293,7 +347,8 @@ def Build(study: dict) -> tuple[list[dict], str]:
         "Motion metrics are taken from the motion start (`task_reference.start_delay`) to the "
         "end of the run; the whole-run max with the start-up transient is kept as evidence. "
         "Force metrics are over the regulation window: contact + ramp + "
-        "`metrics.force_settle_time` to the end.",
+        "`metrics.force_settle_time` to the end; `rms_from_contact` is the tracking RMS from "
+        "contact to the end (the approach's impact and the set-point ramp included).",
     ]
     text = reproduction_report.MakeReport(claims, study["figures"], study["truth"], notes=notes,
                              runs=study["runs"])

@@ -2,8 +2,10 @@
 summaries:
 
 * `MakeReport(claims, figures, truth_description)` → markdown: the default truth at the top,
-  the claims table, the figures, and for every claim that does not hold a paragraph saying
-  why, written from the evidence (which axis dominates, contact loss, run status, RTF).
+  the claims table (judged on the paper's designs, the tuned controllers' measure beside),
+  the paper's designs against the tuned ones (`DesignsSection`), Fig 3c joint by joint
+  (`Fig3cJointTable`), the figures, and for every claim that does not hold a paragraph
+  saying why, written from the evidence (which axis dominates, contact loss, run status, RTF).
 * `DescribeTruth(scenario)` → the one default truth, in words, from a `Scenario` dataclass.
 """
 
@@ -113,6 +115,9 @@ def _ForceSentence(ev: Mapping) -> str:
          f"{_WindowText(f.get('window_s'))} has mean error {_Fmt(f.get('mean'))} N, std "
          f"{_Fmt(f.get('std'))} N, peak-to-peak {_Fmt(f.get('peak_to_peak'))} N and RMS error "
          f"{_Fmt(f.get('rms'))} N")
+    if _Finite(f.get("rms_from_contact")) is not None:
+        s += (f" (tracking RMS from contact to the end, the ramp included: "
+              f"{_Fmt(f.get('rms_from_contact'))} N)")
     loss = _Finite(f.get("contact_loss_fraction"))
     if loss is None:
         s += "; no regulation window was reached (contact never latched or the run too short)"
@@ -184,19 +189,111 @@ def _Cell(x) -> str:
     return str(x).replace("|", "\\|").replace("\n", " ")
 
 
+def _Measured(m, e, unit: str) -> str:
+    """A measured value (true tip) with the encoders' view in brackets when there is one."""
+    if m is None:
+        return "—"
+    out = _WithUnit(m, unit)
+    return out + (f" ({_WithUnit(e, unit)})" if e is not None else "")
+
+
 def ClaimsTable(claims: Iterable[Mapping]) -> str:
-    """The claims as a markdown table."""
+    """The claims as a markdown table: judged on the paper's designs, the tuned controllers'
+    measure of the same claim beside (— where the claim has no tuned twin)."""
     rows = ["| id | fig | claim | paper | measured (true tip) | as the encoders see it | "
-            "criterion | holds |",
-            "|---|---|---|---|---|---|---|---|"]
+            "criterion | holds | tuned: measured (encoders) | tuned: holds |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for c in claims:
         m = "—" if c["measured"] is None else _WithUnit(c["measured"], c["unit"])
         e = c.get("measured_encoder")
         e = "—" if e is None else _WithUnit(e, c["unit"])
+        tuned = c.get("tuned")
+        tm = "—" if not tuned else _Measured(tuned["measured"], tuned.get("measured_encoder"),
+                                             c["unit"])
+        th = "—" if not tuned else HoldsText(tuned["holds"])
         rows.append("| " + " | ".join(_Cell(x) for x in (
             f"`{c['id']}`", c["figure"], c["claim"], c["paper"], m, e, c.get("criterion", ""),
-            HoldsText(c["holds"]))) + " |")
+            HoldsText(c["holds"]), tm, th)) + " |")
     return "\n".join(rows)
+
+
+# The conventional OSC on the 1 N wall, three ways (the issue's table): run key, in words.
+DESIGN_ROWS = (
+    ("fig7_force/conventional_1N", "tuned (a share of τ̂_f at the trajectory's velocity, "
+                                   "link-side estimate), 1 kHz"),
+    ("fig7_force/conventional_paper_1N", "paper's eq 16 (τ̂_f at the measured velocity, the "
+                                         "whole estimate), 1 kHz"),
+    ("fig7_force/conventional_paper_8kHz_1N", "paper's eq 16, 8 kHz (controller, plant, "
+                                              "encoders, F/T at 1.25e-4 s)"),
+    ("fig7_force/conventional_10N", "tuned, 10 N"),
+    ("fig7_force/conventional_paper_10N", "paper's eq 16, 10 N (Fig 7c)"),
+    ("fig7_force/conventional_paper_8kHz_10N", "paper's eq 16, 8 kHz, 10 N (ref [15])"),
+    ("fig7_force/multirate_1N", "multi-rate, tuned, 1 N"),
+    ("fig7_force/multirate_paper_1N", "multi-rate, paper's (inner law, K_mp 4000), 1 N"),
+    ("fig7_force/multirate_10N", "multi-rate, tuned, 10 N"),
+    ("fig7_force/multirate_paper_10N", "multi-rate, paper's, 10 N"),
+)
+
+
+DESIGNS_TEXT = (
+    "Every claim above is judged on the paper's own controllers as written "
+    "(`diagrams/fragments/paper_designs.yaml`, which says which option expresses which "
+    "equation), the tuned ones (`diagrams/fragments/tuned_gains.yaml`) beside them. The "
+    "difference that decides the force claims is where the friction estimate is evaluated. "
+    "The paper's eq 16 adds the whole viscous + Coulomb estimate at the *measured* joint "
+    "velocity; the multi-rate OSC's eq 18 at its reference velocity, which eq 21 re-bases on "
+    "the measured one every outer period. Pressed against a wall, a joint hardly moves, so "
+    "that velocity is encoder noise wandering through zero, and F̂c·tanh(v/w) (w = 0.01 rad/s) "
+    "switches by 2F̂c at every crossing: a relay of several N·m on the shoulder and elbow, "
+    "fed by a cold-identified estimate above the warm arm's friction on most joints "
+    "(docs/truth.md), which drives the contact into the limit cycle the paper shows in "
+    "Fig 7c. The tuned controllers evaluate the estimate at the trajectory's own joint "
+    "velocity J̄ Ω ẋ_d, zero while the arm presses, and apply a share of it "
+    "(`friction_compensation_scale`), so no noise toggles it. The force metrics are over the "
+    "regulation window (contact + ramp + settling to the end); `rms_from_contact` is the "
+    "tracking RMS from contact to the end, the set-point ramp included.")
+
+
+def DesignsSection(runs: Iterable[Mapping]) -> str:
+    """The paper's designs against the tuned ones, in words (`DESIGNS_TEXT`), and the force
+    runs' std, peak-to-peak, contact loss and RMS from contact (`DESIGN_ROWS`)."""
+    by = {r.get("run"): r for r in runs}
+    rows = ["| run | design | status | force std [N] | peak-to-peak [N] | contact lost | "
+            "RMS from contact [N] |", "|---|---|---|---|---|---|---|"]
+    for key, words in DESIGN_ROWS:
+        s = by.get(key)
+        if s is None:
+            continue
+        f = s.get("force_error_N") or {}
+        loss = _Finite(f.get("contact_loss_fraction"))
+        rows.append("| " + " | ".join(_Cell(x) for x in (
+            f"`{key}`", words, s.get("status", ""), _Fmt(f.get("std")),
+            _Fmt(f.get("peak_to_peak")), "n/a" if loss is None else f"{loss * 100:.0f} %",
+            _Fmt(f.get("rms_from_contact")))) + " |")
+    return DESIGNS_TEXT + ("\n\n" + "\n".join(rows) if len(rows) > 2 else "")
+
+
+def Fig3cJointTable(runs: Iterable[Mapping]) -> str:
+    """Fig 3c joint by joint: IJC and CT RMS and max error [mrad] and their ratios."""
+    by = {r.get("run"): r for r in runs}
+    ijc = (by.get("fig3c_joint_tracking/ijc") or {}).get("joint_error_mrad") or {}
+    ct = (by.get("fig3c_joint_tracking/computed_torque") or {}).get("joint_error_mrad") or {}
+    keys = ("per_joint_rms", "per_joint_max")
+    if not all(len(d.get(k) or []) == 7 for d in (ijc, ct) for k in keys):
+        return ""
+    rows = ["| joint | IJC RMS | CT RMS | IJC / CT (RMS) | IJC max | CT max | IJC / CT (max) |",
+            "|---|---|---|---|---|---|---|"]
+    for j in range(7):
+        a, b = ijc["per_joint_rms"][j], ct["per_joint_rms"][j]
+        c, d = ijc["per_joint_max"][j], ct["per_joint_max"][j]
+        rows.append(f"| {j + 1} | {_Fmt(a)} | {_Fmt(b)} | {_Fmt(a / b if b else None)} | "
+                    f"{_Fmt(c)} | {_Fmt(d)} | {_Fmt(c / d if d else None)} |")
+    rows.append(f"| all | {_Fmt(ijc.get('rms'))} | {_Fmt(ct.get('rms'))} | "
+                f"{_Fmt(ijc['rms'] / ct['rms'] if ct.get('rms') else None)} | "
+                f"{_Fmt(ijc.get('max'))} | {_Fmt(ct.get('max'))} | "
+                f"{_Fmt(ijc['max'] / ct['max'] if ct.get('max') else None)} |")
+    return ("Joint errors [mrad] on the true link angles (`fig3c_joint_tracking`, "
+            "`joint_error_mrad.per_joint_rms` / `per_joint_max`):\n\n" + "\n".join(rows))
 
 
 def SideBySideTable(studies: Mapping[str, list[Mapping]]) -> str:
@@ -262,8 +359,11 @@ def Headline(s: Mapping) -> str:
     error beside the true tip's when the run has it)."""
     f = s.get("force_error_N")
     if isinstance(f, Mapping) and _Finite(f.get("rms")) is not None:
-        return (f"force RMS err {_Fmt(f.get('rms'))} N, std {_Fmt(f.get('std'))} N, p-p "
-                f"{_Fmt(f.get('peak_to_peak'))} N, loss {_Fmt(f.get('contact_loss_fraction'))}")
+        out = (f"force RMS err {_Fmt(f.get('rms'))} N, std {_Fmt(f.get('std'))} N, p-p "
+               f"{_Fmt(f.get('peak_to_peak'))} N, loss {_Fmt(f.get('contact_loss_fraction'))}")
+        if _Finite(f.get("rms_from_contact")) is not None:
+            out += f", RMS from contact {_Fmt(f.get('rms_from_contact'))} N"
+        return out
     p = s.get("position_error_mm")
     if isinstance(p, Mapping) and _Finite(p.get("rms")) is not None:
         out = f"pos RMS {_Fmt(p.get('rms'))} mm, max {_Fmt(p.get('max'))} mm"
@@ -305,9 +405,21 @@ def MakeReport(
            "## Default truth (one for all experiments)", "", truth_description.strip(), ""]
     for n in notes:
         out += [n.strip(), ""]
+    tuned = [c["tuned"] for c in claims if c.get("tuned")]
+    t_hold = sum(1 for c in tuned if c["holds"] is True)
     out += ["## Claims", "",
-            f"{n_hold} of {len(claims)} claims hold, {n_fail} do not, {n_none} not measured.",
+            f"{n_hold} of {len(claims)} claims hold, {n_fail} do not, {n_none} not measured, "
+            "judged on the paper's designs"
+            + (f"; on the tuned controllers {t_hold} of the {len(tuned)} claims they can be "
+               "measured on hold." if tuned else "."),
             "", ClaimsTable(claims), ""]
+    runs = list(runs)
+    if any(c.get("tuned") for c in claims) or runs:
+        section = DesignsSection(runs)
+        out += ["## The paper's designs and the tuned ones", "", section, ""]
+    joints = Fig3cJointTable(runs)
+    if joints:
+        out += ["## Fig 3c joint by joint", "", joints, ""]
     if figures:
         out += ["## Figures", ""]
         for caption, path in figures:
@@ -318,7 +430,6 @@ def MakeReport(
         for c in failing:
             status = "not measured" if c["holds"] is None else "does not hold"
             out += [f"### `{c['id']}` ({status})", "", WhyParagraph(c), ""]
-    runs = list(runs)
     if runs:
         out += ["## Runs", "", RunsTable(runs), ""]
     return "\n".join(out).rstrip() + "\n"

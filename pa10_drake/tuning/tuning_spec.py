@@ -4,6 +4,7 @@ for every controller (docs/tuning.md).
     truths:        # the sampled truths every candidate is judged on (the sweeps' random block)
       samples: 16
       seed: 7
+      inherit: [../fragments/truth_distribution.yaml]   # its fields first (sweep_spec)
       fields: [{field: robot.drive.stiffness_k1, distribution: scale_uniform, ...}, ...]
     objective: {position_metric: position_error_mm.rms, position_scale: 0.1,
                 force_metric: force_error_N.std, force_scale: 0.05, percentile: 90}
@@ -40,6 +41,7 @@ from pathlib import Path
 from pa10_drake.common.config_check import CheckYamlTypes, ConfigError
 from pa10_drake.scenario.scenario_files import DumpYaml
 from pa10_drake.sweeps.sweep_spec import (
+    ExpandRandomInherit,
     RandomSpec,
     ReadSpecMapping,
     SplitPath,
@@ -137,6 +139,8 @@ def LoadTuneSpec(path: typing.Union[str, Path]) -> TuneSpec:
     data = ReadSpecMapping(path, "a tuning spec is a mapping (truths, objective, constraints, "
                                  "search, controllers)")
     try:
+        if isinstance(data.get("truths"), dict):
+            data["truths"] = ExpandRandomInherit(data["truths"], path.parent, "truths")
         CheckYamlTypes(data, TuneSpec)
         try:
             spec = yaml_load_typed(schema=TuneSpec, data=DumpYaml(data))
