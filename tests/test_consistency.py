@@ -13,8 +13,12 @@ def _Row(drive, friction, wall, scenario, status="ok", **metrics):
 
 
 def _Joint(drive, friction, scenario, per):
-    return _Row(drive, friction, 2e4, scenario, joint_error_mrad__rms=sum(per) / len(per),
-                joint_error_mrad__per_joint_rms=per)
+    """A joint run whose encoder-side errors are `per` (the link side's are 3× them: the
+    observation is decided on the encoders')."""
+    return _Row(drive, friction, 2e4, scenario,
+                joint_error_encoder_mrad__rms=sum(per) / len(per),
+                joint_error_encoder_mrad__per_joint_rms=per,
+                joint_error_mrad__per_joint_rms=[3 * x for x in per])
 
 
 def _Rows():

@@ -59,3 +59,26 @@ def test_joint_error_per_joint_rms_and_max():
     assert out["per_joint_rms"][0] == pytest.approx(np.sqrt(1.0 / 101))
     assert out["per_joint_max"][1:6] == [0.0] * 5
     assert out["max"] == pytest.approx(max(out["per_joint_max"]))
+
+
+def test_joint_runs_report_the_error_the_encoders_see_beside_the_true_one():
+    """A joint-space run's summary has `joint_error_encoder_mrad` from the encoder readings
+    (measured_state) beside `joint_error_mrad` from the true link angles: a constant 1 mrad
+    drive deflection on joint 2 shows only in the true one."""
+    from pa10_drake.scenario.scenario import Scenario
+    from pa10_drake.simulation.runner import MetricsFromLogs
+
+    t = np.linspace(0.0, 1.0, 51)
+    desired = np.zeros((51, 14))
+    true = np.zeros((51, 14))
+    true[:, 1] = -1e-3  # the link sags 1 mrad below its motor
+    measured = np.zeros((51, 14))
+    measured[:, 6] = 2e-3  # the wrist's motor 2 mrad off
+    logs = {"t": t, "desired_state": desired, "true_state": true, "measured_state": measured,
+            "actuation": np.zeros((51, 7))}
+    out = MetricsFromLogs(Scenario(), logs, task_space=False, tip_trajectory=None,
+                          effort_limit=np.full(7, 100.0))
+    assert out["joint_error_mrad"]["per_joint_rms"][1] == pytest.approx(1.0)
+    assert out["joint_error_mrad"]["per_joint_rms"][6] == pytest.approx(0.0)
+    assert out["joint_error_encoder_mrad"]["per_joint_rms"][1] == pytest.approx(0.0)
+    assert out["joint_error_encoder_mrad"]["per_joint_max"][6] == pytest.approx(2.0)

@@ -37,11 +37,16 @@ def _Force(std, p2p, rms, loss=0.0, status="ok"):
                               "contact_loss_fraction": loss, "window_s": [3.0, 7.0]}}
 
 
-def _Joint(rms, per_joint):
+def _Joint(rms, per_joint, encoder=None):
+    """A joint run; `encoder` (rms, per_joint): the errors the encoders see (default: the
+    link-side ones halved)."""
+    e_rms, e_per = encoder or (rms / 2, [x / 2 for x in per_joint])
     return {"status": "ok", "message": "", "simulated_s": 6.0, "wall_s": 6.0,
             "real_time_factor": 1.0,
             "joint_error_mrad": {"rms": rms, "max": 3 * rms, "per_joint_rms": per_joint,
-                                 "per_joint_max": [3 * x for x in per_joint]}}
+                                 "per_joint_max": [3 * x for x in per_joint]},
+            "joint_error_encoder_mrad": {"rms": e_rms, "max": 3 * e_rms, "per_joint_rms": e_per,
+                                         "per_joint_max": [3 * x for x in e_per]}}
 
 
 def _AllHold() -> dict:
@@ -216,22 +221,26 @@ def test_claims_are_judged_on_the_paper_designs_with_the_tuned_twin_beside():
     assert "| `fig7_force/conventional_paper_1N` |" in section and "| 0.8 |" in section
 
 
-def test_fig3c_is_judged_joint_by_joint():
-    """CT ten times better overall but worse than IJC on the wrist: the all-joints ratio
-    holds, the worst joint's (1 / 1.5 = 0.667 < 2) does not; the report tabulates both."""
+def test_fig3c_is_judged_joint_by_joint_as_the_encoders_see_it():
+    """CT ten times better overall but, as the encoders see it, worse than IJC on the wrist:
+    the all-joints ratio (link side) holds, the worst joint's in the paper's measure
+    (1 / 1.5 = 0.667 < 2) does not; the report tabulates both views."""
     results = _AllHold()
     results["fig3c_joint_tracking/computed_torque"] = _Joint(
-        1.0, [0.5, 1, 0.6, 0.8, 0.4, 0.3, 3.0])
+        1.0, [0.5, 1, 0.6, 0.8, 0.4, 0.3, 0.2],
+        encoder=(0.5, [0.25, 0.5, 0.3, 0.4, 0.2, 0.15, 1.5]))
     claims = claims_module.MakeClaims(results)
     by = _ById(claims)
     assert by["fig3c_ct_over_ijc_rms_ratio"]["holds"] is True
+    assert by["fig3c_ct_over_ijc_rms_ratio"]["measured_encoder"] == pytest.approx(10.0)
     c = by["fig3c_ct_over_ijc_min_joint_ratio"]
     assert c["holds"] is False and c["measured"] == pytest.approx(2 / 3)
-    assert "the worst is joint 7" in c["note"]
+    assert "the worst is joint 7" in c["note"] and "on the true link angles" in c["note"]
     runs = [dict(s, run=k) for k, s in results.items()]
     text = reproduction_report.MakeReport(claims, {}, "truth", runs=runs)
     table = text.split("## Fig 3c joint by joint")[1]
-    assert "| 7 | 2 | 3 | 0.667 | 6 | 9 | 0.667 |" in table
+    # joint 7: link 2 / 0.2 = 10; encoders 1 / 1.5 = 0.667 (RMS and max)
+    assert "| 7 | 2 | 0.2 | 10 | 1 | 1.5 | 0.667 | 0.667 |" in table
 
 
 def test_truth_differences_ignore_the_experiments_own_fields():

@@ -42,6 +42,8 @@ grid:
      only: [conventional_paper_1N, conventional_paper_8kHz_1N, multirate_paper_1N,
             multirate_1N]}
 metrics: [joint_error_mrad.rms, joint_error_mrad.per_joint_rms, joint_error_mrad.per_joint_max,
+          joint_error_encoder_mrad.rms, joint_error_encoder_mrad.per_joint_rms,
+          joint_error_encoder_mrad.per_joint_max,
           force_error_N.std, force_error_N.peak_to_peak, force_error_N.contact_loss_fraction,
           force_error_N.rms, force_error_N.rms_from_contact,
           position_error_mm.rms, position_error_mm.max,

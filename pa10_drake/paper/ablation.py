@@ -227,10 +227,12 @@ def _RunFig3c(args) -> dict:
     t0 = time.perf_counter()
     s = Run(scenario=scenario, duration=duration).summary
     j = s.get("joint_error_mrad") or {}
+    e = s.get("joint_error_encoder_mrad") or {}
     return {"row": row, "label": label, "case": case, "status": s["status"],
             "message": s.get("message", ""), "wall_s": time.perf_counter() - t0,
             "rms": j.get("rms"), "per_joint_rms": j.get("per_joint_rms"),
-            "per_joint_max": j.get("per_joint_max")}
+            "per_joint_max": j.get("per_joint_max"), "encoder_rms": e.get("rms"),
+            "encoder_per_joint_rms": e.get("per_joint_rms")}
 
 
 def RunFig3cAblation(*, workers: int = 2, duration: float | None = None,
@@ -253,20 +255,21 @@ def RunFig3cAblation(*, workers: int = 2, duration: float | None = None,
 
 
 def Fig3cAblationMarkdown(records: list[dict]) -> str:
-    """One line per row: IJC and CT per-joint RMS [mrad] (joints 1–7, then all)."""
+    """One line per row: IJC and CT per-joint RMS [mrad] (joints 1–7, then all), on the true
+    link angles and as the motor encoders see them."""
     by = {(r["row"], r["case"]): r for r in records}
     rows = sorted({(r["row"], r["label"]) for r in records})
-    lines = ["| row | IJC RMS per joint 1–7 (all) [mrad] | CT RMS per joint 1–7 (all) [mrad] |",
-             "|---|---|---|"]
+    lines = ["| row | IJC, link side, per joint 1–7 (all) | IJC, encoders | CT, link side | "
+             "CT, encoders |", "|---|---|---|---|---|"]
 
-    def Cell(r):
+    def Cell(r, prefix=""):
         if r is None:
             return "—"
         flag = "" if r["status"] == "ok" else f" **{r['status']}**"
-        per = " / ".join(_F(x, "{:.2f}") for x in (r.get("per_joint_rms") or []))
-        return f"{per} ({_F(r.get('rms'), '{:.2f}')}){flag}"
+        per = " / ".join(_F(x, "{:.2f}") for x in (r.get(f"{prefix}per_joint_rms") or []))
+        return f"{per} ({_F(r.get(f'{prefix}rms'), '{:.2f}')}){flag}"
 
     for i, label in rows:
-        lines.append(f"| {label} | " + " | ".join(Cell(by.get((i, c))) for c, _ in FIG3C_CASES)
-                     + " |")
+        cells = [Cell(by.get((i, c)), p) for c, _ in FIG3C_CASES for p in ("", "encoder_")]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -152,9 +152,11 @@ def _RunEvidence(key: str, s: Mapping | None) -> dict:
     if isinstance(enc, Mapping):
         ev["position_error_encoder_mm"] = {k: enc.get(k) for k in ("rms", "max", "final")
                                            if k in enc}
-    if isinstance(s.get("joint_error_mrad"), Mapping):
-        j = s["joint_error_mrad"]
-        ev["joint_error_mrad"] = {k: j.get(k) for k in ("rms", "max", "per_joint_rms") if k in j}
+    for key in ("joint_error_mrad", "joint_error_encoder_mrad"):
+        if isinstance(s.get(key), Mapping):
+            j = s[key]
+            ev[key] = {k: j.get(k) for k in ("rms", "max", "per_joint_rms", "per_joint_max")
+                       if k in j}
     if isinstance(s.get("force_error_N"), Mapping):
         ev["force_error_N"] = dict(s["force_error_N"])
     for k in ("contact_time_s", "metrics_window_start_s", "position_peak",
@@ -175,10 +177,14 @@ def _Claim(cid, figure, claim, paper, measured, unit, holds, criterion, evidence
             "holds": holds, "criterion": criterion, "evidence": evidence, "note": note}
 
 
+ENCODER_TWINS = {"position_error_mm": "position_error_encoder_mm",
+                 "joint_error_mrad": "joint_error_encoder_mrad"}
+
+
 def _EncoderPath(path):
-    """The `position_error_encoder_mm` twin of a `position_error_mm` path (else None)."""
-    return ("position_error_encoder_mm",) + tuple(path[1:]) \
-        if path and path[0] == "position_error_mm" else None
+    """The encoders' twin of a `position_error_mm` or `joint_error_mrad` path (else None)."""
+    return (ENCODER_TWINS[path[0]],) + tuple(path[1:]) \
+        if path and path[0] in ENCODER_TWINS else None
 
 
 def _Valid(s: Mapping | None, statuses=OK_STATUSES) -> bool:
@@ -244,12 +250,12 @@ def _NoContactLoss(s):
     return ok, "contact_loss_fraction = 0", note
 
 
-def JointRatios(s_ijc: Mapping | None, s_ct: Mapping | None, stat: str = "rms"
-                ) -> list[float] | None:
-    """IJC / CT of each joint's error (`per_joint_rms` or `per_joint_max`), None when either
-    run lacks it."""
-    a = ((s_ijc or {}).get("joint_error_mrad") or {}).get(f"per_joint_{stat}") or []
-    b = ((s_ct or {}).get("joint_error_mrad") or {}).get(f"per_joint_{stat}") or []
+def JointRatios(s_ijc: Mapping | None, s_ct: Mapping | None, stat: str = "rms",
+                block: str = "joint_error_encoder_mrad") -> list[float] | None:
+    """IJC / CT of each joint's error (`per_joint_rms` or `per_joint_max` of `block`: the
+    encoders' view, the paper's measure, by default), None when either run lacks it."""
+    a = ((s_ijc or {}).get(block) or {}).get(f"per_joint_{stat}") or []
+    b = ((s_ct or {}).get(block) or {}).get(f"per_joint_{stat}") or []
     if len(a) != len(b) or not a or any(_Finite(x) is None for x in a + b) or min(b) <= 0:
         return None
     return [float(x) / float(y) for x, y in zip(a, b)]
@@ -268,23 +274,30 @@ def _Fig3cClaims(results: Mapping, K: Callable[[str], str]) -> list[dict]:
     s_ijc, s_ct = _Summary(results, k_ijc), _Summary(results, k_ct)
     ratios = JointRatios(s_ijc, s_ct)
     ev = [_RunEvidence(k_ijc, s_ijc), _RunEvidence(k_ct, s_ct)]
-    crit = (f"min over joints of {k_ijc} / {k_ct} per-joint RMS error ≥ "
-            f"{FIG3C_MIN_JOINT_RATIO:g} (the paper plots each joint's error)")
+    crit = (f"min over joints of {k_ijc} / {k_ct} per-joint RMS error as the encoders see it "
+            f"≥ {FIG3C_MIN_JOINT_RATIO:g} (the paper's measure: its Fig 3c plots each joint's "
+            "error from the PA10's motor encoders)")
     claim = ("computed torque tracks every joint better than IJC, as Fig 3c's per-joint "
-             "curves show (the worst joint's IJC RMS / CT RMS error)")
+             "curves show (the worst joint's IJC RMS / CT RMS error, encoders)")
     missing = _Missing(results, (k_ijc, k_ct))
     if missing or ratios is None:
         claims.append(_Claim(
             "fig3c_ct_over_ijc_min_joint_ratio", "3c", claim, "CT clearly better than IJC",
             None, "-", None, crit, ev,
-            "not measured: " + ("; ".join(missing) or "no per-joint RMS in both runs")))
+            "not measured: " + ("; ".join(missing) or "no per-joint encoder RMS in both "
+                                "runs")))
         return claims
     worst = min(range(len(ratios)), key=lambda j: ratios[j])
     maxima = JointRatios(s_ijc, s_ct, "max")
-    note = ("per-joint IJC / CT RMS " + ", ".join(f"{r:.3g}" for r in ratios)
+    link = JointRatios(s_ijc, s_ct, block="joint_error_mrad")
+    note = ("per-joint IJC / CT RMS as the encoders see it " +
+            ", ".join(f"{r:.3g}" for r in ratios)
             + f" (joints 1–{len(ratios)}); the worst is joint {worst + 1}")
     if maxima is not None:
         note += "; of the max errors " + ", ".join(f"{r:.3g}" for r in maxima)
+    if link is not None:
+        note += ("; on the true link angles (the drives' deflection included) "
+                 + ", ".join(f"{r:.3g}" for r in link) + f", worst {min(link):.3g}")
     claims.append(_Claim(
         "fig3c_ct_over_ijc_min_joint_ratio", "3c", claim, "CT clearly better than IJC",
         ratios[worst], "-",

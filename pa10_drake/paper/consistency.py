@@ -6,8 +6,9 @@ per cell × scenario) and decides, on every truth (drive-stiffness factor × fri
 wall stiffness):
 
 - **Fig 3c**: computed torque clearly better than IJC, in the claim's measure
-  (`claims.FIG3C_MIN_JOINT_RATIO`: every joint's RMS error at least halved) — the free-space
-  runs do not see the wall, so one pair serves both walls of a (drive, friction) point;
+  (`claims.FIG3C_MIN_JOINT_RATIO`: every joint's RMS error at least halved, as the motor
+  encoders see it — the paper's measure) — the free-space runs do not see the wall, so one
+  pair serves both walls of a (drive, friction) point;
 - **Fig 7c at 1 kHz and at 8 kHz**: the paper's conventional OSC (eq 16 as written) cannot
   hold 1 N — its contact force's peak-to-peak exceeds `claims.FIG7_1N_MIN_CONVENTIONAL_P2P`,
   or it loses the wall, or the run stops;
@@ -84,19 +85,27 @@ def _Finite(x) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def Fig3cHolds(ijc: Mapping | None, ct: Mapping | None) -> tuple[bool | None, float | None,
-                                                                   float | None]:
-    """(holds, worst joint's IJC / CT RMS, the all-joints ratio) for one truth; holds None
-    when a run is missing."""
+def WorstJointRatio(ijc: Mapping, ct: Mapping, block: str) -> float | None:
+    """min over joints of IJC / CT per-joint RMS in the metric block (None if absent)."""
+    a = _Metric(ijc, f"{block}.per_joint_rms") or []
+    b = _Metric(ct, f"{block}.per_joint_rms") or []
+    if len(a) != len(b) or not a:
+        return None
+    return min(float(x) / float(y) if y else math.inf for x, y in zip(a, b))
+
+
+def Fig3cHolds(ijc: Mapping | None, ct: Mapping | None,
+               block: str = "joint_error_encoder_mrad") -> tuple[bool | None, float | None,
+                                                                float | None]:
+    """(holds, worst joint's IJC / CT RMS, the all-joints ratio) for one truth, in `block`
+    (the encoders' view: the paper's measure); holds None when a run is missing."""
     if ijc is None or ct is None:
         return None, None, None
-    a = _Metric(ijc, "joint_error_mrad.per_joint_rms") or []
-    b = _Metric(ct, "joint_error_mrad.per_joint_rms") or []
-    total_a, total_b = (_Finite(_Metric(r, "joint_error_mrad.rms")) for r in (ijc, ct))
+    total_a, total_b = (_Finite(_Metric(r, f"{block}.rms")) for r in (ijc, ct))
     total = total_a / total_b if total_a is not None and total_b else None
-    if ijc["status"] != "ok" or ct["status"] != "ok" or len(a) != len(b) or not a:
-        return False, None, total
-    worst = min(float(x) / float(y) if y else math.inf for x, y in zip(a, b))
+    worst = WorstJointRatio(ijc, ct, block)
+    if ijc["status"] != "ok" or ct["status"] != "ok" or worst is None:
+        return False, worst, total
     return bool(worst >= FIG3C_MIN_JOINT_RATIO), worst, total
 
 
@@ -129,11 +138,14 @@ def Analyse(rows: Iterable[Mapping]) -> list[dict]:
             def Row(label, free_space=False):
                 return by.get((drive, friction, first_wall if free_space else wall, label))
 
-            fig3c, worst, total = Fig3cHolds(Row(IJC, True), Row(CT, True))
+            ijc, ct = Row(IJC, True), Row(CT, True)
+            fig3c, worst, total = Fig3cHolds(ijc, ct)
+            link = WorstJointRatio(ijc, ct, "joint_error_mrad") if ijc and ct else None
             c1, p2p_1 = CannotHold1N(Row(CONV_1K))
             c8, p2p_8 = CannotHold1N(Row(CONV_8K))
             rec = {"drive": drive, "friction": friction, "wall": wall,
                    "fig3c": fig3c, "fig3c_worst_joint_ratio": worst, "fig3c_ratio": total,
+                   "fig3c_link_worst_joint_ratio": link,
                    "fig7c_1kHz": c1, "fig7c_1kHz_p2p": p2p_1,
                    "fig7c_8kHz": c8, "fig7c_8kHz_p2p": p2p_8}
             known = [rec[o] for o in OBSERVATIONS]
@@ -223,14 +235,15 @@ def TruthTable(records: list[dict]) -> str:
     def Num(x, fmt="{:.3g}"):
         return "—" if x is None else fmt.format(x)
 
-    lines = ["| drive × | friction × | wall [N/m] | Fig 3c worst-joint IJC/CT (all) | "
-             "Fig 7c 1 kHz p-p [N] | Fig 7c 8 kHz p-p [N] | consistent |",
+    lines = ["| drive × | friction × | wall [N/m] | Fig 3c worst-joint IJC/CT, encoders (all; "
+             "link side) | Fig 7c 1 kHz p-p [N] | Fig 7c 8 kHz p-p [N] | consistent |",
              "|---|---|---|---|---|---|---|"]
     for r in records:
         lines.append(
             f"| {r['drive']:g} | {r['friction']:g} | {r['wall']:.0e} | "
             f"{Mark(r['fig3c'])} {Num(r['fig3c_worst_joint_ratio'])} "
-            f"({Num(r['fig3c_ratio'])}) | {Mark(r['fig7c_1kHz'])} {Num(r['fig7c_1kHz_p2p'])} | "
+            f"({Num(r['fig3c_ratio'])}; {Num(r['fig3c_link_worst_joint_ratio'])}) | "
+            f"{Mark(r['fig7c_1kHz'])} {Num(r['fig7c_1kHz_p2p'])} | "
             f"{Mark(r['fig7c_8kHz'])} {Num(r['fig7c_8kHz_p2p'])} | "
             f"**{Mark(r['consistent'])}** |")
     return "\n".join(lines)
@@ -241,7 +254,8 @@ def ConsistencyMarkdown(records: list[dict], images: Mapping[str, str] | None = 
     n_ok, n = _Fraction(records, "consistent")
     parts = [f"{n_ok} of {n} swept truths reproduce all three baseline observations "
              f"({', '.join(OBSERVATION_WORDS[o] for o in OBSERVATIONS)}); the bounds are the "
-             f"claims' (Fig 3c: every joint's IJC / CT RMS ≥ {FIG3C_MIN_JOINT_RATIO:g}, the "
+             f"claims' (Fig 3c: every joint's IJC / CT RMS as the encoders see it ≥ "
+             f"{FIG3C_MIN_JOINT_RATIO:g}, the "
              f"all-joints ratio's bound is {FIG3C_MIN_RATIO:g}; Fig 7c: peak-to-peak > "
              f"{FIG7_1N_MIN_CONVENTIONAL_P2P:g} N, contact lost or the run stopped).", ""]
     for o in OBSERVATIONS:
@@ -310,7 +324,8 @@ def PlotConsistencyMap(path: Path, records: list[dict]) -> None:
     walls = sorted({r["wall"] for r in records})
     fig, axes = plt.subplots(2, 1 + len(walls), figsize=(4.2 * (1 + len(walls)), 7.5))
     _Map(axes[0, 0], records, "fig3c_worst_joint_ratio", "fig3c",
-         f"Fig 3c: worst joint's IJC / CT RMS\n(✓ ≥ {FIG3C_MIN_JOINT_RATIO:g}; no wall)", walls[0])
+         f"Fig 3c: worst joint's IJC / CT RMS, encoders\n(✓ ≥ {FIG3C_MIN_JOINT_RATIO:g}; no wall)",
+         walls[0])
     for k, w in enumerate(walls):
         _Map(axes[0, k + 1], records, "fig7c_1kHz_p2p", "fig7c_1kHz",
              f"Fig 7c, eq 16 at 1 kHz, 1 N: p-p [N]\n(✓ cannot hold 1 N), wall {w:.0e} N/m", w)

@@ -274,26 +274,39 @@ def DesignsSection(runs: Iterable[Mapping]) -> str:
 
 
 def Fig3cJointTable(runs: Iterable[Mapping]) -> str:
-    """Fig 3c joint by joint: IJC and CT RMS and max error [mrad] and their ratios."""
+    """Fig 3c joint by joint: IJC and CT RMS error [mrad] on the true link angles and as the
+    motor encoders see them (the paper's measure), their ratios, and the encoders' max ratio."""
     by = {r.get("run"): r for r in runs}
-    ijc = (by.get("fig3c_joint_tracking/ijc") or {}).get("joint_error_mrad") or {}
-    ct = (by.get("fig3c_joint_tracking/computed_torque") or {}).get("joint_error_mrad") or {}
+
+    def Block(key, block):
+        return (by.get(key) or {}).get(block) or {}
+
+    blocks = {b: (Block("fig3c_joint_tracking/ijc", b), Block(
+        "fig3c_joint_tracking/computed_torque", b))
+        for b in ("joint_error_mrad", "joint_error_encoder_mrad")}
     keys = ("per_joint_rms", "per_joint_max")
-    if not all(len(d.get(k) or []) == 7 for d in (ijc, ct) for k in keys):
+    if not all(len(d.get(k) or []) == 7 for pair in blocks.values() for d in pair for k in keys):
         return ""
-    rows = ["| joint | IJC RMS | CT RMS | IJC / CT (RMS) | IJC max | CT max | IJC / CT (max) |",
-            "|---|---|---|---|---|---|---|"]
+    (li, lc), (ei, ec) = blocks["joint_error_mrad"], blocks["joint_error_encoder_mrad"]
+
+    def Ratio(a, b):
+        return _Fmt(a / b if b else None)
+
+    rows = ["| joint | link: IJC RMS | CT RMS | IJC / CT | encoders: IJC RMS | CT RMS | "
+            "IJC / CT | encoders: IJC / CT of the max |", "|---|---|---|---|---|---|---|---|"]
     for j in range(7):
-        a, b = ijc["per_joint_rms"][j], ct["per_joint_rms"][j]
-        c, d = ijc["per_joint_max"][j], ct["per_joint_max"][j]
-        rows.append(f"| {j + 1} | {_Fmt(a)} | {_Fmt(b)} | {_Fmt(a / b if b else None)} | "
-                    f"{_Fmt(c)} | {_Fmt(d)} | {_Fmt(c / d if d else None)} |")
-    rows.append(f"| all | {_Fmt(ijc.get('rms'))} | {_Fmt(ct.get('rms'))} | "
-                f"{_Fmt(ijc['rms'] / ct['rms'] if ct.get('rms') else None)} | "
-                f"{_Fmt(ijc.get('max'))} | {_Fmt(ct.get('max'))} | "
-                f"{_Fmt(ijc['max'] / ct['max'] if ct.get('max') else None)} |")
-    return ("Joint errors [mrad] on the true link angles (`fig3c_joint_tracking`, "
-            "`joint_error_mrad.per_joint_rms` / `per_joint_max`):\n\n" + "\n".join(rows))
+        a, b = li["per_joint_rms"][j], lc["per_joint_rms"][j]
+        c, d = ei["per_joint_rms"][j], ec["per_joint_rms"][j]
+        e, f = ei["per_joint_max"][j], ec["per_joint_max"][j]
+        rows.append(f"| {j + 1} | {_Fmt(a)} | {_Fmt(b)} | {Ratio(a, b)} | {_Fmt(c)} | "
+                    f"{_Fmt(d)} | {Ratio(c, d)} | {Ratio(e, f)} |")
+    rows.append(f"| all | {_Fmt(li.get('rms'))} | {_Fmt(lc.get('rms'))} | "
+                f"{Ratio(li.get('rms'), lc.get('rms'))} | {_Fmt(ei.get('rms'))} | "
+                f"{_Fmt(ec.get('rms'))} | {Ratio(ei.get('rms'), ec.get('rms'))} | "
+                f"{Ratio(ei.get('max'), ec.get('max'))} |")
+    return ("Joint errors [mrad] on the true link angles (`joint_error_mrad`) and as the "
+            "motor encoders see them (`joint_error_encoder_mrad`: the paper's measure, blind to "
+            "the drives' deflection), `fig3c_joint_tracking`:\n\n" + "\n".join(rows))
 
 
 def SideBySideTable(studies: Mapping[str, list[Mapping]]) -> str:

@@ -119,6 +119,11 @@ def MetricsFromLogs(scenario: Scenario, logs: dict, *, task_space: bool,
     out = {"torque": metrics.TorqueMetrics(t, logs["actuation"], effort_limit)}
     if not task_space:
         out["joint_error_mrad"] = metrics.JointErrorMetrics(t, logs["desired_state"][:, :N], q)
+        # The error as the paper could measure it: the (motor) encoder readings, blind to the
+        # drives' deflection
+        if "measured_state" in logs:
+            out["joint_error_encoder_mrad"] = metrics.JointErrorMetrics(
+                t, logs["desired_state"][:, :N], logs["measured_state"][:, :N])
         return out
     p, R = tip_trajectory(q)
     logs["tip_position"] = p
