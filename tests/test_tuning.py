@@ -134,3 +134,24 @@ def test_scale_entries_compose_two_groups_of_one_list():
     params.update(inner_d=2.0, inner_d_wrist=0.5)
     d = CandidateValues(mr, params)["controller.collocated_kd"]
     assert d == pytest.approx([1350.0, 1350.0, 382.0, 382.0, 5.0, 5.0, 3.0])
+
+
+def test_tuning_and_monte_carlo_sample_the_project_distribution_with_other_seeds():
+    """Both inherit diagrams/fragments/truth_distribution.yaml (the same fields), with their
+    own seeds, so no tuning truth is among the Monte-Carlo's; the drive stiffness stays at or
+    below the catalogue's (an upper bound) and the identified stiffness follows it."""
+    from pa10_drake.sweeps.sweep_plan import DrawSamples, PlanSweep
+    from pa10_drake.sweeps.sweep_spec import LoadSweepSpec
+
+    tune = LoadTuneSpec(SPEC)
+    mc = LoadSweepSpec(REPO / "diagrams" / "sweeps" / "montecarlo.yaml")
+    assert tune.truths.inherit == mc.random.inherit == ["../fragments/truth_distribution.yaml"]
+    assert [f.field for f in tune.truths.fields] == [f.field for f in mc.random.fields]
+    assert tune.truths.seed != mc.random.seed
+    drive = next(f for f in mc.random.fields if f.field == "robot.drive.stiffness_k1")
+    assert drive.high <= 1.0 and "drive_estimate.stiffness_k1" in drive.also
+    plan = PlanSweep(mc)
+    bases = plan.refs[0].bases
+    a = DrawSamples(mc.random, bases)
+    b = DrawSamples(tune.truths, bases)
+    assert not any(x == y for x in a for y in b)

@@ -5,26 +5,9 @@
 #   python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --write-fragment
 truths:
   samples: 16
-  seed: 7
-  fields:
-    # identified-model mass errors ±8 % (on top of its default ones), per link
-    - {field: identified_model.mass_scale, distribution: scale_uniform, low: 0.92, high: 1.08}
-    # friction levels ±30 % per joint (Coulomb and breakaway together)
-    - {field: robot.friction.coulomb, distribution: scale_uniform, low: 0.7, high: 1.3,
-       also: [robot.friction.static]}
-    # the friction's drift phase: 0–2 h after power-on (cold to warm)
-    - {field: robot.friction.warmup.time_since_power_on, distribution: uniform, low: 0.0,
-       high: 7200.0}
-    # load dependence 0.05–0.25 (docs/truth.md)
-    - {field: robot.friction.load_coefficient, distribution: uniform, low: 0.05, high: 0.25,
-       per_entry: false}
-    # harmonic-drive stiffness ±25 % per joint, the three segments together
-    - {field: robot.drive.stiffness_k1, distribution: scale_uniform, low: 0.75, high: 1.25,
-       also: [robot.drive.stiffness_k2, robot.drive.stiffness_k3]}
-    - {field: robot.wall.stiffness, distribution: loguniform, low: 2.0e4, high: 2.0e5}
-    - {field: "robot.ft_sensor.bias[0]", distribution: normal, mean: 0.0, std: 0.03}
-    - {field: "robot.ft_sensor.bias[1]", distribution: normal, mean: 0.0, std: 0.03}
-    - {field: "robot.ft_sensor.bias[2]", distribution: normal, mean: 0.0, std: 0.03}
+  seed: 7  # the Monte-Carlo's truths are seed 11
+  # the project's truth distribution (docs/truth.md, issue 26)
+  inherit: [../fragments/truth_distribution.yaml]
 objective:
   position_metric: position_error_mm.rms
   position_scale: 0.1  # [mm]
