@@ -85,7 +85,8 @@ def DirectTerms(A, J, C, g, Jdot_qdot):
 def PackageLambda(A, J, config=CONFIG):
     """Λ as the package computes it (`OpspaceTerms`, the law's route), at rest."""
     n, m = A.shape[0], J.shape[0]
-    return OpspaceTerms(A, J, np.zeros(n), np.zeros(n), np.zeros(m), config.singular_threshold, config.damping).Lambda
+    return OpspaceTerms(A, J, np.zeros(n), np.zeros(n), np.zeros(m),
+                        config.singular_threshold, config.damping).Lambda
 
 
 def RandomProblem(seed: int, m: int = 6, n: int = 7):
