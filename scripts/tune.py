@@ -1,19 +1,24 @@
 #!/usr/bin/env python3
 """Robust tuning of the controllers over sampled truths (docs/tuning.md): for each controller of
-the spec a two-stage search of its gains — Latin-hypercube candidates on a few truths, the best
-on all — by the same objective (90th percentile over the truths of Fig 4 RMS / P₀ + Fig 7
-force std / F₀), constraints and budget (pa10_drake/tuning/tuning_search.py). Runs on the sweeps'
-Dask runner (local workers, or --scheduler of an existing cluster).
+the spec an Optuna study of its gains — the same sampler, budget, truths, objective (90th
+percentile over the truths of Fig 4 RMS / P₀ + Fig 7 force std / F₀, or with --pareto both
+percentiles as two objectives) and constraints (pa10_drake/tuning/tuning_search.py). A trial
+runs its truths one at a time on the sweeps' Dask runner (local workers, or --scheduler of an
+existing cluster) and the pruner stops the hopeless ones.
 
     python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --write-fragment
-    python scripts/tune.py diagrams/tuning/tune.yaml --controllers conventional --out DIR
+    python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --resume
+    python scripts/tune.py diagrams/tuning/tune.yaml --pareto --out results/pareto --write-docs
 
-Writes DIR/tuning.json (every candidate, run and score), DIR/tuned_gains.yaml, DIR/report.md
-and DIR/objective_<controller>.png; --write-fragment also copies tuned_gains.yaml to
-diagrams/fragments/tuned_gains.yaml (the scenario files' controller blocks inherit it).
-Bad input (the spec, --candidates, --truths, --controllers, --workers): one line naming it,
-exit 2, before a cluster starts. SIGINT / SIGTERM: the workers are stopped, tuning.json keeps
-the controllers already done, exit 130 / 143. One tuning owns --out at a time.
+Writes DIR/study.journal (the studies; --resume continues them, here or on another machine),
+DIR/tuning.json (summary: trials run / pruned, wall time, what stopped each study; every
+trial), DIR/tuned_gains.yaml, DIR/report.md, DIR/tuning_convergence.png and with --pareto
+DIR/pareto.png; --write-fragment also copies tuned_gains.yaml to
+diagrams/fragments/tuned_gains.yaml (the scenario files' controller blocks inherit it),
+--write-docs the pictures to docs/images/. Bad input (the spec, --candidates, --truths,
+--sampler, --controllers, --workers, --resume): one line naming it, exit 2, before a cluster
+starts. SIGINT / SIGTERM: the workers are stopped, the journal keeps every trial told
+(--resume continues), exit 130 / 143. One tuning owns --out at a time.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from pa10_drake.common import interrupts  # noqa: E402
 from pa10_drake.common.config_check import ConfigError  # noqa: E402
 
 FRAGMENT = REPO / "diagrams" / "fragments" / "tuned_gains.yaml"
+DOC_IMAGES = REPO / "docs" / "images"
 
 
 def main(argv=None) -> int:
@@ -47,22 +53,29 @@ def main(argv=None) -> int:
     parser.add_argument("--controllers", default=None,
                         help="comma-separated controller names of the spec (default: all)")
     parser.add_argument("--candidates", type=int, default=None,
-                        help="override search.candidates (a quick look)")
-    parser.add_argument("--truths", type=int, default=None,
-                        help="override truths.samples (and cap stage1_truths)")
+                        help="override search.candidates, the trial budget per controller")
+    parser.add_argument("--truths", type=int, default=None, help="override truths.samples")
+    parser.add_argument("--pareto", action="store_true",
+                        help="two objectives (search.pareto): each controller's front")
+    parser.add_argument("--sampler", default=None, help="override search.sampler (tpe, cmaes)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the studies of --out's study.journal")
     parser.add_argument("--write-fragment", action="store_true",
                         help=f"copy the result to {FRAGMENT.relative_to(REPO)}")
+    parser.add_argument("--write-docs", action="store_true",
+                        help=f"copy the pictures to {DOC_IMAGES.relative_to(REPO)}/")
     args = parser.parse_args(argv)
     try:
         if args.workers is not None and args.workers < 1:
             raise ConfigError(f"--workers: {args.workers}; must be >= 1")
         if args.workers is not None and args.scheduler:
             raise ConfigError("--workers and --scheduler: give one (the cluster has its own)")
-        spec = LoadTuneSpec(args.spec, candidates=args.candidates, truths=args.truths)
+        spec = LoadTuneSpec(args.spec, candidates=args.candidates, truths=args.truths,
+                            pareto=True if args.pareto else None, sampler=args.sampler)
         controllers = args.controllers.split(",") if args.controllers else None
         records = RunTuning(spec=spec, spec_path=args.spec, out_dir=Path(args.out),
                             workers=args.workers, scheduler=args.scheduler,
-                            controllers=controllers)
+                            controllers=controllers, resume=args.resume)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -70,18 +83,23 @@ def main(argv=None) -> int:
         cause = interrupts.Cause(e)
         if cause is None:
             raise
-        print(f"\ninterrupted by {cause.name}: {args.out}/tuning.json holds the controllers "
-              f"already tuned", file=sys.stderr, flush=True)
+        print(f"\ninterrupted by {cause.name}: {args.out}/study.journal holds every trial "
+              f"told; --resume continues", file=sys.stderr, flush=True)
         return cause.exit_code
     for rec in records:
-        w = rec["winner_score"]
-        print(f"{rec['name']}: winner candidate {rec['winner']}, score {w['score']:.3g} "
-              f"(median J {w['median']:.3g}) over {w['truths']} truths; {rec['runs']} runs in "
-              f"{rec['wall_s'] / 60:.1f} min")
+        values = ", ".join(f"{v:.4g}" for v in rec["winner_values"] or [])
+        print(f"{rec['name']}: {rec['trials_run']} trials ({rec['pruned']} pruned, "
+              f"{rec['infeasible']} infeasible) in {rec['wall_s'] / 60:.1f} min, stopped by "
+              f"{rec['stopped_by']}; chosen trial {rec['winner']} ({values or 'none feasible'})")
     if args.write_fragment:
         shutil.copyfile(Path(args.out) / "tuned_gains.yaml", FRAGMENT)
         print(f"wrote {FRAGMENT}")
-    print(f"wrote {args.out}/tuning.json, tuned_gains.yaml, report.md")
+    if args.write_docs:
+        for name in ("tuning_convergence.png", "pareto.png"):
+            if (Path(args.out) / name).exists():
+                shutil.copyfile(Path(args.out) / name, DOC_IMAGES / name)
+                print(f"wrote {DOC_IMAGES / name}")
+    print(f"wrote {args.out}/study.journal, tuning.json, tuned_gains.yaml, report.md")
     return 0
 
 

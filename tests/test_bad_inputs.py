@@ -238,13 +238,23 @@ def test_tune_counts_are_checked_in_the_spec_layer(option, value):
     with pytest.raises(ConfigError, match=rf"^--{option}: {value}; must be an integer"):
         LoadTuneSpec(TUNE, **{option: value})
     spec = LoadTuneSpec(TUNE, candidates=2, truths=3)  # the overrides applied, re-checked
-    assert (spec.search.candidates, spec.truths.samples, spec.search.stage1_truths) == (2, 3, 3)
-    assert spec.search.finalists <= 3
+    assert (spec.search.candidates, spec.truths.samples, spec.search.min_trials) == (2, 3, 2)
+    with pytest.raises(ConfigError, match=r"^--sampler: 'random'; valid: tpe, cmaes$"):
+        LoadTuneSpec(TUNE, sampler="random")
+    with pytest.raises(ConfigError, match=r"search: candidates 1, .* ≥ the 2 enqueued"):
+        LoadTuneSpec(TUNE, candidates=1)  # the budget must hold the enqueued trials
+
+
+def test_tune_resume_without_a_journal_is_refused_before_a_cluster_starts(tmp_path):
+    proc = _Run("tune.py", TUNE, "--resume", "--controllers", "conventional",
+                "--out", tmp_path / "out")
+    _OneLine(proc, "--resume:", "study.journal: no such file")
+    assert not (tmp_path / "out").exists()
 
 
 TINY_TUNE = f"""
 truths: {{samples: 2, seed: 1}}
-search: {{candidates: 2, stage1_truths: 1, finalists: 1, seed: 0}}
+search: {{candidates: 2, min_trials: 2, seed: 0}}
 controllers:
   - name: conventional
     scenarios: [{{scenario: {FIG4}#conventional}}, {{scenario: {FIG7}#conventional_1N}}]
@@ -260,7 +270,11 @@ controllers:
     (("seed: 0", "seed: -1"), "search.seed: -1"),
     (("seed: 1", "seed: -1"), "truths.seed: -1"),
     (("candidates: 2,", "candidates: 9000,"), "runs per controller; at most 10,000"),
-], ids=["no_parameters", "no_apply", "search_seed", "truths_seed", "too_many_runs"])
+    (("seed: 0}", "seed: 0, pruner: median}"), "search.pruner: 'median'; valid: "
+                                               "successive_halving, hyperband, none"),
+    (("seed: 0}", "seed: 0, improvement: 2}"), "improvement 2.0, startup_trials 10; need"),
+], ids=["no_parameters", "no_apply", "search_seed", "truths_seed", "too_many_runs",
+        "pruner", "improvement"])
 def test_tune_spec_edits_are_refused(tmp_path, edit, words):
     spec = tmp_path / "tune.yaml"
     spec.write_text(TINY_TUNE)

@@ -204,7 +204,7 @@ def test_sigint_ends_a_tuning(script, tmp_path):
     spec = tmp_path / "tune.yaml"
     spec.write_text(f"""
 truths: {{samples: 1, seed: 1}}
-search: {{candidates: 1, stage1_truths: 1, finalists: 1, seed: 0}}
+search: {{candidates: 2, min_trials: 2, batch: 1, seed: 0}}
 controllers:
   - name: conventional
     scenarios:
@@ -215,7 +215,7 @@ controllers:
 """)
     out = tmp_path / "out"
     s = script("tune.py", spec, "--workers", "1", "--out", out)
-    s.WaitFor("conventional: stage 1")
+    s.WaitFor("conventional: study 'conventional', 0 of 2 trials done")
     assert (out / LOCK_NAME).exists()  # the tuning owns its folder
     rc, _, err = s.Signal(signal.SIGINT)
     assert rc == 130, err

@@ -1,6 +1,9 @@
-"""scripts/tune.py's procedure (pa10_drake/tuning/tuning_search.py) without running a search:
-the candidates, the rules, the scores, the spec's checks, and the shipped spec's plans."""
+"""scripts/tune.py's procedure (pa10_drake/tuning/tuning_search.py): the rules, the constraints,
+the spec's checks and the shipped spec's plans; and small Optuna studies on 2 truths whose runs
+are rigged (`_FakeRun`: metrics from the trial's gains, no simulation) — resumed from the
+journal, a constraint respected, the hand design enqueued, the pruner pruning, the front."""
 
+import json
 import math
 from pathlib import Path
 
@@ -9,23 +12,17 @@ import pytest
 
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.tuning.tuning_search import (
-    Candidates,
     CandidateValues,
-    LatinHypercube,
+    ConstraintValues,
     Problem,
-    Score,
+    TruthResult,
     TunedFragment,
+    Values,
 )
 from pa10_drake.tuning.tuning_spec import LoadTuneSpec
 
 REPO = Path(__file__).resolve().parent.parent
 SPEC = REPO / "diagrams" / "tuning" / "tune.yaml"
-
-
-def test_latin_hypercube_has_one_point_per_stratum():
-    u = LatinHypercube(20, 3, np.random.default_rng(1))
-    for j in range(3):
-        assert sorted(np.floor(u[:, j] * 20).astype(int)) == list(range(20))
 
 
 def test_shipped_spec_plans_for_both_controllers_with_the_same_truths():
@@ -38,10 +35,19 @@ def test_shipped_spec_plans_for_both_controllers_with_the_same_truths():
     from pa10_drake.scenario.scenario import LoadScenario
 
     for p in problems:
-        params = Candidates(p.ctrl, 3, spec.search.seed)
-        task = p.Tasks(1, CandidateValues(p.ctrl, params[0]), [0], ["status"])[0]
-        LoadScenario(filename=task["filename"], scenario_name=task["name"],
-                     scenario_text=task["overrides"])
+        enqueued = p.Enqueued()
+        assert [e[0] for e in enqueued] == ["scenario values", "hand design"]
+        assert not any(moved for _, _, moved in enqueued)  # both inside the search box
+        for _, params, _ in enqueued:
+            task = p.Tasks(1, CandidateValues(p.ctrl, params), [0], ["status"])[0]
+            LoadScenario(filename=task["filename"], scenario_name=task["name"],
+                         scenario_text=task["overrides"])
+    # the scenario values read back through the rules are the scenario's own fields
+    own = problems[0].ScenarioValues()
+    back = CandidateValues(problems[0].ctrl, enqueued_params(problems[0], 0))
+    for field, value in back.items():
+        assert np.allclose(value, own[field]) if not isinstance(value, str) else value == own[
+            field], field
 
 
 def test_rules_set_scale_damping_and_pi_ratio():
@@ -66,22 +72,29 @@ def _Row(truth, scenario, status="ok", rms=0.1, std=0.05, loss=0.0, sat=0.0, rat
                         "torque.rate_rms": [rate] * 7}}
 
 
-def test_score_is_the_percentile_of_the_summed_objective_and_constraints_bite():
+def enqueued_params(problem, i):
+    return problem.Enqueued()[i][1]
+
+
+def test_value_is_the_percentile_of_the_summed_objective_and_constraints_bite():
     spec = LoadTuneSpec(SPEC)
     ctrl = spec.controllers[0]
     motion, force = ctrl.scenarios[0].scenario, ctrl.scenarios[1].scenario
-    rows = []
-    for k in range(10):
-        rows += [_Row(k, motion, rms=0.1 * (k + 1)), _Row(k, force, std=0.05)]
-    s = Score(rows, spec, ctrl)
+    results = [TruthResult([_Row(k, motion, rms=0.1 * (k + 1)), _Row(k, force, std=0.05)],
+                           spec, ctrl) for k in range(10)]
     J = np.array([(k + 1) + 1.0 for k in range(10)])  # rms/0.1 + std/0.05
-    assert s["feasible"] and s["score"] == pytest.approx(np.percentile(J, 90))
-    assert s["median"] == pytest.approx(np.median(J))
-    for bad in (dict(status="tracking_error"), dict(loss=0.01), dict(sat=0.02),
-                dict(rate=2e4)):
-        spoiled = rows[:-1] + [_Row(9, force, **bad)]
-        s = Score(spoiled, spec, ctrl)
-        assert not s["feasible"] and s["score"] == math.inf and s["infeasible_runs"]
+    assert Values(results, spec) == [pytest.approx(np.percentile(J, 90))]
+    cons = ConstraintValues(results, spec)
+    assert all(c <= 0 for c in cons)
+    for index, bad in ((0, dict(status="tracking_error")), (1, dict(loss=0.01)),
+                       (2, dict(sat=0.02)), (3, dict(rate=2e4))):
+        spoiled = results[:-1] + [TruthResult([_Row(9, motion), _Row(9, force, **bad)], spec,
+                                              ctrl)]
+        cons = ConstraintValues(spoiled, spec)
+        assert cons[index] > 0 and sum(c > 0 for c in cons) == 1, (bad, cons)
+    spec.search.pareto = True
+    assert Values(results, spec) == [pytest.approx(np.percentile(0.1 * (1 + np.arange(10)), 90)),
+                                     pytest.approx(0.05)]
 
 
 def test_fragment_is_tagged_and_loads_into_the_scenarios(tmp_path):
@@ -89,7 +102,7 @@ def test_fragment_is_tagged_and_loads_into_the_scenarios(tmp_path):
     records = []
     for ctrl, tag in zip(spec.controllers, ("!MultirateOsc", "!Osc")):
         p = Problem(spec, ctrl)
-        params = Candidates(ctrl, 2, 0)[0]
+        params = enqueued_params(p, 1)
         from pa10_drake.tuning.tuning_search import _Broadcast
         records.append({"name": ctrl.name, "fixed": ctrl.fixed, "controller_tag": tag,
                         "winner_fields": _Broadcast(CandidateValues(ctrl, params),
@@ -108,12 +121,18 @@ def test_fragment_is_tagged_and_loads_into_the_scenarios(tmp_path):
 @pytest.mark.parametrize("text, words", [
     ("{truths: {samples: 0}, controllers: []}", "truths.samples"),
     ("{truths: {samples: 4}, search: {stage1_truths: 9}, controllers: []}", "search"),
-    ("{truths: {samples: 4}, search: {stage1_truths: 2}, controllers: [{name: a, scenarios: "
+    ("{truths: {samples: 4}, search: {sampler: random}, controllers: []}", "search.sampler"),
+    ("{truths: {samples: 4}, search: {pruner: median}, controllers: []}", "search.pruner"),
+    ("{truths: {samples: 4}, search: {candidates: 4, min_trials: 5}, controllers: []}",
+     "min_trials"),
+    ("{truths: {samples: 4}, objective: {pareto_reference: [1.0]}, controllers: []}",
+     "pareto_reference"),
+    ("{truths: {samples: 4}, controllers: [{name: a, scenarios: "
      "[{scenario: diagrams/fig4_line.yaml#multirate}]}]}", "controllers[0].scenarios"),
-    ("{truths: {samples: 4}, search: {stage1_truths: 2}, controllers: [{name: a, scenarios: "
+    ("{truths: {samples: 4}, controllers: [{name: a, scenarios: "
      "[{scenario: x.yaml#a}, {scenario: y.yaml#b}], parameters: [{name: kp, distribution: "
      "gaussian}]}]}", "controllers[0].parameters[0].distribution"),
-    ("{truths: {samples: 4}, search: {stage1_truths: 2}, controllers: [{name: a, scenarios: "
+    ("{truths: {samples: 4}, controllers: [{name: a, scenarios: "
      "[{scenario: x.yaml#a}, {scenario: y.yaml#b}], parameters: [{name: kp, distribution: "
      "uniform, low: 1, high: 2}], apply: [{field: controller.period, rule: set, source: kq}]}]}",
      "controllers[0].apply[0].source"),
@@ -155,3 +174,195 @@ def test_tuning_and_monte_carlo_sample_the_project_distribution_with_other_seeds
     a = DrawSamples(mc.random, bases)
     b = DrawSamples(tune.truths, bases)
     assert not any(x == y for x in a for y in b)
+
+
+# ---------------------------------------------------------------------------------------
+# Small studies: 2 truths, the runs rigged (no simulation), an in-process Dask client
+
+FIG4 = REPO / "diagrams" / "fig4_line.yaml"
+FIG7 = REPO / "diagrams" / "fig7_force.yaml"
+CALLS: list = []  # every rigged run (the client's workers are threads of this process)
+
+
+def _StudySpec(tmp_path, search=", batch: 2", truths=2, pruner="none", candidates=4):
+    path = tmp_path / "tune.yaml"
+    path.write_text(f"""
+truths: {{samples: {truths}, seed: 1,
+          fields: [{{field: robot.wall.stiffness, distribution: uniform, low: 4.0e4,
+                    high: 6.0e4}}]}}
+search: {{candidates: {candidates}, min_trials: {candidates}, startup_trials: 2, seed: 0,
+          pruner: {pruner}{search}}}
+controllers:
+  - name: conventional
+    scenarios: [{{scenario: {FIG4}#conventional, duration: 0.1}},
+                {{scenario: {FIG7}#conventional_1N, duration: 0.1}}]
+    parameters:
+      - {{name: kp, distribution: loguniform, low: 1000.0, high: 64000.0}}
+      - {{name: zeta, distribution: uniform, low: 0.5, high: 1.2}}
+    apply:
+      - {{field: controller.gains.kp_motion, rule: set, source: kp}}
+      - {{field: controller.gains.kd_motion, rule: damping, source: kp, ratio: zeta}}
+""")
+    return path
+
+
+def _FakeRun(task: dict) -> dict:
+    """A rigged run: Fig 4 RMS falls with K_mp (0.1 mm at 4000), the torque saturates above
+    K_mp 6000 (infeasible: the conventional hand design's 8000 is there), force std 0.05 N
+    × (1 + ζ); truth k adds 1 % per k."""
+    from pa10_drake.scenario.scenario_files import ParseYaml
+
+    CALLS.append((task["cell"], task["scenario"]))
+    gains = ParseYaml(task["overrides"], "overrides")["controller"]["gains"]
+    kp, kd = gains["kp_motion"][0], gains["kd_motion"][0]
+    zeta = kd / (2 * math.sqrt(kp))
+    k = task["columns"]["truth"]
+    bad = task.get("rig_bad", 0.0)
+    metrics = {m: None for m in task["metrics"]}
+    metrics.update({"position_error_mm.rms": 0.1 * 4000.0 / kp * (1 + 0.01 * k) + bad,
+                    "force_error_N.std": 0.05 * (1 + zeta) * (1 + 0.01 * k),
+                    "force_error_N.contact_loss_fraction": 0.0,
+                    "torque.saturated_fraction": [0.05 if kp > 6000.0 and not task.get(
+                        "rig_no_sat") else 0.0] * 7,
+                    "torque.rate_rms": [100.0] * 7})
+    return {"cell": task["cell"], "scenario": task["scenario"], "columns": task["columns"],
+            "values": {}, "status": "ok", "message": "", "metrics": metrics}
+
+
+@pytest.fixture(scope="module")
+def client():
+    from dask.distributed import Client
+
+    c = Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None)
+    yield c
+    c.close()
+
+
+def _Tune(tmp_path, client, spec_path, out, run=_FakeRun, **kw):
+    import io
+
+    from pa10_drake.tuning.tuning_search import RunTuning
+
+    spec = LoadTuneSpec(spec_path, candidates=kw.pop("candidates", None),
+                        pareto=kw.pop("pareto", None))
+    return RunTuning(spec=spec, spec_path=str(spec_path), out_dir=out, client=client, run=run,
+                     log=io.StringIO(), **kw)[0]
+
+
+def test_a_study_enqueues_the_scenario_values_and_the_hand_design(tmp_path, client):
+    from pa10_drake.control.flexible_joint import ConventionalHandDesign
+
+    rec = _Tune(tmp_path, client, _StudySpec(tmp_path), tmp_path / "out")
+    t0, t1 = rec["trials"][0], rec["trials"][1]
+    assert (t0["source"], t1["source"]) == ("scenario values", "hand design")
+    own = LoadScenarioGains("conventional")
+    assert t0["params"]["kp"] == pytest.approx(own[0])
+    assert t0["params"]["zeta"] == pytest.approx(own[1] / (2 * math.sqrt(own[0])))
+    hand = ConventionalHandDesign()
+    assert t1["params"]["kp"] == pytest.approx(hand["kp_motion"])
+    assert t1["params"]["zeta"] == pytest.approx(hand["kd_motion"] /
+                                                 (2 * math.sqrt(hand["kp_motion"])))
+    assert rec["hand_design"]["number"] == 1
+
+
+def LoadScenarioGains(name):
+    from pa10_drake.scenario.scenario import LoadScenario
+
+    s = LoadScenario(filename=FIG4, scenario_name=name)
+    return s.controller.gains.kp_motion[0], s.controller.gains.kd_motion[0]
+
+
+def test_an_infeasible_trial_is_never_the_chosen_one(tmp_path, client):
+    """The hand design (K_mp 8000) has the lowest value of the rigged runs but saturates:
+    it is told with its constraints and the feasible best is chosen."""
+    rec = _Tune(tmp_path, client, _StudySpec(tmp_path, candidates=6), tmp_path / "out")
+    hand = rec["hand_design"]
+    assert not hand["feasible"] and hand["constraints"][2] > 0
+    assert hand["values"][0] < rec["winner_values"][0]  # better value, yet not chosen
+    chosen = rec["trials"][rec["winner"]]
+    assert chosen["feasible"] and chosen["usable"] and chosen["params"]["kp"] <= 6000.0
+    assert all(t["values"][0] >= chosen["values"][0] for t in rec["trials"] if t["usable"])
+    summary = json.loads((tmp_path / "out" / "tuning.json").read_text())["summary"]
+    assert summary["conventional"]["trials_run"] == 6
+    assert summary["conventional"]["stopped_by"] in ("budget", "converged")
+
+
+def test_a_study_resumes_from_its_journal_without_repeating_a_trial(tmp_path, client):
+    spec, out = _StudySpec(tmp_path), tmp_path / "out"
+    CALLS.clear()
+    first = _Tune(tmp_path, client, spec, out)
+    assert first["trials_run"] == 4
+    made = list(CALLS)
+    with pytest.raises(ConfigError, match="already holds study.journal; pass --resume"):
+        _Tune(tmp_path, client, spec, out)
+    CALLS.clear()
+    more = tmp_path / "more.yaml"  # a larger budget: the same study
+    more.write_text(spec.read_text().replace("candidates: 4, min_trials: 4",
+                                             "candidates: 7, min_trials: 7"))
+    second = _Tune(tmp_path, client, more, out, resume=True)
+    assert second["trials_run"] == 7
+    assert [t["number"] for t in second["trials"]] == list(range(7))
+    # only the new trials ran (the hand design of trial 1 stops at its first truth)
+    assert {c // 10_000 for c, _ in CALLS} == {4, 5, 6}
+    assert not set(CALLS) & set(made)
+    assert [t["params"] for t in second["trials"][:4]] == [t["params"] for t in first["trials"]]
+    edited = tmp_path / "edited.yaml"
+    edited.write_text(spec.read_text().replace("high: 64000.0", "high: 32000.0"))
+    with pytest.raises(ConfigError, match="made from another spec"):
+        _Tune(tmp_path, client, edited, out, resume=True)
+    with pytest.raises(ConfigError, match="--resume: .*no such file"):
+        _Tune(tmp_path, client, spec, tmp_path / "empty", resume=True)
+
+
+def _RiggedBad(task):
+    """No saturation; trials 4 on (the sampler's own) are 5 mm worse from truth 1 on."""
+    task = dict(task, rig_no_sat=True)
+    if task["cell"] // 10_000 >= 4 and task["columns"]["truth"] >= 1:
+        task["rig_bad"] = 5.0
+    return _FakeRun(task)
+
+
+def test_the_pruner_stops_trials_that_cannot_win(tmp_path, client):
+    spec = _StudySpec(tmp_path, ", batch: 4", candidates=8, truths=4,
+                      pruner="successive_halving")
+    rec = _Tune(tmp_path, client, spec, tmp_path / "out", run=_RiggedBad)
+    pruned = [t for t in rec["trials"] if t["state"] == "PRUNED"]
+    assert rec["pruned"] == len(pruned) >= 1
+    assert any(t["number"] >= 4 for t in pruned), [(t["number"], t["state"]) for t in
+                                                    rec["trials"]]
+    assert all(len(t["truths"]) < 4 for t in pruned)  # stopped before the last truth
+    assert rec["runs"] < 2 * 4 * 8  # fewer runs than every trial on every truth
+    assert rec["trials"][rec["winner"]]["state"] == "COMPLETE"
+
+
+def test_pareto_mode_writes_each_front_and_chooses_by_the_force_bound(tmp_path, client):
+    spec = _StudySpec(tmp_path, candidates=6)
+    rec = _Tune(tmp_path, client, spec, tmp_path / "out", pareto=True)
+    assert rec["mode"] == "pareto" and rec["study"] == "conventional-pareto"
+    front = rec["front"]
+    assert front and all(t["usable"] for t in front)
+    for t in front:  # no usable trial dominates a front point
+        assert not any(u["values"][0] <= t["values"][0] and u["values"][1] <= t["values"][1]
+                       and u["values"] != t["values"] for u in rec["trials"] if u["usable"])
+    within = [t for t in front if t["values"][1] <= 0.05]
+    expect = (min(within, key=lambda t: t["values"][0]) if within
+              else min(front, key=lambda t: t["values"][1]))
+    assert rec["winner"] == expect["number"]
+    assert (tmp_path / "out" / "pareto.png").stat().st_size > 1000
+    assert (tmp_path / "out" / "tuning_convergence.png").exists()
+
+
+def test_the_stopping_rule_and_the_hypervolume():
+    from pa10_drake.tuning.tuning_search import Converged, Hypervolume
+
+    spec = LoadTuneSpec(SPEC)
+    spec.search.min_trials = 6
+    assert not Converged([5.0, 4.0, 3.0, 2.0, 1.0], spec)  # fewer than min_trials
+    assert not Converged([9.0, 8.0, 7.0, 6.0, 5.0, 4.0], spec)  # 20 % in the last third
+    assert Converged([9.0, 5.0, 4.0, 4.0, 3.95, 3.95], spec)  # 1.25 % in the last third
+    assert not Converged([math.inf] * 9, spec)  # nothing feasible yet
+    assert Hypervolume([(1.0, 1.0)], (2.0, 2.0)) == pytest.approx(1.0)
+    assert Hypervolume([(0.0, 1.0), (1.0, 0.0), (1.5, 1.5)], (2.0, 2.0)) == pytest.approx(3.0)
+    spec.search.pareto = True
+    assert Converged([1.0, 2.0, 3.0, 3.0, 3.01, 3.02], spec)
+    assert not Converged([1.0, 2.0, 3.0, 3.0, 3.5, 3.6], spec)

@@ -1,8 +1,9 @@
 # One robust tuning procedure for both OSCs (scripts/tune.py, docs/tuning.md): each searches
 # its own gains with the same budget, judged on the same 16 sampled truths by the same
 # objective (Fig 4 RMS at the true tool tip over 0.1 mm + Fig 7 1 N force std over 0.05 N,
-# 90th percentile over the truths) and the same constraints.
+# 90th percentile over the truths) and the same constraints, by an Optuna study each.
 #   python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --write-fragment
+#   python scripts/tune.py diagrams/tuning/tune.yaml --pareto --out results/pareto --write-docs
 truths:
   samples: 16
   seed: 7  # the Monte-Carlo's truths are seed 11
@@ -14,17 +15,29 @@ objective:
   force_metric: force_error_N.std
   force_scale: 0.05  # [N]
   percentile: 90.0
+  # --pareto: the shipped point is the front's lowest Fig 4 p90 with Fig 7 p90 ≤ 0.05 N (the
+  # issue's 1 N target); the hypervolume (the stopping rule) is measured up to 1 mm, 0.2 N
+  pareto_force_bound: 0.05
+  pareto_reference: [1.0, 0.2]
 constraints:
   max_saturated_fraction: 0.01
   # [N·m/s] the worst joint's torque-rate RMS (declared: a limit-to-limit reversal of the
   # shoulder's 158 N·m thirty times a second; the chattering runs of issue 15 reach 40 kN·m/s)
   max_torque_rate_rms: 1.0e4
 search:
-  candidates: 24  # the 180-minute session budget of issue 15 (40 took 24 min per controller in stage 1)
-  stage1_truths: 6
-  finalists: 5
+  # the trial budget per controller (complete + pruned), the same for both; each trial runs
+  # its truths one at a time and the pruner stops the hopeless ones (docs/tuning.md)
+  candidates: 160
+  batch: 4  # trials per round, their truths in parallel on the Dask workers
+  sampler: tpe  # with the constraints (set_constraint); cmaes: the constraints as a penalty
+  pruner: successive_halving
+  min_trials: 48  # the stopping rule (best improved < 2 % over the last third) from here
+  improvement: 0.02
+  startup_trials: 16
   seed: 0
-  include_scenario_values: true
+  include_scenario_values: true  # trial 0
+  include_hand_design: true  # trial 1: control/flexible_joint.py's hand design
+  pareto: false  # true (or --pareto): p90 of Fig 4 RMS and of Fig 7 1 N std, the front
 controllers:
   - name: multirate
     scenarios:

@@ -144,3 +144,74 @@ def WorstOscillatoryDamping(joint: Joint, design: Design, min_hz: float = 3.0) -
 
 def SpectralRadius(joint: Joint, design: Design) -> float:
     return Modes(joint, design)[0][0]
+
+
+# -- Hand designs (the tuning's enqueued starting points, docs/tuning.md) ----------------------
+
+# The joints of docs/multirate.md's table (link units; K the catalogue K1, d the truth's
+# structural damping, pa10_drake/truth/drive.py): shoulder at the Fig 4 pose and outstretched,
+# elbow, wrist pitch.
+DESIGN_JOINTS = (Joint(0.75, 3.23, 5.4e4, 18.0), Joint(0.75, 5.7, 5.4e4, 18.0),
+                 Joint(0.21, 1.0, 2.5e4, 6.1), Joint(0.0058, 0.0085, 3.4e3, 0.35))
+# The truth distribution's drive stiffness, × the catalogue (fragments/truth_distribution.yaml)
+DESIGN_STIFFNESS_SCALES = (0.4, 0.7, 1.0)
+# The smallest damping ratio a hand design must keep on every joint and stiffness
+DESIGN_MIN_DAMPING = 0.03
+
+
+def MultirateHandDesign() -> dict:
+    """The multi-rate OSC's hand design of docs/multirate.md ("Flexible drives"): K_mp 4000,
+    K_md 120, the collocated inner PI D = J_m ω_v (×1 of the ω_v 900 / 1700 rad/s bases),
+    D_I = 45 D, the feed-forward low-pass 20 Hz, the friction estimate's share 0.6 at the
+    reference velocity."""
+    return {"kp_motion": 4000.0, "kd_motion": 120.0, "inner_d": 1.0, "inner_d_wrist": 1.0,
+            "inner_i": 45.0, "feedforward_hz": 20.0, "friction_scale": 0.6,
+            "friction_velocity": "reference"}
+
+
+def ConventionalDesign(kp_motion: float, kd_motion: float, velocity_hz: float,
+                       period: float) -> Design:
+    """The conventional OSC on one joint in the same model: one loop at `period`, the PD's
+    q̈ = −K_mp θ − K_md ṽ applied as u = Â q̈ (collocated law with D = D_I = 0, no
+    feed-forward filter, one step per outer period), ṽ the `velocity_hz` low-pass."""
+    return Design(kp_motion, kd_motion, True, 0.0, 0.0, feedforward_hz=0.0, outer_steps=1,
+                  h=period, velocity_hz=velocity_hz)
+
+
+def WorstDamping(design_of, joints=DESIGN_JOINTS, scales=DESIGN_STIFFNESS_SCALES) -> float:
+    """The smallest oscillatory damping ratio over the design joints and stiffness scales
+    (< 0: unstable somewhere); `design_of(joint)` gives the design on that joint."""
+    worst = math.inf
+    for joint in joints:
+        for s in scales:
+            j = joint._replace(K=joint.K * s)
+            d = design_of(j)
+            modes = Modes(j, d)
+            if d.kp == d.ki == 0.0:  # ∫e feeds nothing back: its mode z = 1 is not the loop's
+                modes = [m for m in modes if not (abs(m[0] - 1.0) < 1e-9 and m[1] == 0.0)]
+            if modes and modes[0][0] >= 1.0:
+                return -1.0
+            worst = min([worst] + [zeta for _, f, zeta in modes if f > 3.0])
+    return worst
+
+
+def ConventionalHandDesign() -> dict:
+    """The conventional OSC's hand design from the same model (`ConventionalDesign`): the
+    largest K_mp of a √2 grid (1000–64000) for which some ζ ∈ {0.7, 0.85, 1.0} (K_md =
+    2ζ√K_mp), velocity low-pass ∈ {50, 100, 200, 400} Hz and period ∈ {0.5, 1} ms keep every
+    design joint, at every stiffness scale, stable with damping ≥ DESIGN_MIN_DAMPING; among
+    those, the one of largest worst damping. Deterministic (no truth is simulated)."""
+    best = None
+    for i in range(12, -1, -1):
+        kp = 1000.0 * 2.0 ** (i / 2)
+        for zeta in (0.7, 0.85, 1.0):
+            kd = 2.0 * zeta * math.sqrt(kp)
+            for hz in (50.0, 100.0, 200.0, 400.0):
+                for period in (0.0005, 0.001):
+                    worst = WorstDamping(lambda j: ConventionalDesign(kp, kd, hz, period))
+                    if worst >= DESIGN_MIN_DAMPING and (best is None or worst > best[0]):
+                        best = (worst, {"kp_motion": kp, "kd_motion": kd, "velocity_hz": hz,
+                                        "period": period})
+        if best is not None:
+            return {**best[1], "worst_damping": best[0]}
+    raise ValueError("ConventionalHandDesign: no design of the grid is stable on every joint")

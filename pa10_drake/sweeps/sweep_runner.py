@@ -264,16 +264,17 @@ class Progress:
             print(file=self._stream, flush=True)
 
 
-def Execute(tasks: list[dict], client, on_row, progress: Progress) -> None:
-    """Submits the tasks and calls `on_row(row)` as each finishes (a task whose worker died
-    becomes a row with status "error"). A signal (`common/interrupts.py`) is acted on at the
-    next poll: `Interrupted` is raised between rows, never inside dask."""
+def Execute(tasks: list[dict], client, on_row, progress: Progress, run=None) -> None:
+    """Submits the tasks (each to `run`, default `RunTask`) and calls `on_row(row)` as each
+    finishes (a task whose worker died becomes a row with status "error"). A signal
+    (`common/interrupts.py`) is acted on at the next poll: `Interrupted` is raised between
+    rows, never inside dask."""
     with interrupts.Deferred():
-        _Execute(tasks, client, on_row, progress)
+        _Execute(tasks, client, on_row, progress, run or RunTask)
 
 
-def _Execute(tasks: list[dict], client, on_row, progress: Progress) -> None:
-    futures = {client.submit(RunTask, t, pure=False, key=f"pa10-sweep-{t['cell']}-"
+def _Execute(tasks: list[dict], client, on_row, progress: Progress, run) -> None:
+    futures = {client.submit(run, t, pure=False, key=f"pa10-sweep-{t['cell']}-"
                              f"{_SafeName(t['scenario'])}-{os.urandom(4).hex()}"): t
                for t in tasks}
     pending = set(futures)

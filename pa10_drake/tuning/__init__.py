@@ -2,7 +2,7 @@
 and the Fig 9 device's force-PI grid search.
 
     tuning_spec.py    the typed spec (`diagrams/tuning/*.yaml`)
-    tuning_search.py  RunTuning: Latin-hypercube candidates over sampled truths, two stages
+    tuning_search.py  RunTuning: an Optuna study per controller over sampled truths
     tuning_report.py  report.md and the objective maps
     device_gains.py   TuneComplianceDevice: the device's force PI by grid search
 """

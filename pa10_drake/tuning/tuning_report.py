@@ -1,16 +1,16 @@
-"""The tuning's report (`report.md`) and objective maps (`objective_<controller>.png`)."""
+"""The tuning's report (`report.md`), its convergence plot (`tuning_convergence.png`: best so
+far against trials, every controller) and, for two-objective studies, both controllers'
+Pareto fronts on one figure (`pareto.png`)."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-import numpy as np
 
-
-def _F(x, fmt="{:.3g}") -> str:
+def _F(x, fmt="{:.4g}") -> str:
     if x is None:
-        return "∞"  # JSON null: an infinite (infeasible) score
+        return "—"
     return "∞" if isinstance(x, float) and not math.isfinite(x) else fmt.format(x)
 
 
@@ -20,78 +20,119 @@ def _Param(v) -> str:
 
 def WriteTuningReport(records: list[dict], spec, out_dir: Path) -> list[str]:
     o, c, s = spec.objective, spec.constraints, spec.search
-    L = ["# Robust tuning", "",
-         f"Objective per truth J = {o.position_metric}/{o.position_scale:g} + "
-         f"{o.force_metric}/{o.force_scale:g}; score = its {o.percentile:g}th percentile over "
-         f"the truths; infeasible (score ∞) if any run stopped, lost contact, saturated a "
-         f"torque in > {100 * c.max_saturated_fraction:g} % of samples or had a torque-rate RMS "
-         f"> {c.max_torque_rate_rms:g} N·m/s. Stage 1: {s.candidates} Latin-hypercube "
-         f"candidates{' + the scenario values' if s.include_scenario_values else ''} × "
-         f"{s.stage1_truths} truths; stage 2: the {s.finalists} best × all "
-         f"{spec.truths.samples} truths.", ""]
+    what = (f"two values: the {o.percentile:g}th percentiles over the truths of "
+            f"{o.position_metric} and of {o.force_metric}; the shipped point is the front's "
+            f"lowest first value with the second ≤ {o.pareto_force_bound:g}" if s.pareto else
+            f"value = the {o.percentile:g}th percentile over the truths of J = "
+            f"{o.position_metric}/{o.position_scale:g} + {o.force_metric}/{o.force_scale:g}")
+    L = ["# Robust tuning (Optuna)", "",
+         f"One study per controller, {s.sampler} sampler, "
+         f"{'no pruner' if s.pareto else s.pruner + ' pruner'}, budget {s.candidates} trials, "
+         f"{spec.truths.samples} truths; {what}. Constraints: no stop, no contact loss, ≤ "
+         f"{100 * c.max_saturated_fraction:g} % saturated, torque-rate RMS ≤ "
+         f"{c.max_torque_rate_rms:g} N·m/s. Stopping rule: the best improved < "
+         f"{100 * s.improvement:g} % over the last third of the trials (from {s.min_trials}).",
+         "", "| controller | trials run | pruned | infeasible | failed | runs | wall [min] | "
+         "stopped by | chosen trial | its value(s) | hand design's value(s) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in records:
+        hand = r["hand_design"]
+        L.append(f"| {r['name']} | {r['trials_run']} | {r['pruned']} | {r['infeasible']} | "
+                 f"{r['failed']} | {r['runs']} | {r['wall_s'] / 60:.1f} | {r['stopped_by']} | "
+                 f"{_F(r['winner'], '{}')} | "
+                 + (", ".join(_F(v) for v in r["winner_values"]) if r["winner_values"]
+                    else "—") + " | "
+                 + (", ".join(_F(v) for v in hand["values"]) + ("" if hand["usable"] else
+                                                                " (not usable)")
+                    if hand and hand["values"] else "—") + " |")
+    L.append("")
     files = ["report.md"]
-    for rec in records:
-        w = rec["winner_score"]
-        L += [f"## {rec['name']} ({', '.join(rec['scenarios'])})", "",
-              f"{rec['runs']} runs in {rec['wall_s'] / 60:.1f} min. Winner: candidate "
-              f"{rec['winner']} — score {_F(w['score'])}, median J {_F(w['median'])}, "
-              f"{'feasible' if w['feasible'] else 'infeasible'} on {w['truths']} truths.", "",
-              "| parameter | value |", "|---|---|"]
-        L += [f"| {k} | {_Param(v)} |" for k, v in rec["winner_parameters"].items()]
-        L += ["", "Finalists (stage 2, all truths):", "",
-              "| candidate | score | median J | feasible | parameters |", "|---|---|---|---|---|"]
-        for i in rec["finalists"]:
-            cand = rec["candidates"][i]
-            st = cand["stage2"]
-            L.append(f"| {i} | {_F(st['score'])} | {_F(st['median'])} | {st['feasible']} | "
-                     + ", ".join(f"{k} {_Param(v)}" for k, v in cand["parameters"].items())
-                     + " |")
-        infeasible = sum(not cand["stage1"]["feasible"] for cand in rec["candidates"])
-        L += ["", f"Stage 1: {infeasible} of {len(rec['candidates'])} candidates infeasible "
-              f"on the first {s.stage1_truths} truths.", ""]
-        name = f"objective_{rec['name']}.png"
-        if ObjectiveMap(rec, out_dir / name):
-            L += [f"![objective map]({name})", ""]
-            files.append(name)
+    for r in records:
+        L += [f"## {r['name']} ({', '.join(r['scenarios'])})", ""]
+        if r["winner_parameters"]:
+            L += ["| parameter | chosen |", "|---|---|"]
+            L += [f"| {k} | {_Param(v)} |" for k, v in r["winner_parameters"].items()]
+            L.append("")
+        else:
+            L += ["No trial was feasible on every truth: nothing chosen.", ""]
+        if r["front"]:
+            L += ["Front (feasible, every truth):", "", "| trial | values |", "|---|---|"]
+            L += [f"| {t['number']} | {', '.join(_F(v) for v in t['values'])} |"
+                  for t in r["front"]]
+            L.append("")
+    if ConvergencePlot(records, out_dir / "tuning_convergence.png"):
+        L += ["![convergence](tuning_convergence.png)", ""]
+        files.append("tuning_convergence.png")
+    if any(r["front"] is not None for r in records) and ParetoPlot(records, spec,
+                                                                   out_dir / "pareto.png"):
+        L += ["![Pareto fronts](pareto.png)", ""]
+        files.append("pareto.png")
     (out_dir / "report.md").write_text("\n".join(L) + "\n")
     return files
 
 
-def ObjectiveMap(rec: dict, path: Path) -> bool:
-    """Stage-1 score against each numeric parameter (log axes where the search was log);
-    infeasible candidates as × at the top."""
+def _Pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cands = [c for c in rec["candidates"] if "scenario" not in c["parameters"]]
-    if not cands:
+    return plt
+
+
+def ConvergencePlot(records: list[dict], path: Path) -> bool:
+    """Best so far (or the front's hypervolume) against finished trials, per controller."""
+    curves = [(r["name"], r["mode"], r["best_curve"]) for r in records if r["best_curve"]]
+    if not curves:
         return False
-    names = [k for k, v in cands[0]["parameters"].items() if not isinstance(v, str)]
-    if not names:
-        return False
-    scores = np.array([np.inf if c["stage1"]["score"] is None else c["stage1"]["score"]
-                       for c in cands], dtype=float)
-    finite = scores[np.isfinite(scores)]
-    top = (finite.max() * 1.3) if finite.size else 1.0
-    cols = min(4, len(names))
-    rows = math.ceil(len(names) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
-    for ax, n in zip(axes.flat, names):
-        x = np.array([c["parameters"][n] for c in cands])
-        ok = np.isfinite(scores)
-        ax.scatter(x[ok], scores[ok], s=14, c="tab:blue")
-        ax.scatter(x[~ok], np.full((~ok).sum(), top), marker="x", s=14, c="tab:red")
-        if x.min() > 0 and x.max() / x.min() > 8:
-            ax.set_xscale("log")
-        ax.set_xlabel(n, fontsize=8)
-        ax.set_ylabel("stage-1 score", fontsize=8)
-        ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(names):]:
-        ax.axis("off")
-    fig.suptitle(f"{rec['name']}: p90 objective per candidate (× infeasible)", fontsize=9)
+    plt = _Pyplot()
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for name, mode, curve in curves:
+        y = [v if v is not None and math.isfinite(v) else float("nan") for v in curve]
+        ax.step(range(1, len(y) + 1), y, where="post", label=name)
+    pareto = curves[0][1] == "pareto"
+    ax.set_xlabel("finished trials (complete + pruned)")
+    ax.set_ylabel("front hypervolume (higher is better)" if pareto else
+                  "best feasible value (lower is better)")
+    if not pareto:
+        ax.set_yscale("log")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return True
+
+
+def ParetoPlot(records: list[dict], spec, path: Path) -> bool:
+    """Both controllers' feasible trials and fronts (position p90 against force p90), the
+    chosen points ringed, the force bound of the selection rule dashed."""
+    plt = _Pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for r, color in zip(records, ("tab:blue", "tab:orange", "tab:green", "tab:red")):
+        if r["front"] is None:
+            continue
+        usable = [t for t in r["trials"] if t["usable"]]
+        if usable:
+            ax.scatter([t["values"][0] for t in usable], [t["values"][1] for t in usable],
+                       s=10, color=color, alpha=0.3)
+        front = r["front"]
+        if front:
+            ax.step([t["values"][0] for t in front], [t["values"][1] for t in front],
+                    where="post", color=color, marker="o", ms=4, label=f"{r['name']} front")
+        if r["winner_values"]:
+            ax.scatter([r["winner_values"][0]], [r["winner_values"][1]], s=90,
+                       facecolors="none", edgecolors=color, linewidths=1.5)
+    o = spec.objective
+    ax.axhline(o.pareto_force_bound, color="gray", ls="--", lw=0.8,
+               label=f"selection: force p90 ≤ {o.pareto_force_bound:g}")
+    ax.set_xlabel(f"p{o.percentile:g} over truths: {o.position_metric} (Fig 4)")
+    ax.set_ylabel(f"p{o.percentile:g} over truths: {o.force_metric} (Fig 7 1 N)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
     plt.close(fig)
     return True

@@ -1,25 +1,40 @@
-"""One robust tuning procedure for every controller (`scripts/tune.py`, docs/tuning.md).
+"""One robust tuning procedure for every controller: an Optuna study per controller
+(`scripts/tune.py`, docs/tuning.md).
 
 For each controller of the spec (`tuning_spec.py`):
 
-1. **Candidates**: `search.candidates` points of its parameter box by a seeded Latin
-   hypercube (log scale for `loguniform`, uniform picks for `choice`), plus — with
-   `include_scenario_values` — candidate 0, the scenario's own gains.
-2. **Stage 1**: every candidate runs its two scenarios (the motion one, the force one) on
-   the first `search.stage1_truths` sampled truths. Per truth the objective is
+1. **Trials.** A study (Optuna) with the spec's sampler — TPE with the constraints
+   (`Trial.set_constraint`), or CMA-ES with the constraints as a penalty — asks `search.batch`
+   trials per round; each trial's parameters become scenario fields (`CandidateValues`).
+   Enqueued first: the scenario's own values (`include_scenario_values`) and the hand design
+   of `control/flexible_joint.py` (`include_hand_design`, `HandDesignParameters`).
+2. **Truths as steps.** A round runs truth 0 of every live trial of the batch on the sweeps'
+   Dask runner (`sweep_runner.Execute`: the motion and the force scenario, 2 tasks per trial),
+   then truth 1, …. After truth k a trial reports its running score (the value below over
+   truths 0…k) at step k + 1, and the pruner (successive halving / Hyperband) may stop it.
+   Per truth
 
        J = P/P₀ + F/F₀        (P: the motion metric, F: the force metric, P₀, F₀ declared)
 
-   and a run is infeasible if it stopped (status ≠ ok), lost contact, held a joint torque at
-   its limit in more than `max_saturated_fraction` of samples, or its worst joint's torque-
-   rate RMS exceeds `max_torque_rate_rms`. A candidate's score is the `percentile` (90th) of
-   J over its truths, +∞ if any of its runs is infeasible.
-3. **Stage 2**: the `finalists` best of stage 1 run on all `truths.samples` truths; the
-   winner is the finalist with the lowest score there (ties: the lower median J).
+   and the value is the `percentile` (90th) of J over the truths run. With `search.pareto`
+   the study has two values, the percentile of P and of F, and no pruner (Optuna prunes
+   single-objective studies only).
+3. **Constraints**, c ≤ 0 feasible (`ConstraintValues`): runs stopped (status ≠ ok), the
+   worst contact-loss fraction of the force runs, the worst saturated fraction minus
+   `max_saturated_fraction`, the worst torque-rate RMS over `max_torque_rate_rms` minus 1.
+   A trial that breaks one stops at that truth (it can never be chosen).
+4. **Stopping** (`Converged`): the study stops when its budget `search.candidates` (complete
+   + pruned trials) is spent, or — from `min_trials` on — when the best feasible value (the
+   hypervolume of the front with `pareto`) improved by less than `improvement` (2 %) over the
+   last third of its trials. Which one held is recorded (`stopped_by`).
+5. **The choice** (`Winner`): the feasible trial of lowest value that ran every truth; with
+   `pareto`, on the feasible front, the lowest position p90 whose force p90 ≤
+   `pareto_force_bound` (else the lowest force p90) — the same rule for every controller.
 
-Every controller gets the same procedure, the same truths (the same seeded draws), the
-same objective and constraints, and the same number of runs. The runs go to the sweeps'
-Dask runner (`sweep_runner.RunTask`, `sweep_runner.Execute`).
+The study lives in `out_dir/study.journal` (Optuna's journal file storage, one study per
+controller, `<name>` or `<name>-pareto`): `resume` continues it — on this machine or another —
+with the trials already told kept; a trial left running by an interrupt is marked failed and
+its parameters enqueued again.
 """
 
 from __future__ import annotations
@@ -37,50 +52,20 @@ from pa10_drake.common import interrupts
 from pa10_drake.common.config_check import ConfigError
 from pa10_drake.common.jsonable import Jsonable
 from pa10_drake.scenario.scenario_files import DeepMerge, DumpYaml, ParseYaml
-from pa10_drake.sweeps.sweep_plan import (
-    DrawSamples,
-    FieldBase,
-    Overrides,
-    ResolvePath,
-    _Apply,
-)
+from pa10_drake.sweeps.sweep_plan import DrawSamples, FieldBase, Overrides, ResolvePath, _Apply
 from pa10_drake.sweeps.sweep_spec import SplitPath
 from pa10_drake.tuning.tuning_spec import ControllerSearch, TuneSpec
 
 SAT_METRIC = "torque.saturated_fraction"
 RATE_METRIC = "torque.rate_rms"
 LOSS_METRIC = "force_error_N.contact_loss_fraction"
+JOURNAL = "study.journal"
+# the value told for a trial none of whose runs gave the metrics (it is infeasible anyway)
+NO_METRICS_VALUE = 1.0e6
+CELL = 10_000  # a task's cell = trial number × CELL + truth
 
 
-# -- Candidates ------------------------------------------------------------------------------
-
-def LatinHypercube(n: int, d: int, rng: np.random.Generator) -> np.ndarray:
-    """n points in [0, 1)^d, one per stratum of every axis (seeded)."""
-    u = (np.arange(n)[:, None] + rng.random((n, d))) / n
-    for j in range(d):
-        u[:, j] = u[rng.permutation(n), j]
-    return u
-
-
-def Candidates(ctrl: ControllerSearch, n: int, seed: int) -> list[dict]:
-    """{parameter name: value} per candidate (module docstring, step 1)."""
-    rng = np.random.default_rng(seed)
-    u = LatinHypercube(n, len(ctrl.parameters), rng)
-    out = []
-    for row in u:
-        c = {}
-        for p, x in zip(ctrl.parameters, row):
-            if p.distribution == "choice":
-                c[p.name] = _Scalar(p.choices[min(int(x * len(p.choices)),
-                                                  len(p.choices) - 1)])
-            elif p.distribution == "loguniform":
-                c[p.name] = float(math.exp(math.log(p.low) + x * (math.log(p.high)
-                                                                  - math.log(p.low))))
-            else:
-                c[p.name] = float(p.low + x * (p.high - p.low))
-        out.append(c)
-    return out
-
+# -- Parameters and fields -------------------------------------------------------------------
 
 def _Scalar(text: str):
     """A choice's value: a number when it reads as one ("0.0005"), else the string."""
@@ -91,7 +76,8 @@ def _Scalar(text: str):
 
 
 def CandidateValues(ctrl: ControllerSearch, params: dict) -> dict:
-    """{field path: value} of a candidate (`APPLY_RULES`)."""
+    """{field path: value} of a parameter set (`APPLY_RULES`)."""
+    params = {k: _Scalar(v) if isinstance(v, str) else v for k, v in params.items()}
     values: dict = {}
     for a in ctrl.apply:
         if a.rule == "set":
@@ -114,6 +100,90 @@ def CandidateValues(ctrl: ControllerSearch, params: dict) -> dict:
             r = params[a.ratio]
             values[a.field] = [r * x for x in src] if isinstance(src, list) else r * src
     return values
+
+
+def _First(v):
+    return v[0] if isinstance(v, (list, tuple)) else v
+
+
+def ParametersOf(ctrl: ControllerSearch, fields: dict) -> dict:
+    """The parameters whose `CandidateValues` are `fields` (a scenario's own values): the
+    inverse of the rules, read on each rule's first entry (list fields of equal entries);
+    a choice as its text. Parameters no rule determines are left out."""
+    params: dict = {}
+    for a in ctrl.apply:
+        v = fields.get(a.field)
+        if v is None:
+            continue
+        if a.rule == "set":
+            params.setdefault(a.source, _First(v))
+        elif a.rule == "scale":
+            i = a.entries[0] if a.entries else 0
+            params.setdefault(a.source, v[i] / a.base[i])
+        elif a.rule == "damping":  # K_d = 2 ζ √K_p, K_p the source read by its set rule
+            kp = params.get(a.source)
+            if isinstance(kp, (int, float)) and kp > 0:
+                params.setdefault(a.ratio, _First(v) / (2.0 * math.sqrt(kp)))
+        else:  # pi_ratio
+            src = fields.get(a.source)
+            if src is not None and _First(src):
+                params.setdefault(a.ratio, _First(v) / _First(src))
+    out = {}
+    for p in ctrl.parameters:
+        if p.name not in params:
+            continue
+        v = params[p.name]
+        if p.distribution == "choice":
+            text = next((c for c in p.choices if _Scalar(c) == v or c == str(v)), None)
+            if text is not None:
+                out[p.name] = text
+        else:
+            out[p.name] = float(v)
+    return out
+
+
+def Clip(ctrl: ControllerSearch, params: dict) -> tuple[dict, list[str]]:
+    """The parameters moved into the search box, and the names that had to move."""
+    out, moved = {}, []
+    for p in ctrl.parameters:
+        if p.name not in params:
+            continue
+        v = params[p.name]
+        if p.distribution != "choice":
+            c = min(max(v, p.low), p.high)
+            if c != v:
+                moved.append(p.name)
+            v = c
+        out[p.name] = v
+    return out, moved
+
+
+def HandDesignParameters(ctrl: ControllerSearch, kind: str, scenario_params: dict) -> dict:
+    """The hand design as this controller's parameters: the loop gains of
+    `control/flexible_joint.py` (`MultirateHandDesign` for the multi-rate OSC,
+    `ConventionalHandDesign` for the conventional one), the rest (force path, sensor, null
+    space) the scenario's own. Only the spec's parameters are set."""
+    from pa10_drake.control.flexible_joint import ConventionalHandDesign, MultirateHandDesign
+
+    params = dict(scenario_params)
+    if kind == "MultirateOsc":
+        d = MultirateHandDesign()
+        design = {"kp": d["kp_motion"], "zeta": d["kd_motion"] / (2 * math.sqrt(d["kp_motion"])),
+                  "inner_d": d["inner_d"], "inner_d_wrist": d["inner_d_wrist"],
+                  "inner_i": d["inner_i"], "feedforward_hz": d["feedforward_hz"],
+                  "friction_scale": d["friction_scale"],
+                  "friction_velocity": d["friction_velocity"]}
+    else:
+        d = ConventionalHandDesign()
+        design = {"kp": d["kp_motion"], "zeta": d["kd_motion"] / (2 * math.sqrt(d["kp_motion"])),
+                  "velocity_hz": d["velocity_hz"], "period": str(d["period"])}
+    names = {p.name: p for p in ctrl.parameters}
+    for k, v in design.items():
+        if k in names:
+            p = names[k]
+            params[k] = (next((c for c in p.choices if _Scalar(c) == _Scalar(str(v))), v)
+                         if p.distribution == "choice" else float(v))
+    return params
 
 
 def _FieldValue(scenario, path: str):
@@ -159,6 +229,7 @@ class Problem:
                 raise ConfigError(f"controllers[{ctrl.name}].scenarios: {e}") from None
             self.refs.append((sc, filename, name, scenario))
         scenario = self.refs[0][3]
+        self.kind = type(scenario.controller).__name__
         self.truth_bases = {}
         for f in spec.truths.fields:
             for path in [f.field] + f.also:
@@ -175,8 +246,20 @@ class Problem:
                 self.param_bases.setdefault(a.field, base)
 
     def ScenarioValues(self) -> dict:
-        """The scenario's own parameter fields (candidate 0)."""
+        """The scenario's own parameter fields."""
         return dict(self.param_bases)
+
+    def Enqueued(self) -> list[tuple[str, dict, list[str]]]:
+        """(source, parameters, names clipped into the box) of the trials enqueued first."""
+        s = self.spec.search
+        own = ParametersOf(self.ctrl, self.ScenarioValues())
+        out = []
+        if s.include_scenario_values:
+            out.append(("scenario values", *Clip(self.ctrl, own)))
+        if s.include_hand_design:
+            out.append(("hand design", *Clip(self.ctrl, HandDesignParameters(
+                self.ctrl, self.kind, own))))
+        return out
 
     def TruthValues(self, k: int) -> dict:
         values = {}
@@ -186,9 +269,9 @@ class Problem:
                                       f.distribution.startswith("scale_"))
         return values
 
-    def Tasks(self, candidate: int, field_values: dict, truths: list[int],
+    def Tasks(self, trial: int, field_values: dict, truths: list[int],
               metrics: list[str]) -> list[dict]:
-        """The worker tasks (plain data, `sweep_runner.RunTask`) of a candidate on the truths."""
+        """The worker tasks (plain data, `sweep_runner.RunTask`) of a trial on the truths."""
         fixed = ParseYaml(self.ctrl.fixed, "fixed") or {}
         field_values = _Broadcast(field_values, self.param_bases)
         tasks = []
@@ -203,60 +286,11 @@ class Problem:
                 over = DeepMerge(copy.deepcopy(fixed), Overrides(truth, lists))
                 over = DeepMerge(over, Overrides(field_values, lists))
                 tasks.append(Jsonable({
-                    "cell": candidate * 10_000 + k, "scenario": sc.scenario,
+                    "cell": trial * CELL + k, "scenario": sc.scenario,
                     "filename": str(filename), "name": name, "columns": {"truth": k},
                     "values": {}, "overrides": DumpYaml(Jsonable(over)), "refused": "",
                     "duration": sc.duration, "metrics": metrics, "run_dir": None}))
         return tasks
-
-
-def RunJ(row: dict, objective, constraints, kind: str) -> tuple[float, str]:
-    """(this run's term of J, '' or why it is infeasible)."""
-    if row["status"] != "ok":
-        return math.inf, f"status {row['status']}: {row['message'][:120]}"
-    m = row["metrics"]
-    sat = max(m.get(SAT_METRIC) or [0.0])
-    rate = max(m.get(RATE_METRIC) or [0.0])
-    if sat > constraints.max_saturated_fraction:
-        return math.inf, f"torque saturated in {100 * sat:.1f} % of samples"
-    if rate > constraints.max_torque_rate_rms:
-        return math.inf, f"torque rate RMS {rate:.0f} N·m/s"
-    if kind == "force":
-        loss = m.get(LOSS_METRIC)
-        if loss is None or loss > 0:
-            return math.inf, f"contact lost ({loss})"
-        value = m.get(objective.force_metric)
-        return (math.inf, "no force metric") if value is None else (
-            value / objective.force_scale, "")
-    value = m.get(objective.position_metric)
-    return (math.inf, "no position metric") if value is None else (
-        value / objective.position_scale, "")
-
-
-def Score(rows: list[dict], spec: TuneSpec, ctrl: ControllerSearch) -> dict:
-    """A candidate's score over the truths its rows cover (module docstring)."""
-    motion, force = ctrl.scenarios[0].scenario, ctrl.scenarios[1].scenario
-    per_truth: dict = {}
-    why = []
-    for r in rows:
-        kind = "motion" if r["scenario"] == motion else "force"
-        assert r["scenario"] in (motion, force)
-        j, reason = RunJ(r, spec.objective, spec.constraints, kind)
-        per_truth.setdefault(r["columns"]["truth"], 0.0)
-        per_truth[r["columns"]["truth"]] += j
-        if reason:
-            why.append(f"truth {r['columns']['truth']} {kind}: {reason}")
-    J = np.array([per_truth[k] for k in sorted(per_truth)])
-    finite = J[np.isfinite(J)]
-    return {
-        "truths": len(J),
-        "score": float(np.percentile(J, spec.objective.percentile)) if np.all(np.isfinite(J))
-        else math.inf,
-        "median": float(np.median(finite)) if finite.size else math.inf,
-        "feasible": bool(np.all(np.isfinite(J))),
-        "infeasible_runs": why,
-        "J": [float(x) for x in J],
-    }
 
 
 def _Metrics(spec: TuneSpec) -> list[str]:
@@ -265,73 +299,419 @@ def _Metrics(spec: TuneSpec) -> list[str]:
             "position_error_encoder_mm.rms", "position_error_mm.max", "force_error_N.peak_to_peak"]
 
 
-def TuneController(spec: TuneSpec, ctrl: ControllerSearch, client, log=sys.stderr,
-                   problem: Problem | None = None) -> dict:
-    """Stages 1 and 2 for one controller (module docstring; `problem`: its `Problem`, if
-    made already); returns its record."""
-    from pa10_drake.sweeps.sweep_runner import Execute, Progress
+# -- Scores and constraints ------------------------------------------------------------------
 
-    problem = problem if problem is not None else Problem(spec, ctrl)
+def TruthResult(rows: list[dict], spec: TuneSpec, ctrl: ControllerSearch) -> dict:
+    """One truth's two runs: P, F (None if a run gave no metric), J, and the raw constraint
+    quantities (stops, contact loss, saturated fraction, torque-rate RMS; worst of both)."""
+    motion = ctrl.scenarios[0].scenario
+    o = spec.objective
+    out = {"P": None, "F": None, "stops": 0, "loss": 0.0, "sat": 0.0, "rate": 0.0, "why": []}
+    for r in rows:
+        m = r["metrics"]
+        kind = "motion" if r["scenario"] == motion else "force"
+        if r["status"] != "ok":
+            out["stops"] += 1
+            out["why"].append(f"{kind}: status {r['status']}: {r['message'][:120]}")
+        out["sat"] = max([out["sat"]] + [x for x in (m.get(SAT_METRIC) or []) if x is not None])
+        out["rate"] = max([out["rate"]] + [x for x in (m.get(RATE_METRIC) or [])
+                                           if x is not None])
+        if kind == "force":
+            loss = m.get(LOSS_METRIC)
+            out["loss"] = 1.0 if loss is None else max(out["loss"], loss)
+            out["F"] = m.get(o.force_metric)
+        else:
+            out["P"] = m.get(o.position_metric)
+    out["J"] = (out["P"] / o.position_scale + out["F"] / o.force_scale
+                if out["P"] is not None and out["F"] is not None else None)
+    return out
+
+
+def ConstraintValues(results: list[dict], spec: TuneSpec) -> list[float]:
+    """c ≤ 0 feasible (module docstring, 3): stops, contact loss, saturation over its bound,
+    torque-rate RMS over its bound (relative)."""
+    c = spec.constraints
+    return [float(sum(r["stops"] for r in results)),
+            max(r["loss"] for r in results),
+            max(r["sat"] for r in results) - c.max_saturated_fraction,
+            max(r["rate"] for r in results) / c.max_torque_rate_rms - 1.0]
+
+
+def Values(results: list[dict], spec: TuneSpec) -> list[float]:
+    """The trial's value(s) over the truths run (module docstring, 2)."""
+    q = spec.objective.percentile
+
+    def Pct(xs):
+        xs = [x for x in xs if x is not None and math.isfinite(x)]
+        return float(np.percentile(xs, q)) if xs else NO_METRICS_VALUE
+
+    if spec.search.pareto:
+        return [Pct([r["P"] for r in results]), Pct([r["F"] for r in results])]
+    return [Pct([r["J"] for r in results])]
+
+
+def Feasible(constraints) -> bool:
+    return constraints is not None and all(c <= 0.0 for c in constraints)
+
+
+CONSTRAINT_NAMES = ("stops", "contact_loss", "saturation", "torque_rate")
+
+
+def _Tell(study, trial, cons, values=None, state=None) -> None:
+    """Tells a trial with its constraints (`Trial.set_constraint`: TPE reads them)."""
+    for name, c in zip(CONSTRAINT_NAMES, cons):
+        trial.set_constraint(name, c)
+    if state is None:
+        study.tell(trial, values)
+    else:
+        study.tell(trial, state=state)
+
+
+# -- Convergence and the choice --------------------------------------------------------------
+
+def Hypervolume(points, reference) -> float:
+    """The area dominated by 2-D points (both minimised) up to `reference`."""
+    pts = sorted((p for p in points if p[0] < reference[0] and p[1] < reference[1]))
+    area, best_f = 0.0, reference[1]
+    for x, f in pts:
+        if f < best_f:
+            area += (reference[0] - x) * (best_f - f)
+            best_f = f
+    return area
+
+
+def _Usable(t) -> bool:
+    """A trial that may be chosen: complete, ran every truth, feasible."""
+    return (t.state.name == "COMPLETE" and t.user_attrs.get("complete_truths", False)
+            and Feasible(t.user_attrs.get("constraints")))
+
+
+def BestCurve(trials, spec: TuneSpec) -> list[float]:
+    """After each finished trial (by number): the best usable value (min), or with
+    `pareto` the front's hypervolume over the reference (both scaled by the objective's
+    scales); inf / 0 while none is usable."""
+    curve, best, pts = [], math.inf, []
+    o = spec.objective
+    ref = (o.pareto_reference[0] / o.position_scale, o.pareto_reference[1] / o.force_scale)
+    for t in sorted(trials, key=lambda t: t.number):
+        if t.state.name not in ("COMPLETE", "PRUNED"):
+            continue
+        if _Usable(t):
+            if spec.search.pareto:
+                pts.append((t.values[0] / o.position_scale, t.values[1] / o.force_scale))
+            else:
+                best = min(best, t.values[0])
+        curve.append(Hypervolume(pts, ref) if spec.search.pareto else best)
+    return curve
+
+
+def Converged(curve: list[float], spec: TuneSpec) -> bool:
+    """The stopping rule (module docstring, 4) on a best-so-far curve."""
     s = spec.search
-    params = Candidates(ctrl, s.candidates, s.seed)
-    field_values = [_Broadcast(CandidateValues(ctrl, p), problem.param_bases) for p in params]
-    if s.include_scenario_values:
-        params.insert(0, {"scenario": "the scenario's own values"})
-        field_values.insert(0, problem.ScenarioValues())
+    n = len(curve)
+    if n < s.min_trials or n < 3:
+        return False
+    before, now = curve[n - n // 3 - 1], curve[-1]
+    if spec.search.pareto:
+        return before > 0 and (now - before) < s.improvement * before
+    return math.isfinite(before) and (before - now) < s.improvement * abs(before)
+
+
+def Front(trials) -> list:
+    """The usable trials no other usable trial dominates (two values, both minimised)."""
+    usable = [t for t in trials if _Usable(t)]
+    return sorted((t for t in usable if not any(
+        u.values[0] <= t.values[0] and u.values[1] <= t.values[1] and u.values != t.values
+        for u in usable)), key=lambda t: t.values[0])
+
+
+def Winner(trials, spec: TuneSpec):
+    """The chosen trial (module docstring, 5), or None if no trial is usable."""
+    if spec.search.pareto:
+        front = Front(trials)
+        if not front:
+            return None
+        within = [t for t in front if t.values[1] <= spec.objective.pareto_force_bound]
+        return (min(within, key=lambda t: t.values[0]) if within
+                else min(front, key=lambda t: t.values[1]))
+    usable = [t for t in trials if _Usable(t)]
+    return min(usable, key=lambda t: (t.values[0], t.number)) if usable else None
+
+
+# -- The study -------------------------------------------------------------------------------
+
+def StudyName(ctrl: ControllerSearch, spec: TuneSpec) -> str:
+    return ctrl.name + ("-pareto" if spec.search.pareto else "")
+
+
+def _Fingerprint(spec: TuneSpec, ctrl: ControllerSearch, problem: Problem) -> str:
+    """What a resumed study must share with the spec (not the budget nor the stopping
+    rule): the truths, objective, constraints, search space, rules and scenarios."""
+    s = spec.search
+    return json.dumps(Jsonable({
+        "truths": problem.truths, "objective": spec.objective, "constraints": spec.constraints,
+        "controller": ctrl, "sampler": s.sampler, "pruner": s.pruner, "seed": s.seed,
+        "pareto": s.pareto}), sort_keys=True)
+
+
+def MakeSampler(spec: TuneSpec):
+    import optuna
+
+    s = spec.search
+    if s.sampler == "cmaes":
+        return optuna.samplers.CmaEsSampler(
+            seed=s.seed, n_startup_trials=s.startup_trials, warn_independent_sampling=False,
+            independent_sampler=optuna.samplers.TPESampler(seed=s.seed))
+    # the constraints: each trial's `set_constraint` values (`_Tell`)
+    return optuna.samplers.TPESampler(seed=s.seed, n_startup_trials=s.startup_trials,
+                                      constant_liar=True, multivariate=True)
+
+
+def MakePruner(spec: TuneSpec):
+    import optuna
+
+    s = spec.search
+    if s.pareto or s.pruner == "none":
+        return optuna.pruners.NopPruner()
+    if s.pruner == "hyperband":
+        return optuna.pruners.HyperbandPruner(min_resource=1,
+                                              max_resource=spec.truths.samples,
+                                              reduction_factor=3)
+    return optuna.pruners.SuccessiveHalvingPruner(min_resource=1, reduction_factor=3)
+
+
+def Storage(out_dir: Path):
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend, JournalFileOpenLock
+
+    path = str(out_dir / JOURNAL)
+    return JournalStorage(JournalFileBackend(path, lock_obj=JournalFileOpenLock(path)))
+
+
+def OpenStudy(spec: TuneSpec, ctrl: ControllerSearch, problem: Problem, storage, resume: bool,
+              log=sys.stderr):
+    """The controller's study: created (the enqueued trials added), or with `resume` loaded
+    and checked against the spec; a trial an interrupt left running is failed and enqueued
+    again."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    name = StudyName(ctrl, spec)
+    exists = name in [s.study_name for s in optuna.get_all_study_summaries(storage)]
+    directions = ["minimize"] * (2 if spec.search.pareto else 1)
+    fingerprint = _Fingerprint(spec, ctrl, problem)
+    if exists and not resume:
+        raise ConfigError(f"--out: its {JOURNAL} already holds the study '{name}'; pass "
+                          f"--resume to continue it, or choose another --out")
+    if exists:
+        study = optuna.load_study(study_name=name, storage=storage,
+                                  sampler=MakeSampler(spec), pruner=MakePruner(spec))
+        if study.user_attrs.get("fingerprint") != fingerprint:
+            raise ConfigError(f"--resume: the study '{name}' in {JOURNAL} was made from "
+                              f"another spec (truths, objective, constraints, search space "
+                              f"or sampler differ); resume with the spec it was made from")
+        for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            study.tell(t.number, state=TrialState.FAIL)
+            study.enqueue_trial(t.params, user_attrs={"source": f"rerun of trial {t.number}"})
+            print(f"{ctrl.name}: trial {t.number} was left running; failed, its parameters "
+                  f"enqueued again", file=log, flush=True)
+        return study
+    study = optuna.create_study(study_name=name, storage=storage, directions=directions,
+                                sampler=MakeSampler(spec), pruner=MakePruner(spec))
+    study.set_user_attr("fingerprint", fingerprint)
+    study.set_user_attr("wall_s", 0.0)
+    for source, params, moved in problem.Enqueued():
+        if moved:
+            print(f"{ctrl.name}: the {source} clipped into the search box: "
+                  f"{', '.join(moved)}", file=log, flush=True)
+        study.enqueue_trial(params, user_attrs={"source": source, "clipped": moved})
+    return study
+
+
+def Suggest(trial, ctrl: ControllerSearch) -> dict:
+    """The trial's parameters (the enqueued ones come back as given)."""
+    out = {}
+    for p in ctrl.parameters:
+        if p.distribution == "choice":
+            out[p.name] = trial.suggest_categorical(p.name, list(p.choices))
+        else:
+            out[p.name] = trial.suggest_float(p.name, p.low, p.high,
+                                              log=p.distribution == "loguniform")
+    return out
+
+
+class _Quiet:
+    """The runner's progress, kept silent (the study prints one line per trial)."""
+
+    def Add(self, row):
+        pass
+
+    def Show(self, force=False):
+        pass
+
+    def Finish(self):
+        pass
+
+
+def RunBatch(study, trials: list, spec: TuneSpec, problem: Problem, client, log=sys.stderr,
+             run=None) -> None:
+    """Evaluates the asked trials truth by truth (module docstring, 2–3) and tells them."""
+    from optuna.trial import TrialState
+
+    from pa10_drake.sweeps.sweep_runner import Execute
+
+    ctrl = problem.ctrl
     metrics = _Metrics(spec)
-    rows: dict[int, list[dict]] = {i: [] for i in range(len(params))}
-
-    def Run(candidates: list[int], truths: list[int], stage: str) -> None:
+    live = {t.number: (t, CandidateValues(ctrl, Suggest(t, ctrl))) for t in trials}
+    results: dict[int, list[dict]] = {n: [] for n in live}
+    n_truths = spec.truths.samples
+    for k in range(n_truths):
+        if not live:
+            break
         tasks = []
-        for i in candidates:
-            tasks += problem.Tasks(i, field_values[i], truths, metrics)
-        progress = Progress(log, tasks)
-        print(f"{ctrl.name}: {stage}, {len(candidates)} candidates × {len(truths)} truths × "
-              f"2 scenarios = {len(tasks)} runs", file=log, flush=True)
+        for n, (_, fields) in live.items():
+            tasks += problem.Tasks(n, fields, [k], metrics)
+        rows: dict[int, list[dict]] = {n: [] for n in live}
+        Execute(tasks, client, lambda row: rows[row["cell"] // CELL].append(row), _Quiet(),
+                run=run)
+        for n in list(live):
+            trial, _ = live[n]
+            res = TruthResult(rows[n], spec, ctrl)
+            results[n].append(res)
+            cons = ConstraintValues(results[n], spec)
+            values = Values(results[n], spec)
+            with interrupts.Deferred():  # a trial is told whole
+                trial.set_user_attr("truths", Jsonable([
+                    {key: r[key] for key in ("P", "F", "J", "stops", "loss", "sat", "rate")}
+                    for r in results[n]]))
+                trial.set_user_attr("constraints", cons)
+                if not Feasible(cons):
+                    trial.set_user_attr("complete_truths", False)
+                    trial.set_user_attr("why", res["why"] + [f"truth {k}: constraints {cons}"])
+                    _Tell(study, trial, cons, _Penalised(values, cons, spec))
+                    del live[n]
+                    _Line(log, ctrl, trial.number, "infeasible", k + 1, values, cons)
+                    continue
+                if k + 1 == n_truths:
+                    trial.set_user_attr("complete_truths", True)
+                    _Tell(study, trial, cons, values)
+                    del live[n]
+                    _Line(log, ctrl, trial.number, "complete", k + 1, values, cons)
+                    continue
+                if not spec.search.pareto:
+                    trial.report(values[0], k + 1)
+                    if trial.should_prune():
+                        trial.set_user_attr("complete_truths", False)
+                        _Tell(study, trial, cons, state=TrialState.PRUNED)
+                        del live[n]
+                        _Line(log, ctrl, trial.number, "pruned", k + 1, values, cons)
+        interrupts.Check()
 
-        def OnRow(row):
-            rows[row["cell"] // 10_000].append(row)
 
-        Execute(tasks, client, OnRow, progress)
-        progress.Finish()
+def _Penalised(values, cons, spec: TuneSpec):
+    """What an infeasible trial tells: its values (TPE reads the constraints), for CMA-ES
+    (no constraints) plus the violation, so the sampler moves away."""
+    if spec.search.sampler != "cmaes":
+        return values
+    violation = sum(max(c, 0.0) for c in cons)
+    return [v + NO_METRICS_VALUE * min(violation, 1.0) for v in values]
 
+
+def _Line(log, ctrl, number, state, truths, values, cons) -> None:
+    v = ", ".join(f"{x:.4g}" for x in values)
+    print(f"{ctrl.name}: trial {number} {state} after {truths} truth(s): value {v}"
+          + ("" if Feasible(cons) else f"; constraints {[round(c, 4) for c in cons]}"),
+          file=log, flush=True)
+
+
+def Finished(study) -> int:
+    """The trials that count against the budget: complete and pruned."""
+    return sum(t.state.name in ("COMPLETE", "PRUNED") for t in study.get_trials(deepcopy=False))
+
+
+def TuneController(spec: TuneSpec, ctrl: ControllerSearch, client, out_dir: Path,
+                   resume: bool = False, log=sys.stderr, problem: Problem | None = None,
+                   run=None) -> dict:
+    """The study of one controller (module docstring), run until the stopping rule holds or
+    the budget is spent; returns its record."""
+    problem = problem if problem is not None else Problem(spec, ctrl)
+    study = OpenStudy(spec, ctrl, problem, Storage(out_dir), resume, log)
+    s = spec.search
     t0 = time.perf_counter()
-    stage1 = list(range(s.stage1_truths))
-    Run(list(range(len(params))), stage1, "stage 1")
-    scores1 = {i: Score(rows[i], spec, ctrl) for i in rows}
-    order = sorted(rows, key=lambda i: (scores1[i]["score"], scores1[i]["median"]))
-    finalists = order[:s.finalists]
-    rest = list(range(s.stage1_truths, spec.truths.samples))
-    if rest:
-        Run(finalists, rest, "stage 2")
-    scores2 = {i: Score(rows[i], spec, ctrl) for i in finalists}
-    winner = min(finalists, key=lambda i: (scores2[i]["score"], scores2[i]["median"]))
-    record = Jsonable({
-        "name": ctrl.name, "scenarios": [sc.scenario for sc in ctrl.scenarios],
-        "controller_tag": "!" + type(problem.refs[0][3].controller).__name__,
-        "fixed": ctrl.fixed,
-        "candidates": [{"index": i, "parameters": params[i], "fields": field_values[i],
-                        "stage1": scores1[i], "stage2": scores2.get(i)}
-                       for i in range(len(params))],
-        "finalists": finalists, "winner": winner,
-        "winner_parameters": params[winner], "winner_fields": field_values[winner],
-        "winner_score": scores2[winner], "runs": sum(len(r) for r in rows.values()),
-        "wall_s": time.perf_counter() - t0,
-        "rows": [r for i in sorted(rows) for r in rows[i]],
-    })
-    return record
+    wall0 = float(study.user_attrs.get("wall_s", 0.0))
+    print(f"{ctrl.name}: study '{study.study_name}', {Finished(study)} of {s.candidates} "
+          f"trials done", file=log, flush=True)
+    stopped_by = "budget"
+    try:
+        while True:
+            done = Finished(study)
+            if done >= s.candidates:
+                stopped_by = "budget"
+                break
+            if Converged(BestCurve(study.get_trials(deepcopy=False), spec), spec):
+                stopped_by = "converged"
+                break
+            trials = [study.ask() for _ in range(min(s.batch, s.candidates - done))]
+            RunBatch(study, trials, spec, problem, client, log, run)
+    finally:
+        with interrupts.Deferred():
+            study.set_user_attr("wall_s", wall0 + time.perf_counter() - t0)
+    return StudyRecord(study, spec, ctrl, problem, stopped_by)
+
+
+def StudyRecord(study, spec: TuneSpec, ctrl: ControllerSearch, problem: Problem,
+                stopped_by: str) -> dict:
+    """The controller's record in tuning.json (and for the report and the plots)."""
+    trials = study.get_trials(deepcopy=False)
+    winner = Winner(trials, spec)
+    states = [t.state.name for t in trials]
+    hand = next((t for t in trials if t.user_attrs.get("source") == "hand design"), None)
+
+    def Row(t):
+        return {"number": t.number, "state": t.state.name, "source": t.user_attrs.get("source"),
+                "params": t.params, "values": t.values, "constraints":
+                t.user_attrs.get("constraints"), "feasible": Feasible(t.user_attrs.get(
+                    "constraints")), "usable": _Usable(t), "truths": t.user_attrs.get("truths"),
+                "why": t.user_attrs.get("why")}
+
+    record = {
+        "name": ctrl.name, "study": study.study_name, "mode": "pareto" if spec.search.pareto
+        else "single", "sampler": spec.search.sampler, "pruner": spec.search.pruner
+        if not spec.search.pareto else "none",
+        "scenarios": [sc.scenario for sc in ctrl.scenarios],
+        "controller_tag": "!" + problem.kind, "fixed": ctrl.fixed,
+        "trials_run": states.count("COMPLETE") + states.count("PRUNED"),
+        "complete": states.count("COMPLETE"), "pruned": states.count("PRUNED"),
+        "failed": states.count("FAIL"),
+        "infeasible": sum(t.state.name == "COMPLETE" and not _Usable(t) for t in trials),
+        "runs": sum(2 * len(t.user_attrs.get("truths") or []) for t in trials),
+        "wall_s": float(study.user_attrs.get("wall_s", 0.0)), "stopped_by": stopped_by,
+        "best_curve": BestCurve(trials, spec),
+        "winner": None if winner is None else winner.number,
+        "winner_parameters": None if winner is None else winner.params,
+        "winner_values": None if winner is None else winner.values,
+        "winner_fields": None if winner is None else _Broadcast(
+            CandidateValues(ctrl, winner.params), problem.param_bases),
+        "hand_design": None if hand is None else Row(hand),
+        "front": [Row(t) for t in Front(trials)] if spec.search.pareto else None,
+        "trials": [Row(t) for t in trials],
+    }
+    return Jsonable(record)
 
 
 def TunedFragment(records: list[dict], spec_path: str) -> str:
     """`diagrams/fragments/tuned_gains.yaml`: one block per controller (`_<name>`) with the
     winner's fixed overrides and fields, merged into the scenario files' controller blocks."""
-    lines = [f"# Gains tuned by scripts/tune.py {spec_path} (docs/tuning.md): the winner of",
-             "# each controller's robust search over sampled truths. Scenario files inherit",
+    lines = [f"# Gains tuned by scripts/tune.py {spec_path} (docs/tuning.md): the chosen trial",
+             "# of each controller's Optuna study over sampled truths. Scenario files inherit",
              "# `fragments/tuned_gains.yaml#_<controller>`.", ""]
     from pa10_drake.scenario.scenario_files import TaggedMapping
 
     data = {}
     for rec in records:
+        if rec["winner_fields"] is None:
+            continue
         block = ParseYaml(rec["fixed"], "fixed") or {}
         block = DeepMerge(block, Overrides(rec["winner_fields"], {}))
         block["controller"] = TaggedMapping(rec["controller_tag"], block.get("controller", {}))
@@ -341,14 +721,16 @@ def TunedFragment(records: list[dict], spec_path: str) -> str:
 
 def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | None = None,
               scheduler: str | None = None, controllers: list[str] | None = None,
-              log=sys.stderr) -> list[dict]:
-    """Tunes the spec's controllers (all, or `controllers`) and writes out_dir/tuning.json,
-    out_dir/tuned_gains.yaml and out_dir/report.md (+ the objective maps). Every input is
-    checked (each controller's scenarios loaded, its fields found) and `out_dir` taken
-    (`results_folder.ResultsFolder`: one tuning per folder) before the cluster starts. A
-    signal (`common/interrupts.py`) stops the workers; tuning.json keeps the controllers
-    done."""
+              resume: bool = False, log=sys.stderr, client=None, run=None) -> list[dict]:
+    """Tunes the spec's controllers (all, or `controllers`) and writes out_dir/study.journal,
+    out_dir/tuning.json, out_dir/tuned_gains.yaml, out_dir/report.md and the plots. Every
+    input is checked (each controller's scenarios loaded, its fields found) and `out_dir`
+    taken (`results_folder.ResultsFolder`: one tuning per folder) before the cluster starts.
+    `client`: an existing dask client (tests); `run`: the worker task (default `RunTask`).
+    A signal (`common/interrupts.py`) stops the workers; the journal keeps every trial told
+    and tuning.json the controllers done."""
     import dask.distributed  # noqa: F401  (imported before a signal may raise: Arm)
+    import optuna  # noqa: F401
 
     from pa10_drake.simulation.results_folder import ResultsFolder
 
@@ -359,11 +741,17 @@ def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | N
             raise ConfigError(f"--controllers: {', '.join(sorted(unknown))} not in the spec "
                               f"({', '.join(c.name for c in spec.controllers)})")
     problems = [Problem(spec, ctrl) for ctrl in chosen]
+    if (out_dir / JOURNAL).exists() and not resume:
+        raise ConfigError(f"--out: {out_dir} already holds {JOURNAL}; pass --resume to "
+                          f"continue its studies, or choose another --out")
+    if resume and not (out_dir / JOURNAL).exists():
+        raise ConfigError(f"--resume: {out_dir / JOURNAL}: no such file (nothing to resume)")
     interrupts.Arm()  # from here a signal raises Interrupted (the folder is released)
     folder = ResultsFolder(out_dir)
     try:
         folder.Acquire(f"tuning {spec_path}", clear=False)  # one tuning per folder
-        records = _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, log)
+        records = _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems,
+                        resume, log, client, run)
         (out_dir / "tuned_gains.yaml").write_text(TunedFragment(records, spec_path))
         from pa10_drake.tuning.tuning_report import WriteTuningReport
 
@@ -373,22 +761,35 @@ def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | N
     return records
 
 
-def _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, log) -> list[dict]:
-    """The searches of `RunTuning` on a cluster; tuning.json after each controller."""
+def _Summary(records: list[dict]) -> dict:
+    return {r["name"]: {k: r[k] for k in ("mode", "sampler", "pruner", "trials_run",
+                                          "complete", "pruned", "failed", "infeasible", "runs",
+                                          "wall_s", "stopped_by", "winner", "winner_values")}
+            for r in records}
+
+
+def _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, resume, log,
+          client, run) -> list[dict]:
+    """The studies of `RunTuning` on a cluster; tuning.json after each controller."""
     from pa10_drake.sweeps.sweep_runner import _Client, _Close, _WarmUp
 
-    client = cluster = None
+    own = client is None
+    cluster = None
     try:
-        client, cluster = _Client(workers, scheduler)
-        client.run(_WarmUp)
+        if own:
+            client, cluster = _Client(workers, scheduler)
+            client.run(_WarmUp)
         records = []
         for ctrl, problem in zip(chosen, problems):
-            records.append(TuneController(spec, ctrl, client, log, problem))
+            records.append(TuneController(spec, ctrl, client, out_dir, resume, log, problem,
+                                          run))
             with interrupts.Deferred():  # never a half-written tuning.json
                 (out_dir / "tuning.json").write_text(json.dumps(Jsonable(
-                    {"spec": spec_path, "controllers": records}), indent=1))
+                    {"spec": spec_path, "summary": _Summary(records),
+                     "controllers": records}), indent=1))
             interrupts.Check()
     finally:
-        with interrupts.Deferred():
-            _Close(client, cluster, kill=interrupts.Received() is not None)
+        if own:
+            with interrupts.Deferred():
+                _Close(client, cluster, kill=interrupts.Received() is not None)
     return records

@@ -7,9 +7,11 @@ for every controller (docs/tuning.md).
       inherit: [../fragments/truth_distribution.yaml]   # its fields first (sweep_spec)
       fields: [{field: robot.drive.stiffness_k1, distribution: scale_uniform, ...}, ...]
     objective: {position_metric: position_error_mm.rms, position_scale: 0.1,
-                force_metric: force_error_N.std, force_scale: 0.05, percentile: 90}
+                force_metric: force_error_N.std, force_scale: 0.05, percentile: 90,
+                pareto_force_bound: 0.05, pareto_reference: [1.0, 0.2]}
     constraints: {max_saturated_fraction: 0.01, max_torque_rate_rms: 1.0e4}
-    search: {candidates: 40, stage1_truths: 8, finalists: 6, seed: 0}
+    search: {candidates: 64, batch: 4, sampler: tpe, pruner: successive_halving,
+             min_trials: 24, improvement: 0.02, startup_trials: 10, seed: 0, pareto: false}
     controllers:
       - name: multirate
         scenarios: [{scenario: diagrams/fig4_line.yaml#multirate},
@@ -30,6 +32,10 @@ groups of one list), `damping` (K_d = 2 ζ √K_p, entry by entry, ζ the `ratio
 parameter), `pi_ratio` (K_I = value × K_P: the `ratio` parameter times the `source` field
 just set). A controller's search space and budget are its own; the procedure, the truths,
 the objective and the constraints are the same for all.
+
+`search.candidates` is the trial budget of each controller's Optuna study (the same for
+all); `search.pareto` (or `scripts/tune.py --pareto`) makes the study two-objective
+(`tuning_search.py`).
 """
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types as given.
@@ -50,6 +56,8 @@ from pa10_drake.sweeps.sweep_spec import (
 )
 
 PARAMETER_DISTRIBUTIONS = ("uniform", "loguniform", "choice")
+SAMPLERS = ("tpe", "cmaes")
+PRUNERS = ("successive_halving", "hyperband", "none")
 APPLY_RULES = ("set", "scale", "damping", "pi_ratio")
 
 
@@ -103,6 +111,12 @@ class Objective:
     force_metric: str = "force_error_N.std"
     force_scale: float = 0.05  # [N] F₀
     percentile: float = 90.0
+    # two-objective mode (search.pareto): the shipped point is the front's lowest position
+    # p90 whose force p90 is within this bound [N] (else the lowest force p90)
+    pareto_force_bound: float = 0.05
+    # the hypervolume's reference point [position unit, force unit] (the stopping rule)
+    pareto_reference: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [1.0, 0.2])
 
 
 @dataclasses.dataclass
@@ -116,11 +130,21 @@ class Constraints:
 
 @dataclasses.dataclass
 class Search:
-    candidates: int = 40  # stage 1: sampled candidates per controller (Latin hypercube)
-    stage1_truths: int = 8  # the first truths, stage 1
-    finalists: int = 6  # the stage-1 best, judged on all truths (stage 2)
+    """One Optuna study per controller (`tuning_search.py`), the same budget for each."""
+
+    candidates: int = 64  # the trial budget per controller (complete + pruned trials)
+    batch: int = 4  # trials asked per round; their truths run together on the cluster
+    sampler: str = "tpe"  # tpe (with the constraints) | cmaes (constraints as a penalty)
+    pruner: str = "successive_halving"  # successive_halving | hyperband | none
+    # the stopping rule: from min_trials on, stop once the best improved by less than
+    # `improvement` (relative) over the last third of the trials
+    min_trials: int = 24
+    improvement: float = 0.02
+    startup_trials: int = 10  # the sampler's random start (after the enqueued trials)
     seed: int = 0
-    include_scenario_values: bool = True  # candidate 0: the scenario's own gains
+    include_scenario_values: bool = True  # enqueued: the scenario's own gains
+    include_hand_design: bool = True  # enqueued: the hand design (control/flexible_joint.py)
+    pareto: bool = False  # two objectives: p90 of the position and of the force metric
 
 
 @dataclasses.dataclass
@@ -133,16 +157,19 @@ class TuneSpec:
 
 
 def LoadTuneSpec(path: typing.Union[str, Path], *, candidates: typing.Optional[int] = None,
-                 truths: typing.Optional[int] = None) -> TuneSpec:
+                 truths: typing.Optional[int] = None, pareto: typing.Optional[bool] = None,
+                 sampler: typing.Optional[str] = None) -> TuneSpec:
     """Reads and checks a spec, with the command line's overrides: `candidates` replaces
-    search.candidates (finalists capped at candidates + 1), `truths` truths.samples
-    (stage1_truths capped at it). Raises ConfigError naming the file and the field, or the
-    option (`--candidates`, `--truths`) — before any cluster starts."""
+    search.candidates (min_trials capped at it), `truths` truths.samples, `pareto`
+    search.pareto, `sampler` search.sampler. Raises ConfigError naming the file and the field,
+    or the option (`--candidates`, `--truths`, `--sampler`) — before any cluster starts."""
     from pydrake.common.yaml import yaml_load_typed
 
     for option, value in (("--candidates", candidates), ("--truths", truths)):
         if value is not None and not 1 <= value <= MAX_RUNS:
             raise ConfigError(f"{option}: {value}; must be an integer in [1, {MAX_RUNS:,}]")
+    if sampler is not None and sampler not in SAMPLERS:
+        raise ConfigError(f"--sampler: '{sampler}'; valid: {', '.join(SAMPLERS)}")
     path = Path(path)
     data = ReadSpecMapping(path, "a tuning spec is a mapping (truths, objective, constraints, "
                                  "search, controllers)")
@@ -156,10 +183,13 @@ def LoadTuneSpec(path: typing.Union[str, Path], *, candidates: typing.Optional[i
             raise ConfigError(str(e)) from None
         if candidates is not None:
             spec.search.candidates = candidates
-            spec.search.finalists = min(spec.search.finalists, candidates + 1)
+            spec.search.min_trials = min(spec.search.min_trials, candidates)
         if truths is not None:
             spec.truths.samples = truths
-            spec.search.stage1_truths = min(spec.search.stage1_truths, truths)
+        if pareto is not None:
+            spec.search.pareto = pareto
+        if sampler is not None:
+            spec.search.sampler = sampler
         ValidateTuneSpec(spec)
     except ConfigError as e:
         raise ConfigError(f"{path}: {e}") from None
@@ -167,11 +197,9 @@ def LoadTuneSpec(path: typing.Union[str, Path], *, candidates: typing.Optional[i
 
 
 def TuningRuns(spec: TuneSpec) -> int:
-    """The runs one controller's search makes: every candidate (and the scenario's own) on
-    the stage-1 truths, the finalists on the rest, two scenarios each."""
-    s = spec.search
-    first = (s.candidates + int(s.include_scenario_values)) * s.stage1_truths
-    return 2 * (first + s.finalists * (spec.truths.samples - s.stage1_truths))
+    """The most runs one controller's study makes: every trial of the budget on every truth,
+    two scenarios each (pruned and infeasible trials stop early and make fewer)."""
+    return 2 * spec.search.candidates * spec.truths.samples
 
 
 def ValidateTuneSpec(spec: TuneSpec) -> None:
@@ -183,21 +211,31 @@ def ValidateTuneSpec(spec: TuneSpec) -> None:
         _CheckRandomField(f"truths.fields[{i}]", f)
     s = spec.search
     CheckSeed("search", "seed", s.seed)
-    if not (s.candidates >= 1 and 1 <= s.stage1_truths <= spec.truths.samples
-            and 1 <= s.finalists <= s.candidates + int(s.include_scenario_values)):
+    enqueued = int(s.include_scenario_values) + int(s.include_hand_design)
+    if not (s.candidates >= max(1, enqueued) and s.batch >= 1 and 1 <= s.min_trials
+            <= s.candidates and 0 < s.improvement < 1 and s.startup_trials >= 0):
         raise ConfigError(
-            f"search: candidates {s.candidates}, stage1_truths {s.stage1_truths}, finalists "
-            f"{s.finalists}; need candidates ≥ 1, 1 ≤ stage1_truths ≤ truths.samples "
-            f"({spec.truths.samples}), 1 ≤ finalists ≤ the candidates")
+            f"search: candidates {s.candidates}, batch {s.batch}, min_trials {s.min_trials}, "
+            f"improvement {s.improvement}, startup_trials {s.startup_trials}; need "
+            f"candidates ≥ the {enqueued} enqueued trials (and ≥ 1), batch ≥ 1, 1 ≤ "
+            f"min_trials ≤ candidates, improvement in (0, 1), startup_trials ≥ 0")
+    if s.sampler not in SAMPLERS:
+        raise ConfigError(f"search.sampler: '{s.sampler}'; valid: {', '.join(SAMPLERS)}")
+    if s.pruner not in PRUNERS:
+        raise ConfigError(f"search.pruner: '{s.pruner}'; valid: {', '.join(PRUNERS)}")
     if TuningRuns(spec) > MAX_RUNS:
-        raise ConfigError(f"search: candidates {s.candidates} × stage1_truths "
-                          f"{s.stage1_truths} (and the finalists on {spec.truths.samples} "
-                          f"truths) make {TuningRuns(spec):,} runs per controller; at most "
-                          f"{MAX_RUNS:,}")
+        raise ConfigError(f"search: candidates {s.candidates} × truths.samples "
+                          f"{spec.truths.samples} × 2 scenarios make {TuningRuns(spec):,} "
+                          f"runs per controller; at most {MAX_RUNS:,}")
     o = spec.objective
     if not (o.position_scale > 0 and o.force_scale > 0 and 0 < o.percentile <= 100):
         raise ConfigError("objective: position_scale and force_scale must be > 0, percentile "
                           "in (0, 100]")
+    if not (o.pareto_force_bound > 0 and len(o.pareto_reference) == 2
+            and all(math.isfinite(x) and x > 0 for x in o.pareto_reference)):
+        raise ConfigError(f"objective: pareto_force_bound {o.pareto_force_bound} must be > 0 "
+                          f"and pareto_reference {o.pareto_reference} two finite values > 0 "
+                          f"[position, force]")
     c = spec.constraints
     if not (0 <= c.max_saturated_fraction <= 1 and c.max_torque_rate_rms > 0):
         raise ConfigError("constraints: max_saturated_fraction in [0, 1], "
