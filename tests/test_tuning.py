@@ -184,9 +184,11 @@ FIG7 = REPO / "diagrams" / "fig7_force.yaml"
 CALLS: list = []  # every rigged run (the client's workers are threads of this process)
 
 
-def _StudySpec(tmp_path, search=", batch: 2", truths=2, pruner="none", candidates=4):
+def _StudySpec(tmp_path, search=", batch: 2", truths=2, pruner="none", candidates=4,
+               objective="{}"):
     path = tmp_path / "tune.yaml"
     path.write_text(f"""
+objective: {objective}
 truths: {{samples: {truths}, seed: 1,
           fields: [{{field: robot.wall.stiffness, distribution: uniform, low: 4.0e4,
                     high: 6.0e4}}]}}
@@ -336,7 +338,8 @@ def test_the_pruner_stops_trials_that_cannot_win(tmp_path, client):
 
 
 def test_pareto_mode_writes_each_front_and_chooses_by_the_force_bound(tmp_path, client):
-    spec = _StudySpec(tmp_path, candidates=6)
+    # the rigged force std is 0.05 N × (1 + ζ) ∈ [0.075, 0.11]: a bound inside the range
+    spec = _StudySpec(tmp_path, candidates=10, objective="{pareto_force_bound: 0.095}")
     rec = _Tune(tmp_path, client, spec, tmp_path / "out", pareto=True)
     assert rec["mode"] == "pareto" and rec["study"] == "conventional-pareto"
     front = rec["front"]
@@ -344,10 +347,9 @@ def test_pareto_mode_writes_each_front_and_chooses_by_the_force_bound(tmp_path, 
     for t in front:  # no usable trial dominates a front point
         assert not any(u["values"][0] <= t["values"][0] and u["values"][1] <= t["values"][1]
                        and u["values"] != t["values"] for u in rec["trials"] if u["usable"])
-    within = [t for t in front if t["values"][1] <= 0.05]
-    expect = (min(within, key=lambda t: t["values"][0]) if within
-              else min(front, key=lambda t: t["values"][1]))
-    assert rec["winner"] == expect["number"]
+    within = [t for t in front if t["values"][1] <= 0.095]
+    assert within
+    assert rec["winner"] == min(within, key=lambda t: t["values"][0])["number"]
     assert (tmp_path / "out" / "pareto.png").stat().st_size > 1000
     assert (tmp_path / "out" / "tuning_convergence.png").exists()
 
@@ -366,3 +368,28 @@ def test_the_stopping_rule_and_the_hypervolume():
     spec.search.pareto = True
     assert Converged([1.0, 2.0, 3.0, 3.0, 3.01, 3.02], spec)
     assert not Converged([1.0, 2.0, 3.0, 3.0, 3.5, 3.6], spec)
+
+
+def test_the_selection_rule_on_a_front():
+    """Pareto mode: the front's lowest position p90 with the force p90 within the bound
+    (else the lowest force p90); an infeasible or partial trial is never on the front."""
+    import optuna
+
+    from pa10_drake.tuning.tuning_search import Front, Winner
+
+    def T(number, values, feasible=True, complete=True):
+        t = optuna.trial.create_trial(values=list(values), user_attrs={
+            "complete_truths": complete, "constraints": [0.0, 0.0, -0.01, -0.5 if feasible
+                                                         else 0.5]})
+        t.number = number
+        return t
+
+    trials = [T(0, (1.0, 0.2)), T(1, (2.0, 0.1)), T(2, (3.0, 0.04)), T(3, (4.0, 0.03)),
+              T(4, (3.5, 0.05)), T(5, (0.5, 0.01), feasible=False),
+              T(6, (0.4, 0.02), complete=False)]
+    spec = LoadTuneSpec(SPEC, pareto=True)
+    assert [t.number for t in Front(trials)] == [0, 1, 2, 3]
+    spec.objective.pareto_force_bound = 0.05
+    assert Winner(trials, spec).number == 2
+    spec.objective.pareto_force_bound = 0.02  # none within: the lowest force p90
+    assert Winner(trials, spec).number == 3
