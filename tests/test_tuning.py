@@ -246,7 +246,7 @@ def _Tune(tmp_path, client, spec_path, out, run=_FakeRun, **kw):
     from pa10_drake.tuning.tuning_search import RunTuning
 
     spec = LoadTuneSpec(spec_path, candidates=kw.pop("candidates", None),
-                        pareto=kw.pop("pareto", None))
+                        pareto=kw.pop("pareto", None), sampler=kw.pop("sampler", None))
     return RunTuning(spec=spec, spec_path=str(spec_path), out_dir=out, client=client, run=run,
                      log=io.StringIO(), **kw)[0]
 
@@ -314,6 +314,20 @@ def test_a_study_resumes_from_its_journal_without_repeating_a_trial(tmp_path, cl
         _Tune(tmp_path, client, edited, out, resume=True)
     with pytest.raises(ConfigError, match="--resume: .*no such file"):
         _Tune(tmp_path, client, spec, tmp_path / "empty", resume=True)
+
+
+def test_cmaes_tells_an_infeasible_trial_penalised(tmp_path, client):
+    """CMA-ES has no constraints: the violation is added to the value (module docstring)."""
+    from pa10_drake.tuning.tuning_search import NO_METRICS_VALUE
+
+    rec = _Tune(tmp_path, client, _StudySpec(tmp_path, candidates=5), tmp_path / "out",
+                sampler="cmaes")
+    assert rec["sampler"] == "cmaes" and rec["trials_run"] == 5
+    hand = rec["hand_design"]
+    violation = sum(max(c, 0.0) for c in hand["constraints"])
+    assert not hand["feasible"] and violation > 0
+    assert hand["values"][0] >= NO_METRICS_VALUE * min(violation, 1.0)
+    assert rec["trials"][rec["winner"]]["feasible"]
 
 
 def _RiggedBad(task):
