@@ -12,8 +12,8 @@ existing cluster) and the pruner stops the hopeless ones.
 
 Writes DIR/study.journal (the studies; --resume continues them, here or on another machine),
 DIR/tuning.json (summary: trials run / pruned, wall time, what stopped each study; every
-trial), DIR/tuned_gains.yaml, DIR/report.md, DIR/tuning_convergence.png and with --pareto
-DIR/pareto.png; --write-fragment also copies tuned_gains.yaml to
+trial), DIR/tuned_gains.yaml, DIR/report.md, DIR/tuning_convergence.png (with --pareto
+DIR/tuning_convergence_pareto.png and DIR/pareto.png); --write-fragment also copies tuned_gains.yaml to
 diagrams/fragments/tuned_gains.yaml (the scenario files' controller blocks inherit it),
 --write-docs the pictures to docs/images/. Bad input (the spec, --candidates, --truths,
 --sampler, --controllers, --workers, --resume): one line naming it, exit 2, before a cluster
@@ -95,7 +95,7 @@ def main(argv=None) -> int:
         shutil.copyfile(Path(args.out) / "tuned_gains.yaml", FRAGMENT)
         print(f"wrote {FRAGMENT}")
     if args.write_docs:
-        for name in ("tuning_convergence.png", "pareto.png"):
+        for name in ("tuning_convergence.png", "tuning_convergence_pareto.png", "pareto.png"):
             if (Path(args.out) / name).exists():
                 shutil.copyfile(Path(args.out) / name, DOC_IMAGES / name)
                 print(f"wrote {DOC_IMAGES / name}")

@@ -365,7 +365,7 @@ def test_pareto_mode_writes_each_front_and_chooses_by_the_force_bound(tmp_path, 
     assert within
     assert rec["winner"] == min(within, key=lambda t: t["values"][0])["number"]
     assert (tmp_path / "out" / "pareto.png").stat().st_size > 1000
-    assert (tmp_path / "out" / "tuning_convergence.png").exists()
+    assert (tmp_path / "out" / "tuning_convergence_pareto.png").exists()
 
 
 def test_the_stopping_rule_and_the_hypervolume():

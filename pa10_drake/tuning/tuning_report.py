@@ -1,6 +1,7 @@
 """The tuning's report (`report.md`), its convergence plot (`tuning_convergence.png`: best so
-far against trials, every controller) and, for two-objective studies, both controllers'
-Pareto fronts on one figure (`pareto.png`)."""
+far against trials, every controller; `tuning_convergence_pareto.png`: the fronts'
+hypervolume) and, for two-objective studies, both controllers' Pareto fronts on one figure
+(`pareto.png`)."""
 
 from __future__ import annotations
 
@@ -60,9 +61,10 @@ def WriteTuningReport(records: list[dict], spec, out_dir: Path) -> list[str]:
             L += [f"| {t['number']} | {', '.join(_F(v) for v in t['values'])} |"
                   for t in r["front"]]
             L.append("")
-    if ConvergencePlot(records, out_dir / "tuning_convergence.png"):
-        L += ["![convergence](tuning_convergence.png)", ""]
-        files.append("tuning_convergence.png")
+    name = "tuning_convergence_pareto.png" if s.pareto else "tuning_convergence.png"
+    if ConvergencePlot(records, out_dir / name):
+        L += [f"![convergence]({name})", ""]
+        files.append(name)
     if any(r["front"] is not None for r in records) and ParetoPlot(records, spec,
                                                                    out_dir / "pareto.png"):
         L += ["![Pareto fronts](pareto.png)", ""]
