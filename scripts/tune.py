@@ -13,12 +13,12 @@ existing cluster) and the pruner stops the hopeless ones.
 Writes DIR/study.journal (the studies; --resume continues them, here or on another machine),
 DIR/tuning.json (summary: trials run / pruned, wall time, what stopped each study; every
 trial), DIR/tuned_gains.yaml, DIR/report.md, DIR/tuning_convergence.png (with --pareto
-DIR/tuning_convergence_pareto.png and DIR/pareto.png); --write-fragment also copies tuned_gains.yaml to
-diagrams/fragments/tuned_gains.yaml (the scenario files' controller blocks inherit it),
---write-docs the pictures to docs/images/. Bad input (the spec, --candidates, --truths,
---sampler, --controllers, --workers, --resume): one line naming it, exit 2, before a cluster
-starts. SIGINT / SIGTERM: the workers are stopped, the journal keeps every trial told
-(--resume continues), exit 130 / 143. One tuning owns --out at a time.
+DIR/tuning_convergence_pareto.png and DIR/pareto.png); --write-fragment also copies
+tuned_gains.yaml to diagrams/fragments/tuned_gains.yaml (the scenario files' controller
+blocks inherit it), --write-docs the pictures to docs/images/. Bad input (the spec,
+--candidates, --truths, --sampler, --controllers, --workers, --resume): one line naming it,
+exit 2, before a cluster starts. SIGINT / SIGTERM: the workers are stopped, the journal
+keeps every trial told (--resume continues), exit 130 / 143. One tuning owns --out at a time.
 """
 
 from __future__ import annotations
