@@ -203,3 +203,39 @@ def test_two_mass_design_model():
         j = outstretched._replace(K=outstretched.K * s)
         assert SpectralRadius(j, flexible) < 1.0
         assert WorstOscillatoryDamping(j, flexible) > 0.1
+
+
+def test_hand_designs_keep_every_design_joint_damped():
+    """The tuning's enqueued hand designs (control/flexible_joint.py): the multi-rate one of
+    docs/multirate.md and the conventional one — the largest K_mp of its grid that keeps
+    every design joint and drive stiffness damped ≥ DESIGN_MIN_DAMPING (the next K_mp up
+    does not, with any of the grid's other choices)."""
+    import itertools
+    import math
+
+    from pa10_drake.control.flexible_joint import (
+        DESIGN_MIN_DAMPING,
+        ConventionalDesign,
+        ConventionalHandDesign,
+        Design,
+        MultirateHandDesign,
+        WorstDamping,
+    )
+
+    m = MultirateHandDesign()
+
+    def Multirate(j):
+        d = j.J_m * (900.0 if j.J_m > 0.1 else 1700.0)  # the spec's bases: J_m ω_v
+        return Design(m["kp_motion"], m["kd_motion"], True, m["inner_d"] * d,
+                      m["inner_i"] * m["inner_d"] * d, feedforward_hz=m["feedforward_hz"])
+
+    assert WorstDamping(Multirate) >= DESIGN_MIN_DAMPING
+    c = ConventionalHandDesign()
+    worst = WorstDamping(lambda j: ConventionalDesign(c["kp_motion"], c["kd_motion"],
+                                                      c["velocity_hz"], c["period"]))
+    assert worst == pytest.approx(c["worst_damping"]) and worst >= DESIGN_MIN_DAMPING
+    up = c["kp_motion"] * math.sqrt(2.0)
+    for zeta, hz, period in itertools.product((0.7, 0.85, 1.0), (50.0, 100.0, 200.0, 400.0),
+                                              (0.0005, 0.001)):
+        design = ConventionalDesign(up, 2 * zeta * math.sqrt(up), hz, period)
+        assert WorstDamping(lambda j: design) < DESIGN_MIN_DAMPING

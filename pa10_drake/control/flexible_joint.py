@@ -16,6 +16,11 @@ K_md ṽ_k and the held reference q̇_d = ṽ_k + q̈ Δt (hold mode, eq 21); ev
 
 `CascadeMonodromy` is the map of the whole state over one outer period; its eigenvalues z
 give the loop's modes, s = ln z / Δt (frequencies above 1/(2Δt) appear folded).
+
+The hand designs the tuning enqueues (docs/tuning.md): `MultirateHandDesign` (docs/
+multirate.md's), and `ConventionalHandDesign`, the conventional OSC in the same model
+(`ConventionalDesign`: one loop, u = Â q̈), both judged by `WorstDamping` over the design
+joints and the truth distribution's drive stiffness.
 """
 
 from __future__ import annotations
