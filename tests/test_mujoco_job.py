@@ -112,7 +112,8 @@ def test_before_tree_is_the_commit_unpacked():
         pytest.skip(f"{BEFORE_COMMIT} is not in this clone's history")
     tree = BeforeTree(BEFORE_COMMIT)
     try:
-        assert (tree / "pa10_drake" / "simulation" / "runner.py").exists()
+        assert (tree / "pa10_drake" / "truth" / "robot.py").exists()
+        assert not (tree / "pa10_drake" / "truth" / "plant_rate.py").exists()  # before 25
         jobs = TuningPair("multirate", quick=False, root=tree)
         assert [j[1] for j in jobs] == ["multirate", "multirate_1N"]
         assert jobs[1][3] == 5.0 and "deflection_compensation" in jobs[0][2]

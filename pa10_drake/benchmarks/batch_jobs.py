@@ -8,8 +8,8 @@ Monte-Carlo, and the tuning's throughput (runs per hour on 2 workers), before an
 - `throughput`: the tuning's scenario pair (`diagrams/tuning/tune.yaml`: Fig 4 and Fig 7 1 N,
   5 s, each controller's `fixed` overrides, the nominal truth), `pairs` pairs per worker on 2
   worker processes at once, alternating the two controllers; pairs per hour = all pairs / wall.
-  Measured for this code and for `before` (a commit, default afdba3c — the main branch when
-  issue 25 began — unpacked with `git archive` and run with PYTHONPATH on the copy), one
+  Measured for this code and for `before` (a commit, default 0703175 — main when issue 25 was
+  measured, the "before" of its table and of docs/benchmarks.md's ticks — unpacked with `git archive` and run with PYTHONPATH on the copy), one
   after the other in the same session; each worker reports which package it imported.
 """
 
@@ -31,7 +31,7 @@ from pa10_drake.benchmarks.common import REPO, Options, _Err
 
 STUDY_TARGET_S = 60.0
 MONTECARLO_TARGET_S = 180.0
-BEFORE_COMMIT = "afdba3c"
+BEFORE_COMMIT = "0703175"
 WORKERS = 2
 
 
@@ -107,13 +107,18 @@ def MonteCarlo(opts: Options, log) -> dict:
     return r
 
 
-# The throughput worker: only the API both trees have (LoadScenario, Run), so it runs on the
-# `before` copy as on this code. argv: a JSON list of [file, scenario, text, duration].
+# The throughput worker: only the API both trees have (LoadScenario, Run; under experiments/
+# before issue 24's split), so it runs on the `before` copy as on this code. argv: a JSON list
+# of [file, scenario, text, duration].
 _WORKER = r'''
 import json, sys, time
 import pa10_drake
-from pa10_drake.scenario.scenario import LoadScenario
-from pa10_drake.simulation.runner import Run
+try:
+    from pa10_drake.scenario.scenario import LoadScenario
+    from pa10_drake.simulation.runner import Run
+except ImportError:  # the tree before issue 24 (0703175)
+    from pa10_drake.experiments.scenario import LoadScenario
+    from pa10_drake.experiments.run import Run
 jobs = json.loads(sys.argv[1])
 out = {"package": pa10_drake.__path__[0], "runs": []}
 c0, w0 = time.process_time(), time.perf_counter()

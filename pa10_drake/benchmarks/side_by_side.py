@@ -47,6 +47,7 @@ def SideBySide(opts: Options, log) -> dict:
         duration = min(scenario.duration, opts.mujoco_project_cap)
         scenarios[name] = (scenario, duration)
         out["project"][f"{stem}/{name}"] = {"duration_s": duration, "runs": []}
+        TimedRun(scenario, 0.01)  # untimed: numba's cache loaded (or compiled) before round 0
     cap = opts.mujoco_cap
     for r in range(opts.mujoco_rounds):
         for experiment, key, stem, name in PAIRS:
