@@ -9,7 +9,8 @@ Monte-Carlo, and the tuning's throughput (runs per hour on 2 workers), before an
   5 s, each controller's `fixed` overrides, the nominal truth), `pairs` pairs per worker on 2
   worker processes at once, alternating the two controllers; pairs per hour = all pairs / wall.
   Measured for this code and for `before` (a commit, default 0703175 — main when issue 25 was
-  measured, the "before" of its table and of docs/benchmarks.md's ticks — unpacked with `git archive` and run with PYTHONPATH on the copy), one
+  measured, the "before" of its table and of docs/benchmarks.md's ticks — unpacked with
+  `git archive` and run with PYTHONPATH on the copy), one
   after the other in the same session; each worker reports which package it imported.
 """
 

@@ -165,39 +165,45 @@ def _Targets(data: dict) -> list[str]:
     t = data.get("conclusions", {}).get("targets", {})
     if not t:
         return []
-    L = ["## Targets (issue 25)", "", "| target | measured | met |", "|---|---|---|"]
+    L = ["## Targets (issue 25)", "", "Judged on CPU time (simulated s / process CPU s); wall "
+         "beside it. Load: the 1-minute load average when the section began.", "",
+         "| target | measured | met | load |", "|---|---|---|---|"]
     yes = lambda ok: "yes" if ok else "no"  # noqa: E731
+    loads = data.get("settings", {}).get("section_load_average", {})
+    load = lambda section: _F(loads.get(section, [_Nan()])[0])  # noqa: E731
     for name in TICK_TARGETS_US:
         d = t.get(f"{name}_tick_us")
         if d:
             L.append(f"| {name} tick ≤ {d['target']:.0f} µs | in diagram "
                      f"{_F(d['in_diagram_median'])} µs, isolated {_F(d['isolated_median'])} µs "
-                     f"| {yes(d['met'])} |")
+                     f"| {yes(d['met'])} | {load('ticks')} |")
     for key, label in (("fig4_multirate", "Fig 4 multi-rate"),
                        ("fig7_1N_multirate", "Fig 7 1 N multi-rate")):
         d = t.get(f"mujoco_ratio_{key}")
         if d:
             L.append(f"| {label} RTF / MuJoCo job's ≥ {d['target']:g} | CPU "
                      f"{_F(d['cpu'], '{:.2f}')}, wall {_F(d['wall'], '{:.2f}')} | "
-                     f"{yes(d['met'])} (wall: {yes(d['met_wall'])}) |")
+                     f"{yes(d['met'])} (wall: {yes(d['met_wall'])}) | {load('mujoco')} |")
     r = t.get("real_time_factor")
     if r:
         L.append(f"| every paper experiment (not `*_ideal`) RTF {r['target']} | threshold CPU "
                  f"{_F(r['threshold_cpu'], '{:.2f}')} / wall {_F(r['threshold'], '{:.2f}')}; "
                  f"below: {r['experiments_below_cpu']} of {r['experiments']} on CPU, "
                  f"{r['experiments_below']} on wall | {yes(r['met'])} "
-                 f"(wall: {yes(r['met_wall'])}) |")
-    for key, label in (("study_s", "paper study"), ("montecarlo_s", "Monte-Carlo (2 workers)")):
+                 f"(wall: {yes(r['met_wall'])}) | {load('rtf')} |")
+    for key, label, section in (("study_s", "paper study", "study"),
+                                ("montecarlo_s", "Monte-Carlo (2 workers)", "montecarlo")):
         d = t.get(key)
         if d:
             q = " (quick: not the target's job)" if d.get("quick") else ""
             L.append(f"| {label} < {_F(d['target'], '{:.0f}')} s | {_F(d['wall'], '{:.1f}')} s "
-                     f"wall, {_F(d['cpu'], '{:.1f}')} s CPU{q} | {yes(d['met'])} |")
+                     f"wall, {_F(d['cpu'], '{:.1f}')} s CPU{q} | {yes(d['met'])} "
+                     f"| {load(section)} |")
     d = t.get("throughput_pairs_per_hour")
     if d:
         L.append(f"| tuning throughput (pairs per hour, 2 workers) | before "
                  f"{_F(d['before'], '{:.0f}')}, after {_F(d['after'], '{:.0f}')}, ×"
-                 f"{_F(d['speedup'], '{:.2f}')} | |")
+                 f"{_F(d['speedup'], '{:.2f}')} | | {load('throughput')} |")
     return L + [""]
 
 

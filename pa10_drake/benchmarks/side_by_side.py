@@ -11,6 +11,7 @@ Without mujoco (`pip install -e ".[bench]"`) the section says so and nothing els
 
 from __future__ import annotations
 
+import os
 import statistics
 
 from pa10_drake.benchmarks.common import Load, Options, TimedRun, _Err
@@ -56,9 +57,11 @@ def SideBySide(opts: Options, log) -> dict:
                 mj.pop("config")
             except Exception as e:  # a broken job must not hide the project's figures
                 mj = {"error": _Err(e)}
+            mj["load_average"] = list(os.getloadavg())
             out[experiment]["runs"].append(mj)
             scenario, duration = scenarios[name]
             ours = TimedRun(scenario, duration)
+            ours["load_average"] = list(os.getloadavg())
             out["project"][f"{stem}/{name}"]["runs"].append(ours)
             log(f"side by side round {r}: MuJoCo {experiment} RTF {mj.get('rtf', float('nan')):.2f}"
                 f" (CPU {mj.get('cpu_rtf', float('nan')):.2f}), {stem}/{name} RTF "
