@@ -181,3 +181,39 @@ def test_truth_block(quick):
     assert truth["elastic"] is True
     # the arm holds its pose under its gravity torques (friction and the drives' springs)
     assert truth["held_drift_rad"] < 1e-3
+
+
+def test_profile_per_simulated_ms(quick):
+    """The profile's parts per simulated ms (pyinstrument): every sample in one part, and the
+    controllers, the truth and Drake's step each seen."""
+    prof = quick[0]["profile"]
+    if prof.get("tool") != "pyinstrument":
+        pytest.skip("pyinstrument not installed: cProfile gives no stacks")
+    from pa10_drake.benchmarks import profile
+
+    parts = prof["per_simulated_ms_us"]
+    for part in (profile.DRAKE_STEP, profile.CONTROLLERS, profile.TRUTH):
+        assert parts.get(part, 0.0) > 0.0, part
+    assert set(parts) <= {profile.DRAKE_STEP, profile.CONTROLLERS, profile.LINK_ESTIMATE,
+                          profile.TRUTH, profile.SERVICES}
+
+
+def test_profile_category_is_the_deepest_project_file():
+    from pa10_drake.benchmarks.profile import (
+        CONTROLLERS,
+        DRAKE_STEP,
+        LINK_ESTIMATE,
+        SERVICES,
+        TRUTH,
+        Category,
+    )
+
+    root = "/x/pa10_drake/"
+    assert Category("/usr/lib/numpy/linalg.py", "", CONTROLLERS) == CONTROLLERS  # inherited
+    assert Category(root + "control/multirate_osc.py", "OuterOsc", DRAKE_STEP) == CONTROLLERS
+    assert Category(root + "control/link_estimate.py", "", CONTROLLERS) == LINK_ESTIMATE
+    assert Category(root + "truth/plant_rate.py", "", DRAKE_STEP) == TRUTH
+    assert Category(root + "truth/sensors.py", "ContactWrench", DRAKE_STEP) == SERVICES
+    assert Category(root + "references/task.py", "", CONTROLLERS) == SERVICES
+    assert Category(root + "simulation/logs.py", "", DRAKE_STEP) == SERVICES
+    assert Category(root + "model/rigid_body.py", "", CONTROLLERS) == CONTROLLERS

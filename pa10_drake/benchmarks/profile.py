@@ -28,15 +28,24 @@ def Profile(opts: Options, log) -> dict:
         tool = "pyinstrument"
     except ImportError:
         tool = "cProfile"
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
+    categories = None
     if tool == "pyinstrument":
-        profiler = Profiler(interval=2e-4)
-        profiler.start()
-        simulator.Initialize()
-        simulator.AdvanceTo(opts.profile_duration)
-        profiler.stop()
+        from pyinstrument.stack_sampler import get_stack_sampler
+
+        # the thread's CPU clock: a loaded machine's descheduled time is not sampled
+        get_stack_sampler().timer_func = time.thread_time
+        try:
+            profiler = Profiler(interval=1e-4)
+            profiler.start()
+            simulator.Initialize()
+            simulator.AdvanceTo(opts.profile_duration)
+            profiler.stop()
+        finally:
+            get_stack_sampler().timer_func = None
         wall = time.perf_counter() - t0
         top, text = _PyinstrumentTop(profiler.last_session, "Profile")
+        categories = PerSimulatedMs(profiler.last_session, opts.profile_duration)
     else:
         import cProfile
         import pstats
@@ -57,17 +66,69 @@ def Profile(opts: Options, log) -> dict:
         buf = io.StringIO()
         pstats.Stats(profiler, stream=buf).sort_stats("tottime").print_stats(30)
         text = buf.getvalue()
+    cpu = time.process_time() - c0
+    clock = cpu if tool == "pyinstrument" else wall
     for row in top:
-        row["share"] = row["self_s"] / wall
+        row["share"] = row["self_s"] / clock
     log(f"profile ({tool}): {opts.profile_duration} s simulated in {wall:.1f} s")
-    return {
+    out = {
         "tool": tool,
+        "clock": "thread CPU time" if tool == "pyinstrument" else "wall",
         "scenario": "fig4_line/multirate",
         "simulated_s": opts.profile_duration,
         "wall_s": wall,
+        "cpu_s": cpu,
         "top_self": top,
         "text": text,
     }
+    if categories is not None:
+        out["per_simulated_ms_us"] = categories
+    return out
+
+
+DRAKE_STEP = "Drake's step (plant, SAP, dispatch, C++ systems, loggers, ports)"
+CONTROLLERS = "controller loops"
+LINK_ESTIMATE = "link-side estimate (a separate system)"
+TRUTH = "drive units, encoders, F/T (the truth at the plant step)"
+SERVICES = "references, safety, logging"
+
+
+def Category(file_path: str, class_name: str, current: str) -> str:
+    """The docs/benchmarks.md category of a profiled frame: the project file deepest in the
+    stack decides (a Drake call made from a project method counts for that method); frames
+    outside pa10_drake keep their caller's."""
+    f = (file_path or "").replace("\\", "/")
+    if "/pa10_drake/" not in f:
+        return current
+    rel = f.split("/pa10_drake/")[-1]
+    if rel.startswith("control/link_estimate"):
+        return LINK_ESTIMATE
+    if rel.startswith("control/"):
+        return CONTROLLERS
+    if class_name == "ContactWrench":  # the logged contact-wrench truth (a system before 25)
+        return SERVICES
+    if rel.startswith("truth/"):
+        return TRUTH
+    if rel.startswith("references/") or rel.endswith(("safety.py", "logs.py")):
+        return SERVICES
+    return current
+
+
+def PerSimulatedMs(session, simulated_s: float) -> dict:
+    """µs of profiled time per simulated ms in each `Category`."""
+    totals: dict[str, float] = {}
+
+    def Walk(frame, current):
+        cat = Category(frame.file_path or "", getattr(frame, "class_name", "") or "", current)
+        own = frame.time - sum(c.time for c in frame.children)
+        totals[cat] = totals.get(cat, 0.0) + own
+        for child in frame.children:
+            Walk(child, cat)
+
+    root = session.root_frame()
+    if root is not None:
+        Walk(root, DRAKE_STEP)
+    return {k: v / (simulated_s * 1e3) * 1e6 for k, v in totals.items()}
 
 
 DRAKE_SELF = "Drake C++ inside Simulator.AdvanceTo (plant, SAP, dispatch)"

@@ -499,11 +499,22 @@ def _Accounting(data: dict) -> list[str]:
 def _SamplingProfile(data: dict) -> list[str]:
     L = []
     prof = data.get("profile", {})
+    cats = prof.get("per_simulated_ms_us")
+    if cats:
+        L += [f"Per simulated ms ({prof['tool']} on the thread's CPU clock, "
+              f"{prof['simulated_s']:g} s of {prof['scenario']}; each sample goes to the "
+              "project file deepest in its stack, `profile.Category`):", "",
+              "| part | µs CPU per simulated ms | share |", "|---|---|---|"]
+        total = sum(cats.values())
+        for k, v in sorted(cats.items(), key=lambda kv: -kv[1]):
+            L.append(f"| {k} | {v:.0f} | {100 * v / total:.0f} % |")
+        L += [f"| **total** | **{total:.0f}** | |", ""]
     if prof.get("top_self"):
         L += [
             f"Sampling profile ({prof['tool']}, {prof['simulated_s']:g} s simulated in "
-            f"{prof['wall_s']:.1f} s wall; the profiler's per-call hook inflates small "
-            "Python calls, so read shares, not µs): top self times",
+            f"{prof['wall_s']:.1f} s wall, shares of the {prof.get('clock', 'wall')}; the "
+            "profiler's per-call hook inflates small Python calls, so read shares, not µs): "
+            "top self times",
             "",
             "| function | self [s] | share |",
             "|---|---|---|",
