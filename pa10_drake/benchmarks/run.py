@@ -1,8 +1,8 @@
 """Speed benchmark (issues 7, 16, 25): the project side by side with the MuJoCo job, per-tick
 costs, real-time factors, the batch jobs' times, the tuning's throughput, the rate sweep.
 
-    python scripts/benchmark.py --quick --out /tmp/bench    # every key, tiny runs (~3 min)
-    python scripts/benchmark.py --out results/benchmark      # the full run (~40 min)
+    python scripts/benchmark.py --quick --out /tmp/bench    # every key, tiny runs (~2 min)
+    python scripts/benchmark.py --out results/benchmark      # the full run (docs/benchmarks.md)
 
 Writes DIR/benchmark.json and DIR/benchmarks.md (a markdown report; docs/benchmarks.md keeps
 the reading of a full run). Sections (`--sections`, default all, in this order):
