@@ -81,6 +81,8 @@ def test_top_level_keys_and_markdown(quick):
     text = (out / "benchmarks.md").read_text()
     assert "| system |" in text and "Rate sweep" in text and "8 kHz" in text
     assert "## Targets (issue 25)" in text and "Tuning throughput" in text
+    assert "## Levers" in text
+    assert ("Per simulated ms" in text) == (data["profile"].get("tool") == "pyinstrument")
     assert data["settings"]["section_load_average"]["mujoco"]  # the load at each section
 
 
@@ -217,3 +219,15 @@ def test_profile_category_is_the_deepest_project_file():
     assert Category(root + "references/task.py", "", CONTROLLERS) == SERVICES
     assert Category(root + "simulation/logs.py", "", DRAKE_STEP) == SERVICES
     assert Category(root + "model/rigid_body.py", "", CONTROLLERS) == CONTROLLERS
+
+
+def test_levers_rows(quick):
+    """Every variant of the levers section ran on its scenario, with its CPU time and load."""
+    from pa10_drake.benchmarks.levers import JOBS
+
+    rows = quick[0]["levers"]
+    expected = [(f"{stem}/{name}", v) for stem, name, _, variants in JOBS for v in variants]
+    assert [(r["scenario"], r["variant"]) for r in rows] == expected  # --quick: one round
+    for r in rows:
+        assert "error" not in r, r.get("error")
+        assert _Positive(r["cpu_s"]) and r["status"] == "ok" and len(r["load_average"]) == 3

@@ -81,6 +81,8 @@ class Options:
     mujoco_cap: float | None  # [s] each MuJoCo run at most (None: its whole experiment)
     mujoco_project_cap: float  # [s] each project run of the side-by-side at most
     throughput_pairs: int  # tuning pairs per worker of the throughput block
+    lever_rounds: int  # alternating rounds of the levers section
+    lever_cap: float  # [s] each lever run at most
 
 
 def MakeOptions(quick: bool) -> Options:
@@ -102,6 +104,8 @@ def MakeOptions(quick: bool) -> Options:
             mujoco_cap=0.3,
             mujoco_project_cap=0.3,
             throughput_pairs=1,
+            lever_rounds=1,
+            lever_cap=0.3,
         )
     return Options(
         quick=False,
@@ -120,6 +124,8 @@ def MakeOptions(quick: bool) -> Options:
         mujoco_cap=None,
         mujoco_project_cap=float("inf"),
         throughput_pairs=3,
+        lever_rounds=2,
+        lever_cap=float("inf"),
     )
 
 

@@ -115,7 +115,7 @@ def Conclusions(data: dict) -> dict:
 def Markdown(data: dict) -> str:
     """The report: one named part per section, in reading order."""
     parts = (_Header, _Machine, _Targets, _SideBySide, _BatchJobs, _Truth, _RealTime,
-             _Ticks, _Floor, _RateSweep, _Ablation, _Accounting, _SamplingProfile)
+             _Ticks, _Floor, _RateSweep, _Ablation, _Levers, _Accounting, _SamplingProfile)
     L = []
     for part in parts:
         L += part(data)
@@ -441,6 +441,28 @@ def _RateSweep(data: dict) -> list[str]:
             L.append("")
 
     return L
+
+
+def _Levers(data: dict) -> list[str]:
+    rows = data.get("levers", [])
+    if not rows:
+        return []
+    L = ["## Levers: contact model, approximation, logging", "",
+         "Each variant a scenario override of the tuning's pair, rounds alternating; process "
+         "CPU time of `simulation.runner.Run` (build included, the same in every variant) and "
+         "the summary's metrics (`pa10_drake/benchmarks/levers.py`).", "",
+         "| round | scenario | variant | CPU [s] | status | force std [mN] | force mean [mN] "
+         "| force p-p [mN] | position RMS [mm] | load |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        f, p = r.get("force_error_N", {}), r.get("position_error_mm", {})
+        mN = lambda d, k: _F(1e3 * d[k], "{:.2f}") if _Finite(d.get(k)) else "–"  # noqa: E731
+        L.append(f"| {r['round']} | {r['scenario']} | {r['variant']} | "
+                 f"{_F(r.get('cpu_s'), '{:.2f}')} | {r.get('status', r.get('error', ''))} | "
+                 f"{mN(f, 'std')} | {mN(f, 'mean')} | "
+                 f"{mN(f, 'peak_to_peak')} | {_F(p.get('rms'), '{:.4f}')} | "
+                 f"{_F(r.get('load_average', [_Nan()])[0])} |")
+    return L + [""]
 
 
 def _Ablation(data: dict) -> list[str]:

@@ -24,6 +24,9 @@ the reading of a full run). Sections (`--sections`, default all, in this order):
   workers for this code and for `--before COMMIT` (`batch_jobs.py`).
 - `floor` (`floor_us`) — the bare pydrake / NumPy calls a tick cannot avoid.
 - `ablation` — the multi-rate Fig 4 run with one part of the truth removed.
+- `levers` — the contact model (point vs hydroelastic-with-fallback), its approximation
+  (similar vs lagged) and the logging period on Fig 7 1 N / Fig 4 multi-rate: CPU time and
+  the force / position metrics of each (`levers.py`).
 - `sweep` (`rate_sweep`) — the conventional OSC at 0.5–8 kHz and the multi-rate OSC at outer
   250/500/1000 Hz × inner 2/4 kHz on Fig 4 and Fig 7 (`rate_sweep.py`).
 - `profile` — a sampling profile of one multi-rate Fig 4 run (pyinstrument if installed,
@@ -45,6 +48,7 @@ from pathlib import Path
 
 from pa10_drake.benchmarks.batch_jobs import BEFORE_COMMIT, MonteCarlo, Study, Throughput
 from pa10_drake.benchmarks.common import CodeState, FreezeScenarios, MachineInfo, MakeOptions, _Err
+from pa10_drake.benchmarks.levers import Levers
 from pa10_drake.benchmarks.profile import Profile
 from pa10_drake.benchmarks.rate_sweep import RateSweep
 from pa10_drake.benchmarks.realtime import Ablation, RealTimeFactors
@@ -55,7 +59,7 @@ from pa10_drake.benchmarks.truth import TruthRobotCost
 from pa10_drake.common.jsonable import Jsonable
 
 SECTIONS = ("truth", "mujoco", "ticks", "rtf", "study", "montecarlo", "throughput", "floor",
-            "ablation", "sweep", "profile")
+            "ablation", "levers", "sweep", "profile")
 
 
 def run(
@@ -134,6 +138,7 @@ def run(
     Section("throughput", Set("throughput", lambda: Throughput(opts, log, before)))
     Section("floor", Set("floor_us", lambda: FloorCosts(opts)))
     Section("ablation", Set("ablation", lambda: Ablation(opts, log)))
+    Section("levers", Set("levers", lambda: Levers(opts, log)))
     Section("sweep", Set("rate_sweep", lambda: RateSweep(opts, log)))
     Section("profile", Profiled)
     data["machine"]["load_average_end"] = list(os.getloadavg())
