@@ -115,7 +115,7 @@ def Conclusions(data: dict) -> dict:
 def Markdown(data: dict) -> str:
     """The report: one named part per section, in reading order."""
     parts = (_Header, _Machine, _Targets, _SideBySide, _BatchJobs, _Truth, _RealTime,
-             _Ticks, _Floor, _RateSweep, _Ablation, _Accounting, _SamplingProfile)
+             _Ticks, _Floor, _RateSweep, _Ablation, _Levers, _Accounting, _SamplingProfile)
     L = []
     for part in parts:
         L += part(data)
@@ -165,39 +165,45 @@ def _Targets(data: dict) -> list[str]:
     t = data.get("conclusions", {}).get("targets", {})
     if not t:
         return []
-    L = ["## Targets (issue 25)", "", "| target | measured | met |", "|---|---|---|"]
+    L = ["## Targets (issue 25)", "", "Judged on CPU time (simulated s / process CPU s); wall "
+         "beside it. Load: the 1-minute load average when the section began.", "",
+         "| target | measured | met | load |", "|---|---|---|---|"]
     yes = lambda ok: "yes" if ok else "no"  # noqa: E731
+    loads = data.get("settings", {}).get("section_load_average", {})
+    load = lambda section: _F(loads.get(section, [_Nan()])[0])  # noqa: E731
     for name in TICK_TARGETS_US:
         d = t.get(f"{name}_tick_us")
         if d:
             L.append(f"| {name} tick ≤ {d['target']:.0f} µs | in diagram "
                      f"{_F(d['in_diagram_median'])} µs, isolated {_F(d['isolated_median'])} µs "
-                     f"| {yes(d['met'])} |")
+                     f"| {yes(d['met'])} | {load('ticks')} |")
     for key, label in (("fig4_multirate", "Fig 4 multi-rate"),
                        ("fig7_1N_multirate", "Fig 7 1 N multi-rate")):
         d = t.get(f"mujoco_ratio_{key}")
         if d:
             L.append(f"| {label} RTF / MuJoCo job's ≥ {d['target']:g} | CPU "
                      f"{_F(d['cpu'], '{:.2f}')}, wall {_F(d['wall'], '{:.2f}')} | "
-                     f"{yes(d['met'])} (wall: {yes(d['met_wall'])}) |")
+                     f"{yes(d['met'])} (wall: {yes(d['met_wall'])}) | {load('mujoco')} |")
     r = t.get("real_time_factor")
     if r:
         L.append(f"| every paper experiment (not `*_ideal`) RTF {r['target']} | threshold CPU "
                  f"{_F(r['threshold_cpu'], '{:.2f}')} / wall {_F(r['threshold'], '{:.2f}')}; "
                  f"below: {r['experiments_below_cpu']} of {r['experiments']} on CPU, "
                  f"{r['experiments_below']} on wall | {yes(r['met'])} "
-                 f"(wall: {yes(r['met_wall'])}) |")
-    for key, label in (("study_s", "paper study"), ("montecarlo_s", "Monte-Carlo (2 workers)")):
+                 f"(wall: {yes(r['met_wall'])}) | {load('rtf')} |")
+    for key, label, section in (("study_s", "paper study", "study"),
+                                ("montecarlo_s", "Monte-Carlo (2 workers)", "montecarlo")):
         d = t.get(key)
         if d:
             q = " (quick: not the target's job)" if d.get("quick") else ""
             L.append(f"| {label} < {_F(d['target'], '{:.0f}')} s | {_F(d['wall'], '{:.1f}')} s "
-                     f"wall, {_F(d['cpu'], '{:.1f}')} s CPU{q} | {yes(d['met'])} |")
+                     f"wall, {_F(d['cpu'], '{:.1f}')} s CPU{q} | {yes(d['met'])} "
+                     f"| {load(section)} |")
     d = t.get("throughput_pairs_per_hour")
     if d:
         L.append(f"| tuning throughput (pairs per hour, 2 workers) | before "
                  f"{_F(d['before'], '{:.0f}')}, after {_F(d['after'], '{:.0f}')}, ×"
-                 f"{_F(d['speedup'], '{:.2f}')} | |")
+                 f"{_F(d['speedup'], '{:.2f}')} | | {load('throughput')} |")
     return L + [""]
 
 
@@ -437,6 +443,28 @@ def _RateSweep(data: dict) -> list[str]:
     return L
 
 
+def _Levers(data: dict) -> list[str]:
+    rows = data.get("levers", [])
+    if not rows:
+        return []
+    L = ["## Levers: contact model, approximation, logging", "",
+         "Each variant a scenario override of the tuning's pair, rounds alternating; process "
+         "CPU time of `simulation.runner.Run` (build included, the same in every variant) and "
+         "the summary's metrics (`pa10_drake/benchmarks/levers.py`).", "",
+         "| round | scenario | variant | CPU [s] | status | force std [mN] | force mean [mN] "
+         "| force p-p [mN] | position RMS [mm] | load |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        f, p = r.get("force_error_N", {}), r.get("position_error_mm", {})
+        mN = lambda d, k: _F(1e3 * d[k], "{:.2f}") if _Finite(d.get(k)) else "–"  # noqa: E731
+        L.append(f"| {r['round']} | {r['scenario']} | {r['variant']} | "
+                 f"{_F(r.get('cpu_s'), '{:.2f}')} | {r.get('status', r.get('error', ''))} | "
+                 f"{mN(f, 'std')} | {mN(f, 'mean')} | "
+                 f"{mN(f, 'peak_to_peak')} | {_F(p.get('rms'), '{:.4f}')} | "
+                 f"{_F(r.get('load_average', [_Nan()])[0])} |")
+    return L + [""]
+
+
 def _Ablation(data: dict) -> list[str]:
     L = []
     abl = data.get("ablation", [])
@@ -493,11 +521,22 @@ def _Accounting(data: dict) -> list[str]:
 def _SamplingProfile(data: dict) -> list[str]:
     L = []
     prof = data.get("profile", {})
+    cats = prof.get("per_simulated_ms_us")
+    if cats:
+        L += [f"Per simulated ms ({prof['tool']} on the thread's CPU clock, "
+              f"{prof['simulated_s']:g} s of {prof['scenario']}; each sample goes to the "
+              "project file deepest in its stack, `profile.Category`):", "",
+              "| part | µs CPU per simulated ms | share |", "|---|---|---|"]
+        total = sum(cats.values())
+        for k, v in sorted(cats.items(), key=lambda kv: -kv[1]):
+            L.append(f"| {k} | {v:.0f} | {100 * v / total:.0f} % |")
+        L += [f"| **total** | **{total:.0f}** | |", ""]
     if prof.get("top_self"):
         L += [
             f"Sampling profile ({prof['tool']}, {prof['simulated_s']:g} s simulated in "
-            f"{prof['wall_s']:.1f} s wall; the profiler's per-call hook inflates small "
-            "Python calls, so read shares, not µs): top self times",
+            f"{prof['wall_s']:.1f} s wall, shares of the {prof.get('clock', 'wall')}; the "
+            "profiler's per-call hook inflates small Python calls, so read shares, not µs): "
+            "top self times",
             "",
             "| function | self [s] | share |",
             "|---|---|---|",

@@ -11,6 +11,7 @@ Without mujoco (`pip install -e ".[bench]"`) the section says so and nothing els
 
 from __future__ import annotations
 
+import os
 import statistics
 
 from pa10_drake.benchmarks.common import Load, Options, TimedRun, _Err
@@ -47,6 +48,7 @@ def SideBySide(opts: Options, log) -> dict:
         duration = min(scenario.duration, opts.mujoco_project_cap)
         scenarios[name] = (scenario, duration)
         out["project"][f"{stem}/{name}"] = {"duration_s": duration, "runs": []}
+        TimedRun(scenario, 0.01)  # untimed: numba's cache loaded (or compiled) before round 0
     cap = opts.mujoco_cap
     for r in range(opts.mujoco_rounds):
         for experiment, key, stem, name in PAIRS:
@@ -55,9 +57,11 @@ def SideBySide(opts: Options, log) -> dict:
                 mj.pop("config")
             except Exception as e:  # a broken job must not hide the project's figures
                 mj = {"error": _Err(e)}
+            mj["load_average"] = list(os.getloadavg())
             out[experiment]["runs"].append(mj)
             scenario, duration = scenarios[name]
             ours = TimedRun(scenario, duration)
+            ours["load_average"] = list(os.getloadavg())
             out["project"][f"{stem}/{name}"]["runs"].append(ours)
             log(f"side by side round {r}: MuJoCo {experiment} RTF {mj.get('rtf', float('nan')):.2f}"
                 f" (CPU {mj.get('cpu_rtf', float('nan')):.2f}), {stem}/{name} RTF "
