@@ -21,7 +21,7 @@
 # REDUCED GRID (issue 26, measured): after the merge of issue 25's plant-rate truth, with the
 # machine shared, a run took 60-180 s (8 kHz ≈ 180 s), the full grid (drive 0.4/0.6/0.8/1.0 ×
 # friction 0.7/1.0/1.4/2.0 × wall 2e4/2e5, 224 runs) about 4 h on 2 workers; this grid is
-# drive 0.4/0.7/1.0 × friction 0.7/2.0 at the default wall (84 runs). The full grid ran once on
+# drive 0.4/0.7/1.0 × friction 0.7/2.0 at the default wall (60 runs). The full grid ran once on
 # the code before that merge (issue26 at fb5aeea, 210 of 224 runs, every truth consistent);
 # docs/reproduction.md "The truth against the real arm" gives both. For the full grid set the
 # values back to those above.
