@@ -16,15 +16,8 @@
 # - friction ×0.7–2: the whole friction torque (Coulomb, breakaway, viscous and the load
 #   dependence), and the identified estimate with it (identified on that arm, cold, as the
 #   default's: scripts/identify_friction.py);
-# - wall stiffness: the default truth's 5e4 N/m here, for the force runs only (`only`: the
-#   free-space runs do not see the wall).
-# REDUCED GRID (issue 26, measured): after the merge of issue 25's plant-rate truth, with the
-# machine shared, a run took 60-180 s (8 kHz ≈ 180 s), the full grid (drive 0.4/0.6/0.8/1.0 ×
-# friction 0.7/1.0/1.4/2.0 × wall 2e4/2e5, 224 runs) about 4 h on 2 workers; this grid is
-# drive 0.4/0.7/1.0 × friction 0.7/2.0 at the default wall (60 runs). The full grid ran once on
-# the code before that merge (issue26 at fb5aeea, 210 of 224 runs, every truth consistent);
-# docs/reproduction.md "The truth against the real arm" gives both. For the full grid set the
-# values back to those above.
+# - wall stiffness 2e4 and 2e5 N/m (the Monte-Carlo's range; the default 5e4 lies between),
+#   for the force runs only (`only`: the free-space runs do not see the wall).
 # Fig 7 runs last 5 s here (contact ≈ 2 s, ramp to 3 s, window 3.5–5 s, as the tuning's).
 #   python scripts/sweep.py diagrams/sweeps/paper_consistency.yaml --workers 2 \
 #       --out results/sweeps/paper_consistency
@@ -36,13 +29,13 @@ scenarios: [fig3c_joint_tracking.yaml#ijc, fig3c_joint_tracking.yaml#computed_to
             fig4_line.yaml#multirate_paper, fig4_line.yaml#multirate,
             fig5_star.yaml#multirate_paper_high_speed, fig5_star.yaml#multirate_high_speed]
 grid:
-  - {field: robot.drive.stiffness_k1, mode: scale, values: [0.4, 0.7, 1.0],
+  - {field: robot.drive.stiffness_k1, mode: scale, values: [0.4, 0.6, 0.8, 1.0],
      also: [robot.drive.stiffness_k2, robot.drive.stiffness_k3, drive_estimate.stiffness_k1,
             drive_estimate.stiffness_k2, drive_estimate.stiffness_k3]}
-  - {field: robot.friction.coulomb, mode: scale, values: [0.7, 2.0],
+  - {field: robot.friction.coulomb, mode: scale, values: [0.7, 1.0, 1.4, 2.0],
      also: [robot.friction.static, robot.friction.viscous, robot.friction.load_coefficient,
             friction_estimate.coulomb, friction_estimate.viscous]}
-  - {field: robot.wall.stiffness, values: [5.0e4],
+  - {field: robot.wall.stiffness, values: [2.0e4, 2.0e5],
      only: [conventional_paper_1N, conventional_paper_8kHz_1N, multirate_paper_1N,
             multirate_1N]}
   - {field: duration, values: [5.0],
