@@ -465,5 +465,5 @@ def test_random_fields_inherit_a_distribution_fragment(tmp_path):
         LoadSweepSpec(spec)
     spec = _Write(tmp_path / "mc3.yaml", f"scenario_file: {FIG7}\nscenarios: [conventional_1N]\n"
                   "metrics: [force_error_N.std]\nrandom: {samples: 1, inherit: [none.yaml]}\n")
-    with pytest.raises(ConfigError, match=r"random\.inherit\[0\]: .*none\.yaml: cannot read"):
+    with pytest.raises(ConfigError, match=r"random\.inherit\[0\]: .*none\.yaml: no such file"):
         LoadSweepSpec(spec)
