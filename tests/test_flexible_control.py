@@ -65,8 +65,12 @@ def test_link_side_estimate_removes_the_gravity_deflection():
     deflection = np.abs(exact["motor"][:N] - exact["link"][:N])
     assert deflection[1] > 6e-4 and deflection[3] > 6e-4  # shoulder and elbow carry the arm
     np.testing.assert_allclose(exact["estimate"][:N], exact["link"][:N], atol=1e-5)
-    assert np.all(np.abs(exact["estimate"][:N] - exact["link"][:N]) <= 0.02 * deflection
-                  + 1e-9)
+    # within 2 % of each loaded joint's deflection; W1, nearly unloaded since issue 26's
+    # centre-of-mass correction (2.5e-5 rad of deflection), to 2e-6 rad
+    exact_err = np.abs(exact["estimate"][:N] - exact["link"][:N])
+    heavy = deflection > 1e-4
+    assert np.all(exact_err[heavy] <= 0.02 * deflection[heavy])
+    assert np.all(exact_err[~heavy] <= 2e-6)
     identified = _HeldRobot(IdentifiedModelConfig())
     err = np.abs(identified["estimate"][:N] - identified["link"][:N])
     loaded = deflection > 1e-4

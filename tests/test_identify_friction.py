@@ -108,8 +108,8 @@ def test_breakaway_configured_is_the_loaded_ripple_modulated_static_level(quick_
         assert record["breakaway_configured_negative"] == pytest.approx(
             Fs * (1.0 - alpha) * r, rel=1e-9
         )
-    # joint 2 carries the arm: its load adds 0.15 · 41.6 ≈ 6 N·m to the 10.1 N·m static level
-    assert data["joints"][1]["load_at_q_test"] == pytest.approx(41.6, abs=0.1)
+    # joint 2 carries the arm: its load adds 0.15 · 40.6 ≈ 6 N·m to the 10.1 N·m static level
+    assert data["joints"][1]["load_at_q_test"] == pytest.approx(40.6, abs=0.1)
 
 
 def test_measured_breakaway_within_5_percent_on_every_joint(quick_run):

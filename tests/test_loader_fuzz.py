@@ -2,7 +2,7 @@
 project's ConfigError (a one-line, named error), whatever the mutation.
 
 The shipped `diagrams/*.yaml` and `diagrams/fragments/` are copied into a temporary folder
-with the same layout, so that every `inherit` resolves: all 23 unmutated scenarios load
+with the same layout, so that every `inherit` resolves: all 36 unmutated scenarios load
 there (asserted: a fuzz whose cases stop at "inherit: no file" tests nothing). Then a seeded
 generator makes `CASES` cases of four kinds:
 
@@ -19,7 +19,7 @@ junk (`JUNK`) holds the numeric edge cases: NaN, ±inf, ±1e308, denormals (5e-3
 ±0, huge integers (2^63, 2^64, a 400-digit one), negative seeds, and wrong types, tags,
 strings, nesting. The loader may accept a case (a valid scenario) or refuse it with a
 ConfigError of one line without class names; anything else is an escape — a traceback for
-the user. The test reports its counts (`-s` prints them) and asserts 23 unmutated loads and
+the user. The test reports its counts (`-s` prints them) and asserts 36 unmutated loads and
 0 escapes.
 """
 
@@ -39,7 +39,7 @@ from pa10_drake.scenario.scenario_files import DumpYaml, ReadScenarioFile, Tagge
 DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
 CASES = 2000
 SEED = 23
-UNMUTATED = 23  # the scenarios of diagrams/*.yaml
+UNMUTATED = 36  # the scenarios of diagrams/*.yaml (13 of them the paper's designs, issue 26)
 
 DEEP = {"a": 1}
 for _ in range(40):  # deeper than scenario_files.MAX_DEPTH
