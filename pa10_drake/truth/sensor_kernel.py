@@ -54,52 +54,14 @@ def SensorRotation(q, chain, chain_q, R):
     `chain[j]` holds R_PF (rows 0–2), R_MB (rows 3–5) and the revolute axis â (row 6), and
     `chain_q[j]` the joint's angle index (−1: a weld, R_PB = R_PF fixed);
     R_FM = cos q I + (1 − cos q) â âᵀ + sin q [â]× (an angle-axis rotation)."""
-    for i in range(3):
-        for k in range(3):
-            R[i, k] = 1.0 if i == k else 0.0
-    R_FM = np.empty((3, 3))
-    R_PB = np.empty((3, 3))
-    tmp = np.empty((3, 3))
-    out = np.empty((3, 3))
-    for j in range(chain.shape[0]):
-        if chain_q[j] >= 0:
-            angle = q[chain_q[j]]
-            c, s = np.cos(angle), np.sin(angle)
-            a0, a1, a2 = chain[j, 6, 0], chain[j, 6, 1], chain[j, 6, 2]
-            R_FM[0, 0] = (1.0 - c) * a0 * a0 + c
-            R_FM[1, 1] = (1.0 - c) * a1 * a1 + c
-            R_FM[2, 2] = (1.0 - c) * a2 * a2 + c
-            R_FM[0, 1] = (1.0 - c) * a0 * a1 - s * a2
-            R_FM[1, 0] = (1.0 - c) * a0 * a1 + s * a2
-            R_FM[0, 2] = (1.0 - c) * a0 * a2 + s * a1
-            R_FM[2, 0] = (1.0 - c) * a0 * a2 - s * a1
-            R_FM[1, 2] = (1.0 - c) * a1 * a2 - s * a0
-            R_FM[2, 1] = (1.0 - c) * a1 * a2 + s * a0
-            for i in range(3):
-                for k in range(3):
-                    tmp[i, k] = (chain[j, i, 0] * R_FM[0, k] + chain[j, i, 1] * R_FM[1, k]
-                                 + chain[j, i, 2] * R_FM[2, k])
-            for i in range(3):
-                for k in range(3):
-                    R_PB[i, k] = (tmp[i, 0] * chain[j, 3, k] + tmp[i, 1] * chain[j, 4, k]
-                                  + tmp[i, 2] * chain[j, 5, k])
-        else:
-            for i in range(3):
-                for k in range(3):
-                    R_PB[i, k] = chain[j, i, k]
-        for i in range(3):
-            for k in range(3):
-                out[i, k] = R[i, 0] * R_PB[0, k] + R[i, 1] * R_PB[1, k] + R[i, 2] * R_PB[2, k]
-        for i in range(3):
-            for k in range(3):
-                R[i, k] = out[i, k]
+    SensorPose(q, chain, chain_q, R, np.empty(3))  # the translations composed and dropped
 
 
 def SensorPose(q, chain, chain_q, R, p):
-    """X_WS(q) into (R, p): `SensorRotation` with the translations, X_PB = X_PF X_FM X_MB
-    composed from the world (p_PB = p_PF + R_PF R_FM p_MB for a revolute joint, X_FM a pure
-    rotation; a weld's fixed p_PB in row 7), where `chain[j]` also holds p_PF (row 7) and
-    p_MB (row 8)."""
+    """X_WS(q) into (R, p): the rotations `SensorRotation` describes with the translations,
+    X_PB = X_PF X_FM X_MB composed from the world (p_PB = p_PF + R_PF R_FM p_MB for a
+    revolute joint, X_FM a pure rotation; a weld's fixed p_PB in row 7), where `chain[j]`
+    also holds p_PF (row 7) and p_MB (row 8)."""
     for i in range(3):
         p[i] = 0.0
         for k in range(3):
