@@ -33,6 +33,7 @@ from pa10_drake.paper.claims import (
     FIG3C_MIN_JOINT_RATIO,
     FIG3C_MIN_RATIO,
     FIG7_1N_MIN_CONVENTIONAL_P2P,
+    _Finite,
 )
 
 # The sweep's results columns (sweep_plan.GridColumn) and scenario labels (the spec's).
@@ -75,14 +76,6 @@ def _Metric(row: Mapping | None, key: str):
     if row is None:
         return None
     return (row.get("metrics") or {}).get(key)
-
-
-def _Finite(x) -> float | None:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
 
 
 def WorstJointRatio(ijc: Mapping, ct: Mapping, block: str) -> float | None:
