@@ -9,6 +9,9 @@ then one controller period of compute latency (pa10_drake/paper/ablation.py).
     python scripts/truth_ablation.py --duration 2 --out /tmp/a   # shorter runs
     python scripts/truth_ablation.py --fig3c              # Fig 3c: one effect off at a time
                                                           # from the default truth, IJC and CT
+    python scripts/truth_ablation.py --fig9               # Fig 9 (20 N while moving): the
+                                                          # error by phase, band and joint,
+                                                          # one effect off at a time
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from pa10_drake.paper.ablation import RunAblation, RunFig3cAblation  # noqa: E402
+from pa10_drake.paper.fig9_breakdown import RunFig9Breakdown  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -30,14 +34,20 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated s per run (default: each scenario's own)")
-    parser.add_argument("--fig3c", action="store_true",
-                        help="Fig 3c's ablation instead (fig3c_ablation.json and .md)")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--fig3c", action="store_true",
+                       help="Fig 3c's ablation instead (fig3c_ablation.json and .md)")
+    which.add_argument("--fig9", action="store_true",
+                       help="Fig 9's breakdown instead (fig9_breakdown.json and .md: "
+                            "pa10_drake/paper/fig9_breakdown.py)")
     args = parser.parse_args(argv)
     if args.workers < 1:
         parser.error(f"--workers: {args.workers}; must be >= 1")
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration: {args.duration}; must be > 0 s")
-    run, name = (RunFig3cAblation, "fig3c_ablation") if args.fig3c else (RunAblation, "ablation")
+    run, name = ((RunFig3cAblation, "fig3c_ablation") if args.fig3c
+                 else (RunFig9Breakdown, "fig9_breakdown") if args.fig9
+                 else (RunAblation, "ablation"))
     run(workers=args.workers, duration=args.duration, out=Path(args.out))
     print((Path(args.out) / f"{name}.md").read_text())
     print(f"wrote {args.out}/{name}.json and {name}.md")
