@@ -371,7 +371,7 @@ def test_paired_comparison_and_monte_carlo_report(tmp_path):
     files = WriteReport(plan, rows, tmp_path, spec_file)
     assert files == ["report.md", "montecarlo_force_error_N_std.png"]
     report = (tmp_path / "report.md").read_text()
-    assert "| conventional_1N | multirate_1N | force_error_N.std | 4 | -0.02 | 25% | 75% |" \
+    assert "| conventional_1N | multirate_1N | force_error_N.std | 4 | -0.02 | 25% (5–70) | 75% (30–95) |" \
         in report
     assert "| conventional_1N | force_error_N.std | 3/4 |" in report
 
@@ -467,3 +467,19 @@ def test_random_fields_inherit_a_distribution_fragment(tmp_path):
                   "metrics: [force_error_N.std]\nrandom: {samples: 1, inherit: [none.yaml]}\n")
     with pytest.raises(ConfigError, match=r"random\.inherit\[0\]: .*none\.yaml: no such file"):
         LoadSweepSpec(spec)
+
+
+def test_wilson_interval_closed_forms():
+    from pa10_drake.sweeps.sweep_plots import WilsonInterval
+
+    # 32 of 32: the lower end is n / (n + z²) = 32 / 35.84; half of 32: 0.5 ± z·√8/35.84
+    z = 1.959964
+    lo, hi = WilsonInterval(32, 32)
+    assert lo == pytest.approx(32 / (32 + z * z)) and hi == 1.0
+    lo, hi = WilsonInterval(16, 32)
+    assert (lo + hi) / 2 == pytest.approx(0.5)
+    assert hi - lo == pytest.approx(2 * z * math.sqrt(8 + z * z / 4) / (32 + z * z))
+    assert hi - lo == pytest.approx(0.32, abs=0.01)  # the issue's ±15–16 points
+    lo, hi = WilsonInterval(0, 10)
+    assert lo == 0.0 and hi > 0.2
+    assert all(math.isnan(x) for x in WilsonInterval(0, 0))

@@ -200,6 +200,17 @@ def StabilityMap(path: Path, plan: SweepPlan, rows: list[dict]) -> dict | None:
     return crosses
 
 
+def WilsonInterval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """The Wilson score interval of a proportion k / n (95 % for the default z): centre
+    (k + z²/2) / (n + z²), half-width z √(k(n − k)/n + z²/4) / (n + z²); (NaN, NaN) for
+    n = 0. With 32 paired truths and k = 16 it is 0.34–0.66: ±16 points."""
+    if n <= 0:
+        return float("nan"), float("nan")
+    centre = (k + z * z / 2) / (n + z * z)
+    half = z * np.sqrt(k * (n - k) / n + z * z / 4) / (n + z * z)
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+
+
 def PairWins(plan: SweepPlan, rows: list[dict], a: str, b: str, metric: str) -> dict:
     """Paired comparison of scenarios a and b over the cells: `diff` (b − a where both are
     valid), a_wins / b_wins / ties (lower wins; a valid run beats a failed one), neither

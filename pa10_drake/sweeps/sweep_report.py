@@ -16,6 +16,7 @@ from pa10_drake.sweeps.sweep_plots import (
     PairWins,
     StabilityMap,
     Valid,
+    WilsonInterval,
 )
 
 MAX_TABLE_ROWS = 120  # longer tables point to results.csv
@@ -34,6 +35,12 @@ def _Fmt(x) -> str:
     if isinstance(x, float):
         return f"{x:.4g}" if math.isfinite(x) else "–"
     return str(x)
+
+
+def _Wins(k: int, n: int) -> str:
+    """k of n as a percentage with its 95 % Wilson interval, e.g. '69 % (51–82)'."""
+    lo, hi = WilsonInterval(k, n)
+    return f"{k / n:.0%} ({lo * 100:.0f}–{hi * 100:.0f})"
 
 
 def _Table(header: list[str], body: list[list]) -> list[str]:
@@ -140,10 +147,10 @@ def _MonteCarloSection(plan: SweepPlan, rows: list[dict],
                         continue  # no cell to compare (e.g. a force metric on Fig 4)
                     d = np.array(w["diff"])
                     body.append([a, b, m, str(w["n"]), float(np.median(d)) if len(d) else None,
-                                 f"{w['a_wins'] / w['n']:.0%}", f"{w['b_wins'] / w['n']:.0%}",
+                                 _Wins(w["a_wins"], w["n"]), _Wins(w["b_wins"], w["n"]),
                                  str(w["ties"]), str(w["neither"])])
-            lines += _Table(["a", "b", "metric", "n", "median Δ", "a wins", "b wins", "ties",
-                             "neither"], body)
+            lines += _Table(["a", "b", "metric", "n", "median Δ", "a wins (95 % CI)",
+                             "b wins (95 % CI)", "ties", "neither"], body)
         for m in spec.metrics:
             name = f"montecarlo_{_SafeName(m)}.png"
             if MonteCarloFigure(out_dir / name, plan, rows, m):
