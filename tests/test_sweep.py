@@ -371,8 +371,8 @@ def test_paired_comparison_and_monte_carlo_report(tmp_path):
     files = WriteReport(plan, rows, tmp_path, spec_file)
     assert files == ["report.md", "montecarlo_force_error_N_std.png"]
     report = (tmp_path / "report.md").read_text()
-    assert "| conventional_1N | multirate_1N | force_error_N.std | 4 | -0.02 | 25% (5–70) | 75% (30–95) |" \
-        in report
+    assert ("| conventional_1N | multirate_1N | force_error_N.std | 4 | -0.02 | 25% (5–70) | "
+            "75% (30–95) |") in report
     assert "| conventional_1N | force_error_N.std | 3/4 |" in report
 
 

@@ -407,3 +407,22 @@ def test_the_selection_rule_on_a_front():
     assert Winner(trials, spec).number == 2
     spec.objective.pareto_force_bound = 0.02  # none within: the lowest force p90
     assert Winner(trials, spec).number == 3
+
+
+def test_compare_fronts_dominance_and_attainment():
+    from pa10_drake.tuning.tuning_search import Attainment, CompareFronts, Hypervolume
+
+    a = [(0.1, 0.05), (0.2, 0.02)]
+    b = [(0.3, 0.05), (0.15, 0.08), (0.05, 0.2)]
+    assert Attainment(a, 0.05) == 0.1 and Attainment(a, 0.01) == math.inf
+    c = CompareFronts(a, b)
+    # (0.1, 0.05) dominates (0.3, 0.05) and (0.15, 0.08); nothing of b dominates a
+    assert c["b_dominated_by_a"] == 2 and c["a_dominated_by_b"] == 0
+    by = {x["force"]: x for x in c["attainment"]}
+    assert by[0.05]["ratio"] == pytest.approx(0.3 / 0.1)
+    assert by[0.2]["ratio"] == pytest.approx(0.05 / 0.1)
+    assert math.isnan(by[0.02]["ratio"])  # b has nothing within 0.02
+    ref = (1.1 * 0.3, 1.1 * 0.2)
+    assert c["hypervolume_a"] == pytest.approx(Hypervolume(a, ref))
+    # the area by hand: (0.33 − 0.1)(0.22 − 0.05) + (0.33 − 0.2)(0.05 − 0.02)
+    assert c["hypervolume_a"] == pytest.approx(0.23 * 0.17 + 0.13 * 0.03)

@@ -61,6 +61,7 @@ def WriteTuningReport(records: list[dict], spec, out_dir: Path) -> list[str]:
             L += [f"| {t['number']} | {', '.join(_F(v) for v in t['values'])} |"
                   for t in r["front"]]
             L.append("")
+    L += _FrontsCompared(records)
     name = "tuning_convergence_pareto.png" if s.pareto else "tuning_convergence.png"
     if ConvergencePlot(records, out_dir / name):
         L += [f"![convergence]({name})", ""]
@@ -71,6 +72,28 @@ def WriteTuningReport(records: list[dict], spec, out_dir: Path) -> list[str]:
         files.append("pareto.png")
     (out_dir / "report.md").write_text("\n".join(L) + "\n")
     return files
+
+
+def _FrontsCompared(records: list[dict]) -> list[str]:
+    """With two controllers' fronts: `CompareFronts` of the first against the second."""
+    from pa10_drake.tuning.tuning_search import CompareFronts
+
+    fronts = [r for r in records if r.get("front")]
+    if len(fronts) != 2 or any(len(t["values"]) != 2 for r in fronts for t in r["front"]):
+        return []
+    ra, rb = fronts
+    c = CompareFronts([t["values"] for t in ra["front"]], [t["values"] for t in rb["front"]])
+    a, b = ra["name"], rb["name"]
+    L = [f"## The fronts compared ({a} = a, {b} = b)", "",
+         f"- {c['b_dominated_by_a']} of {b}'s {c['n_b']} front points are dominated by a point "
+         f"of {a}'s; {c['a_dominated_by_b']} of {a}'s {c['n_a']} by one of {b}'s.",
+         f"- Hypervolume up to ({_F(c['reference'][0])}, {_F(c['reference'][1])}): {a} "
+         f"{_F(c['hypervolume_a'])}, {b} {_F(c['hypervolume_b'])}.", "",
+         f"| force p90 bound | {a}: lowest position p90 | {b}: lowest position p90 | "
+         f"{b} / {a} |", "|---|---|---|---|"]
+    L += [f"| {_F(x['force'])} | {_F(x['a'])} | {_F(x['b'])} | {_F(x['ratio'], '{:.3g}')} |"
+          for x in c["attainment"]]
+    return L + [""]
 
 
 def _Pyplot():

@@ -380,6 +380,41 @@ def Hypervolume(points, reference) -> float:
     return area
 
 
+def Attainment(points, force_bound: float) -> float:
+    """The lowest first value (position) among points whose second value (force) is ≤
+    `force_bound` (inf if none): a front read as position against an allowed force."""
+    within = [p[0] for p in points if p[1] <= force_bound]
+    return min(within) if within else math.inf
+
+
+def CompareFronts(a, b) -> dict:
+    """Two controllers' fronts (lists of (position, force), both minimised) read against each
+    other: how many of b's points some point of a dominates (≤ in both, < in one) and the
+    reverse; at each force level of either front, the ratio of the fronts' attainments
+    P_b(F) / P_a(F) (> 1: a reaches a lower position p90 at that force bound); and each
+    front's hypervolume up to the union's nadir ×1.1 (both fronts' areas on one reference)."""
+    a, b = [tuple(p) for p in a], [tuple(p) for p in b]
+
+    def Dominates(p, q):
+        return p[0] <= q[0] and p[1] <= q[1] and p != q
+
+    levels = sorted({p[1] for p in a + b})
+    ratios = []
+    for f in levels:
+        pa, pb = Attainment(a, f), Attainment(b, f)
+        ratios.append({"force": f, "a": pa, "b": pb,
+                       "ratio": pb / pa if math.isfinite(pa) and math.isfinite(pb) and pa > 0
+                       else math.nan})
+    both = a + b
+    ref = ((1.1 * max(p[0] for p in both), 1.1 * max(p[1] for p in both)) if both
+           else (1.0, 1.0))
+    return {"b_dominated_by_a": sum(any(Dominates(p, q) for p in a) for q in b),
+            "a_dominated_by_b": sum(any(Dominates(q, p) for q in b) for p in a),
+            "n_a": len(a), "n_b": len(b), "attainment": ratios,
+            "hypervolume_a": Hypervolume(a, ref), "hypervolume_b": Hypervolume(b, ref),
+            "reference": list(ref)}
+
+
 def _Usable(t) -> bool:
     """A trial that may be chosen: complete, ran every truth, feasible."""
     return (t.state.name == "COMPLETE" and t.user_attrs.get("complete_truths", False)
