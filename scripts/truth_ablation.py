@@ -40,7 +40,14 @@ def main(argv=None) -> int:
     which.add_argument("--fig9", action="store_true",
                        help="Fig 9's breakdown instead (fig9_breakdown.json and .md: "
                             "pa10_drake/paper/fig9_breakdown.py)")
+    parser.add_argument("--force-gain-scale", type=float, default=1.0,
+                        help="with --fig9: the OSCs' K_pf and K_if × this under every row "
+                             "(default 1: the scenarios' own)")
     args = parser.parse_args(argv)
+    if not (args.force_gain_scale > 0 and args.force_gain_scale < 1e3):
+        parser.error(f"--force-gain-scale: {args.force_gain_scale}; must be in (0, 1000)")
+    if args.force_gain_scale != 1.0 and not args.fig9:
+        parser.error("--force-gain-scale: only with --fig9")
     if args.workers < 1:
         parser.error(f"--workers: {args.workers}; must be >= 1")
     if args.duration is not None and not args.duration > 0:
@@ -48,7 +55,8 @@ def main(argv=None) -> int:
     run, name = ((RunFig3cAblation, "fig3c_ablation") if args.fig3c
                  else (RunFig9Breakdown, "fig9_breakdown") if args.fig9
                  else (RunAblation, "ablation"))
-    run(workers=args.workers, duration=args.duration, out=Path(args.out))
+    extra = {"force_gain_scale": args.force_gain_scale} if args.fig9 else {}
+    run(workers=args.workers, duration=args.duration, out=Path(args.out), **extra)
     print((Path(args.out) / f"{name}.md").read_text())
     print(f"wrote {args.out}/{name}.json and {name}.md")
     return 0

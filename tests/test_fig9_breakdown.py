@@ -103,3 +103,21 @@ def test_every_row_loads():
         for case in ("multirate", "conventional"):
             LoadScenario(filename=f9.FIG9, scenario_name=case,
                          scenario_text=DumpYaml(f9._Override(f9.FIG9, case, override)))
+
+
+def test_the_force_gain_scale_multiplies_under_every_row():
+    from pa10_drake.scenario.scenario import LoadScenario
+
+    c = LoadScenario(filename=f9.FIG9, scenario_name="multirate").controller
+    rows = dict(f9.FIG9_ROWS)
+    plain = f9._Override(f9.FIG9, "multirate", rows["rigid drives (truth)"], 3.0)
+    np.testing.assert_allclose(plain["controller"]["gains"]["kp_force"],
+                               3 * np.asarray(c.gains.kp_force))
+    assert plain["robot"]["drive"]["elastic"] is False
+    both = f9._Override(f9.FIG9, "multirate", rows["force loop's integral ×2 (K_if)"], 3.0)
+    np.testing.assert_allclose(both["controller"]["gains"]["ki_force"],
+                               6 * np.asarray(c.gains.ki_force))
+    np.testing.assert_allclose(both["controller"]["gains"]["kp_force"],
+                               3 * np.asarray(c.gains.kp_force))
+    # the device has no OSC gains: its override is the row's own
+    assert f9._Override(f9.FIG9, "compliance_device", {}, 3.0) == {}

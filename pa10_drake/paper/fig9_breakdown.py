@@ -212,14 +212,22 @@ def Breakdown(logs: dict, t_contact: float, ramp: float, motion_delay: float,
     return out
 
 
-def _Override(scenario_file: Path, name: str, override: dict) -> dict:
-    """The row's override; a controller row scales the case's own values."""
+def _Override(scenario_file: Path, name: str, override: dict,
+              force_gain_scale: float = 1.0) -> dict:
+    """The row's override; a controller row scales the case's own values, and
+    `force_gain_scale` ≠ 1 scales the case's K_pf and K_if under every row (a row's own
+    factor on the same gain multiplies it)."""
     override = dict(override)
-    factors = override.pop("__controller_scale", None)
+    factors = dict(override.pop("__controller_scale", None) or {})
+    if force_gain_scale != 1.0:
+        for key in ("gains.kp_force", "gains.ki_force"):
+            factors[key] = factors.get(key, 1.0) * force_gain_scale
     if factors:
         from pa10_drake.scenario.scenario import LoadScenario
 
         c = LoadScenario(filename=scenario_file, scenario_name=name).controller
+        if not hasattr(c, "gains"):
+            return override  # the device: no OSC gains
         block: dict = {}
         for path, factor in factors.items():
             *parents, leaf = path.split(".")
@@ -235,13 +243,18 @@ def _Override(scenario_file: Path, name: str, override: dict) -> dict:
 
 
 def _RunFig9(args) -> dict:
-    row, label, override, case, duration = args
+    row, label, override, case, duration, force_gain_scale = args
+    from pa10_drake.common.config_check import ConfigError
     from pa10_drake.scenario.scenario import LoadScenario
     from pa10_drake.scenario.scenario_files import DumpYaml
     from pa10_drake.simulation.runner import Run
 
-    text = DumpYaml(_Override(FIG9, case, override))
-    scenario = LoadScenario(filename=FIG9, scenario_name=case, scenario_text=text)
+    text = DumpYaml(_Override(FIG9, case, override, force_gain_scale))
+    try:
+        scenario = LoadScenario(filename=FIG9, scenario_name=case, scenario_text=text)
+    except ConfigError as e:  # e.g. a force loop the stability check refuses
+        return {"row": row, "label": label, "case": case, "status": "refused",
+                "message": str(e), "wall_s": 0.0}
     t0 = time.perf_counter()
     result = Run(scenario=scenario, duration=duration)
     s = result.summary
@@ -262,15 +275,16 @@ def _RunFig9(args) -> dict:
 
 
 def RunFig9Breakdown(*, workers: int = 2, duration: float | None = None,
-                     out: Path | None = None) -> list[dict]:
+                     out: Path | None = None, force_gain_scale: float = 1.0) -> list[dict]:
     """Every `FIG9_ROWS` row × the arm's OSCs, the device on the default row; returns the
-    records (and writes fig9_breakdown.json and .md to `out`)."""
+    records (and writes fig9_breakdown.json and .md to `out`). `force_gain_scale`: the OSCs'
+    K_pf and K_if × this under every row (where the force loop is not the limit)."""
     jobs = []
     for i, (label, override) in enumerate(FIG9_ROWS):
         for case in FIG9_CASES:
             if case == "compliance_device" and i > 0:
                 continue
-            jobs.append((i, label, override, case, duration))
+            jobs.append((i, label, override, case, duration, force_gain_scale))
     with ProcessPoolExecutor(max_workers=workers) as pool:
         records = list(pool.map(_RunFig9, jobs))
     if out is not None:
