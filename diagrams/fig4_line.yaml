@@ -26,7 +26,7 @@ _base:
 # 0.094 mm at 16000, 0.035 mm with a 1e-4 s step).
 _ideal:
   inherit: [fragments/truth_ideal.yaml]
-# Both OSCs' gains: tuned by one robust procedure over 16 sampled truths
+# Both OSCs' gains: tuned by one robust procedure over sampled truths (issue 27: 8 truths)
 # (`python scripts/tune.py diagrams/tuning/tune.yaml --write-fragment`, docs/tuning.md).
 # The rigid-truth study uses fragments/gains_rigid.yaml instead (reproduce_paper.py --truth rigid).
 _conventional:

@@ -26,7 +26,7 @@ _low:
 _high:
   duration: 7.5
   task_reference: {star_segment_time: 1.0}
-# Both OSCs' gains: tuned by one robust procedure over 16 sampled truths
+# Both OSCs' gains: tuned by one robust procedure over sampled truths (issue 27: 8 truths)
 # (`python scripts/tune.py diagrams/tuning/tune.yaml --write-fragment`, docs/tuning.md).
 # The rigid-truth study uses fragments/gains_rigid.yaml instead (reproduce_paper.py --truth rigid).
 _conventional:

@@ -21,7 +21,7 @@ _a:
   task_reference: {null_amplitude: 0.15, null_frequency: 0.2}
 _b:
   task_reference: {null_amplitude: 0.30, null_frequency: 0.4}
-# Both OSCs' gains: tuned by one robust procedure over 16 sampled truths
+# Both OSCs' gains: tuned by one robust procedure over sampled truths (issue 27: 8 truths)
 # (`python scripts/tune.py diagrams/tuning/tune.yaml --write-fragment`, docs/tuning.md).
 # The rigid-truth study uses fragments/gains_rigid.yaml instead (reproduce_paper.py --truth rigid).
 _conventional:

@@ -30,7 +30,7 @@ _10N:
   task_reference: {force_target: 10.0}
 _ideal:
   inherit: [fragments/truth_ideal.yaml]
-# Both OSCs' gains: tuned by one robust procedure over 16 sampled truths
+# Both OSCs' gains: tuned by one robust procedure over sampled truths (issue 27: 8 truths)
 # (`python scripts/tune.py diagrams/tuning/tune.yaml --write-fragment`, docs/tuning.md).
 # The rigid-truth study uses fragments/gains_rigid.yaml instead (reproduce_paper.py --truth rigid).
 _conventional:

@@ -31,7 +31,7 @@ _base:
     approach_speed: 0.004
     contact_threshold: 0.5
     approach_timeout: 4.0
-# Both OSCs' gains: tuned by one robust procedure over 16 sampled truths
+# Both OSCs' gains: tuned by one robust procedure over sampled truths (issue 27: 8 truths)
 # (`python scripts/tune.py diagrams/tuning/tune.yaml --write-fragment`, docs/tuning.md).
 # The rigid-truth study uses fragments/gains_rigid.yaml instead (reproduce_paper.py --truth rigid).
 _conventional:

@@ -220,9 +220,9 @@ def ClaimsTable(claims: Iterable[Mapping]) -> str:
 # The conventional OSC on the 1 N wall, three ways (the table): run key, in words.
 DESIGN_ROWS = (
     ("fig7_force/conventional_1N", "tuned (a share of τ̂_f at the trajectory's velocity, "
-                                   "link-side estimate), 1 kHz"),
+                                   "link-side estimate), its tuned period"),
     ("fig7_force/conventional_paper_1N", "paper's eq 16 (τ̂_f at the measured velocity, the "
-                                         "whole estimate), 1 kHz"),
+                                         "whole estimate), the tuned conventional's period"),
     ("fig7_force/conventional_paper_8kHz_1N", "paper's eq 16, 8 kHz (controller, plant, "
                                               "encoders, F/T at 1.25e-4 s)"),
     ("fig7_force/conventional_10N", "tuned, 10 N"),
