@@ -418,6 +418,9 @@ def test_compare_fronts_dominance_and_attainment():
     c = CompareFronts(a, b)
     # (0.1, 0.05) dominates (0.3, 0.05) and (0.15, 0.08); nothing of b dominates a
     assert c["b_dominated_by_a"] == 2 and c["a_dominated_by_b"] == 0
+    # weak dominance: equal in one value and better in the other dominates; equal points do not
+    assert CompareFronts([(0.1, 0.05)], [(0.1, 0.06)])["b_dominated_by_a"] == 1
+    assert CompareFronts([(0.1, 0.05)], [(0.1, 0.05)])["b_dominated_by_a"] == 0
     by = {x["force"]: x for x in c["attainment"]}
     assert by[0.05]["ratio"] == pytest.approx(0.3 / 0.1)
     assert by[0.2]["ratio"] == pytest.approx(0.05 / 0.1)
