@@ -62,3 +62,21 @@ def test_fig3c_rows_change_one_thing_each_from_the_default():
                 assert ScenarioData(s)["controller"] != base["controller"], label
             else:
                 assert changed, f"{label}: changes nothing"
+
+
+def _Square(x):
+    return {"x": x, "y": x * x}
+
+
+def test_run_jobs_writes_the_records_and_their_table(tmp_path):
+    import json
+
+    from pa10_drake.paper.ablation import RunJobs
+
+    records = RunJobs(_Square, [1, 2, 3], workers=2, out=tmp_path / "t", stem="sq",
+                      markdown=lambda rs: " ".join(str(r["y"]) for r in rs))
+    assert [r["y"] for r in records] == [1, 4, 9]
+    assert json.loads((tmp_path / "t" / "sq.json").read_text()) == records
+    assert (tmp_path / "t" / "sq.md").read_text() == "1 4 9"
+    assert RunJobs(_Square, [4], workers=1, out=None, stem="sq", markdown=str) == [
+        {"x": 4, "y": 16}]

@@ -146,6 +146,20 @@ def _RunOne(args) -> dict:
     return out
 
 
+def RunJobs(run_one, jobs: list, *, workers: int, out: Path | None, stem: str,
+            markdown) -> list[dict]:
+    """`run_one` (a module-level function) over `jobs` on `workers` processes; with `out`,
+    writes `<stem>.json` (the records) and `<stem>.md` (`markdown(records)`) there. The
+    runner of every table here and of `fig9_breakdown`."""
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        records = list(pool.map(run_one, jobs))
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f"{stem}.json").write_text(json.dumps(Jsonable(records), indent=1))
+        (out / f"{stem}.md").write_text(markdown(records))
+    return records
+
+
 def RunAblation(*, workers: int = 2, duration: float | None = None,
                 out: Path | None = None) -> list[dict]:
     """Every row × case (module docstring); returns the records (and writes ablation.json
@@ -157,13 +171,8 @@ def RunAblation(*, workers: int = 2, duration: float | None = None,
             jobs.append((i, label, override, case, file, name, duration, False))
     for case, file, name in CASES:
         jobs.append((len(rows), LATENCY_ROW, rows[-1][1], case, file, name, duration, True))
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        records = list(pool.map(_RunOne, jobs))
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "ablation.json").write_text(json.dumps(Jsonable(records), indent=1))
-        (out / "ablation.md").write_text(AblationMarkdown(records))
-    return records
+    return RunJobs(_RunOne, jobs, workers=workers, out=out, stem="ablation",
+                   markdown=AblationMarkdown)
 
 
 def _F(x, fmt="{:.3g}"):
@@ -245,13 +254,8 @@ def RunFig3cAblation(*, workers: int = 2, duration: float | None = None,
             if "controller" in override and case != "computed_torque":
                 continue
             jobs.append((i, label, override, case, duration))
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        records = list(pool.map(_RunFig3c, jobs))
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "fig3c_ablation.json").write_text(json.dumps(Jsonable(records), indent=1))
-        (out / "fig3c_ablation.md").write_text(Fig3cAblationMarkdown(records))
-    return records
+    return RunJobs(_RunFig3c, jobs, workers=workers, out=out, stem="fig3c_ablation",
+                   markdown=Fig3cAblationMarkdown)
 
 
 def Fig3cAblationMarkdown(records: list[dict]) -> str:

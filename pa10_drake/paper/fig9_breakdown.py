@@ -31,15 +31,13 @@ it has no joints.
 
 from __future__ import annotations
 
-import json
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from pa10_drake.common.jsonable import Jsonable
 from pa10_drake.model.friction_estimate import FrictionEstimateConfig
+from pa10_drake.paper.ablation import _F, RunJobs
 from pa10_drake.truth.friction import FrictionConfig
 
 REPO = Path(__file__).resolve().parents[2]
@@ -285,17 +283,8 @@ def RunFig9Breakdown(*, workers: int = 2, duration: float | None = None,
             if case == "compliance_device" and i > 0:
                 continue
             jobs.append((i, label, override, case, duration, force_gain_scale))
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        records = list(pool.map(_RunFig9, jobs))
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "fig9_breakdown.json").write_text(json.dumps(Jsonable(records), indent=1))
-        (out / "fig9_breakdown.md").write_text(Fig9BreakdownMarkdown(records))
-    return records
-
-
-def _F(x, fmt="{:.3g}"):
-    return "—" if x is None or x != x else fmt.format(x)
+    return RunJobs(_RunFig9, jobs, workers=workers, out=out, stem="fig9_breakdown",
+                   markdown=Fig9BreakdownMarkdown)
 
 
 def Fig9BreakdownMarkdown(records: list[dict]) -> str:
