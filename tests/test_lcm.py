@@ -332,7 +332,7 @@ NAMESPACE = _NamespaceUnavailable()
 
 # Runs inside `unshare -n`: a network namespace whose only interface is its own loopback,
 # with the multicast route on it. The robot starts first; the controller runs 2 s and exits;
-# the robot keeps running for 1.5 s of wall time (its watchdog holds), then gets SIGTERM.
+# the robot keeps running for 3 s of wall time (its watchdog holds), then gets SIGTERM.
 TWO_PROCESSES = r"""
 set -e
 ip link set lo up
@@ -345,17 +345,21 @@ set +e
 "$PY" scripts/run_controller.py "$FIG4" --scenario-name multirate --lcm-url "$URL" \
     --scenario-text "$RIGID" --duration 2.0 --out "$OUT/controller" > "$OUT/controller.txt" 2>&1
 echo "controller $?"
-sleep 1.5
+sleep 3
 kill -TERM $ROBOT
 wait $ROBOT
 echo "robot $?"
 """
 
 
-# The robot at half real time: the test is of the boundary, and a loaded 2-core machine (two
-# suites at once) made the controller fall behind a real-time robot, its commands late by more
-# than the tuned gains' delay margin (docs/hardware.md: 1.5 ms gives a limit cycle, 2 mm RMS).
-UDP_TEXT = "{inherit: [diagrams/fragments/truth_rigid.yaml], hardware: {realtime_rate: 0.5}}"
+# The robot at a tenth of real time: the test is of the boundary, not of the machine's speed.
+# The controller's lateness counts in robot time as wall lateness × realtime_rate. At 0.5, a
+# loaded 2-core machine (CI, two busy processes beside the test) made the controller late by
+# more than the tuned gains' delay margin (docs/hardware.md: 1.5 ms gives a limit cycle,
+# 2 mm RMS): 1.13 mm RMS measured with the robot only reaching 0.25× (CPU-bound, not pacing),
+# and one CI run ended not ok. At 0.1 the robot paces with CPU to spare and a 50 ms wall stall
+# is 5 ms of robot time, inside the 50 ms watchdogs.
+UDP_TEXT = "{inherit: [diagrams/fragments/truth_rigid.yaml], hardware: {realtime_rate: 0.1}}"
 
 
 @pytest.mark.skipif(bool(NAMESPACE), reason=f"no private network namespace: {NAMESPACE}")
@@ -364,18 +368,20 @@ def test_two_processes_over_udp_in_a_namespace_and_the_watchdog(tmp_path):
                URL="udpm://239.255.76.67:7667?ttl=0", RIGID=UDP_TEXT)
     proc = subprocess.run([*UNSHARE, "bash", "-c", TWO_PROCESSES], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=150)
-    logs = {name: (tmp_path / f"{name}.txt").read_text()
-            for name in ("robot", "controller") if (tmp_path / f"{name}.txt").exists()}
+    # The logs' last lines (pytest cuts a long message from the end, where the verdict is).
+    logs = "\n".join(f"--- {name}.txt (end) ---\n" + (tmp_path / f"{name}.txt").read_text()[-1500:]
+                     for name in ("robot", "controller") if (tmp_path / f"{name}.txt").exists())
     # The controller ended by itself (0); the robot by the SIGTERM (143, its results written).
     assert proc.returncode == 0 and proc.stdout.split() == ["controller", "0", "robot", "143"], \
-        (proc.stdout, proc.stderr, logs)
+        f"{proc.stdout!r} {proc.stderr!r}\n{logs}"
 
     controller = json.loads((tmp_path / "controller" / "summary.json").read_text())
     assert controller["status"] == "ok", (controller["message"], logs)
     assert controller["simulated_s"] == pytest.approx(2.0)
     assert controller["boundary"]["lcm_url"] == env["URL"]
     assert "STATUS_SIMULATED" in controller["boundary"]["status_bits_seen"]
-    # The loop closed (0.07–0.10 mm RMS measured; the same controller on its own clock
+    # The loop closed (0.16 mm RMS measured at the shipped gains, quiet or beside two busy
+    # processes; the same controller on its own clock
     # against a robot at 0.7× real time gave 5 mm): an order of magnitude of slack for load.
     assert controller["position_error_mm"]["rms"] < 1.0
     for name in ("scenario.yaml", "log.npz", "task_errors.png"):
