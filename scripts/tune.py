@@ -9,6 +9,8 @@ existing cluster) and the pruner stops the hopeless ones.
     python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --write-fragment
     python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --resume
     python scripts/tune.py diagrams/tuning/tune.yaml --pareto --out results/pareto --write-docs
+    python scripts/tune.py diagrams/tuning/tune.yaml --pareto --out results/pareto --resume \
+        --import-trials results/tuning   # the single-score study's trials join the front
 
 Writes DIR/study.journal (the studies; --resume continues them, here or on another machine),
 DIR/tuning.json (summary: trials run / pruned, wall time, what stopped each study; every
@@ -16,9 +18,10 @@ trial), DIR/tuned_gains.yaml, DIR/report.md, DIR/tuning_convergence.png (with --
 DIR/tuning_convergence_pareto.png and DIR/pareto.png); --write-fragment also copies
 tuned_gains.yaml to diagrams/fragments/tuned_gains.yaml (the scenario files' controller
 blocks inherit it), --write-docs the pictures to docs/images/. Bad input (the spec,
---candidates, --truths, --sampler, --controllers, --workers, --resume): one line naming it,
-exit 2, before a cluster starts. SIGINT / SIGTERM: the workers are stopped, the journal
-keeps every trial told (--resume continues), exit 130 / 143. One tuning owns --out at a time.
+--candidates, --truths, --sampler, --controllers, --workers, --resume, --import-trials): one
+line naming it, exit 2, before a cluster starts. SIGINT / SIGTERM: the workers are stopped,
+the journal keeps every trial told (--resume continues), exit 130 / 143. One tuning owns
+--out at a time.
 """
 
 from __future__ import annotations
@@ -60,6 +63,11 @@ def main(argv=None) -> int:
     parser.add_argument("--sampler", default=None, help="override search.sampler (tpe, cmaes)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the studies of --out's study.journal")
+    parser.add_argument("--import-trials", default=None, metavar="DIR[,DIR...]",
+                        help="add the finished trials of earlier runs' studies of the same "
+                             "problem (other samplers, the other mode) to these studies: "
+                             "data for the front, the choice and the sampler, not counted "
+                             "against the budget")
     parser.add_argument("--write-fragment", action="store_true",
                         help=f"copy the result to {FRAGMENT.relative_to(REPO)}")
     parser.add_argument("--write-docs", action="store_true",
@@ -75,7 +83,9 @@ def main(argv=None) -> int:
         controllers = args.controllers.split(",") if args.controllers else None
         records = RunTuning(spec=spec, spec_path=args.spec, out_dir=Path(args.out),
                             workers=args.workers, scheduler=args.scheduler,
-                            controllers=controllers, resume=args.resume)
+                            controllers=controllers, resume=args.resume,
+                            import_from=args.import_trials.split(",") if args.import_trials
+                            else None)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -89,7 +99,8 @@ def main(argv=None) -> int:
     for rec in records:
         values = ", ".join(f"{v:.4g}" for v in rec["winner_values"] or [])
         print(f"{rec['name']}: {rec['trials_run']} trials ({rec['pruned']} pruned, "
-              f"{rec['infeasible']} infeasible) in {rec['wall_s'] / 60:.1f} min, stopped by "
+              f"{rec['infeasible']} infeasible; {rec['imported']} imported) in "
+              f"{rec['wall_s'] / 60:.1f} min, stopped by "
               f"{rec['stopped_by']}; chosen trial {rec['winner']} ({values or 'none feasible'})")
     if args.write_fragment:
         shutil.copyfile(Path(args.out) / "tuned_gains.yaml", FRAGMENT)

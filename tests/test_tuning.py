@@ -429,3 +429,46 @@ def test_compare_fronts_dominance_and_attainment():
     assert c["hypervolume_a"] == pytest.approx(Hypervolume(a, ref))
     # the area by hand: (0.33 − 0.1)(0.22 − 0.05) + (0.33 − 0.2)(0.05 − 0.02)
     assert c["hypervolume_a"] == pytest.approx(0.23 * 0.17 + 0.13 * 0.03)
+
+
+def test_imported_trials_join_the_front_but_not_the_budget(tmp_path, client):
+    """A Pareto study imports a single-score study's trials (same problem): their values are
+    recomputed for its mode from the per-truth records, they can be chosen, they cost no
+    budget, they are one step of the convergence curve, and a resume does not import twice."""
+    spec = _StudySpec(tmp_path, candidates=6)
+    single = _Tune(tmp_path, client, spec, tmp_path / "single")
+    assert single["mode"] == "single" and single["trials_run"] == 6
+    rec = _Tune(tmp_path, client, _StudySpec(tmp_path, candidates=4), tmp_path / "front",
+                pareto=True, import_from=[tmp_path / "single"])
+    imported = [t for t in rec["trials"] if str(t["source"]).startswith("imported")]
+    # trials 0 and 1 (scenario values, hand design) are this study's own enqueued ones
+    assert len(imported) == rec["imported"] == 4
+    assert rec["trials_run"] == 4 and rec["runs"] < single["runs"] + 2 * 2 * 4
+    assert len(rec["best_curve"]) == rec["trials_run"] + 1  # the import: one step
+    by_params = {json.dumps(t["params"], sort_keys=True): t for t in single["trials"]}
+    for t in imported:
+        src = by_params[json.dumps(t["params"], sort_keys=True)]
+        assert t["truths"] == src["truths"] and t["constraints"] == src["constraints"]
+        if t["usable"]:
+            assert t["values"] == pytest.approx(
+                [np.percentile([r["P"] for r in src["truths"]], 90),
+                 np.percentile([r["F"] for r in src["truths"]], 90)])
+    usable = [t for t in rec["trials"] if t["usable"]]
+    assert any(t in imported for t in usable)
+    for t in rec["front"]:  # imported or not, no usable trial dominates a front point
+        assert not any(u["values"][0] <= t["values"][0] and u["values"][1] <= t["values"][1]
+                       and u["values"] != t["values"] for u in usable)
+    again = _Tune(tmp_path, client, _StudySpec(tmp_path, candidates=8), tmp_path / "front",
+                  pareto=True, resume=True, import_from=[tmp_path / "single"])
+    assert again["imported"] == 4 and again["trials_run"] == 8
+    assert len(again["trials"]) == 8 + 4  # nothing imported twice
+
+    other = tmp_path / "other"
+    other.mkdir()
+    _Tune(other, client, _StudySpec(other, truths=3), other / "out")
+    with pytest.raises(ConfigError, match="made on another problem"):
+        _Tune(tmp_path, client, _StudySpec(tmp_path), tmp_path / "third",
+              import_from=[other / "out"])
+    with pytest.raises(ConfigError, match="--import-trials: .*no such file"):
+        _Tune(tmp_path, client, _StudySpec(tmp_path), tmp_path / "fourth",
+              import_from=[tmp_path / "nowhere"])

@@ -34,18 +34,28 @@ def WriteTuningReport(records: list[dict], spec, out_dir: Path) -> list[str]:
          f"{c.max_torque_rate_rms:g} N·m/s. Stopping rule: the best improved < "
          f"{100 * s.improvement:g} % over the last third of the trials (from {s.min_trials}).",
          "", "| controller | trials run | pruned | infeasible | failed | runs | wall [min] | "
-         "stopped by | chosen trial | its value(s) | hand design's value(s) |",
-         "|---|---|---|---|---|---|---|---|---|---|---|"]
+         "imported | stopped by | chosen trial | its value(s) | hand design's value(s) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in records:
         hand = r["hand_design"]
         L.append(f"| {r['name']} | {r['trials_run']} | {r['pruned']} | {r['infeasible']} | "
-                 f"{r['failed']} | {r['runs']} | {r['wall_s'] / 60:.1f} | {r['stopped_by']} | "
-                 f"{_F(r['winner'], '{}')} | "
+                 f"{r['failed']} | {r['runs']} | {r['wall_s'] / 60:.1f} | "
+                 f"{r.get('imported', 0)} | {r['stopped_by']} | "
+                 f"{_F(r['winner'], '{}')}"
+                 + (" (imported)" if r["winner"] is not None and str(
+                     r["trials"][r["winner"]].get("source") or "").startswith("imported")
+                    else "") + " | "
                  + (", ".join(_F(v) for v in r["winner_values"]) if r["winner_values"]
                     else "—") + " | "
                  + (", ".join(_F(v) for v in hand["values"]) + ("" if hand["usable"] else
                                                                 " (not usable)")
                     if hand and hand["values"] else "—") + " |")
+    for r in records:
+        if r.get("imported_from"):
+            L.append(f"{r['name']}: imported the finished trials of "
+                     + ", ".join(f"`{k}`" for k in r["imported_from"])
+                     + " (same truths, objective, constraints and search space; not counted "
+                     "in its trials run, one step of its convergence curve).")
     L.append("")
     files = ["report.md"]
     for r in records:

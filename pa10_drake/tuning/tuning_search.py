@@ -35,6 +35,16 @@ The study lives in `out_dir/study.journal` (Optuna's journal file storage, one s
 controller, `<name>` or `<name>-pareto`): `resume` continues it — on this machine or another —
 with the trials already told kept; a trial left running by an interrupt is marked failed and
 its parameters enqueued again.
+
+6. **Imported trials** (`ImportTrials`, `tune.py --import-trials DIR`): the finished trials of
+   the same controller's studies in other journals — either mode, any sampler — become this
+   study's data when they were made on the same problem (truths, objective, constraints,
+   search space and rules: `_Problem`), their values recomputed for this study's mode from
+   the per-truth records (`Values`). They enter the front, the choice and the sampler's model;
+   they cost this study nothing, so they are not counted against its budget, and the
+   convergence curve takes them as one step at the import (the stopping rule then needs a
+   third of the curve after it). Each source study is imported once; a trial whose
+   parameters the study holds already is skipped.
 """
 
 from __future__ import annotations
@@ -424,19 +434,31 @@ def _Usable(t) -> bool:
 def BestCurve(trials, spec: TuneSpec) -> list[float]:
     """After each finished trial (by number): the best usable value (min), or with
     `pareto` the front's hypervolume over the reference (both scaled by the objective's
-    scales); inf / 0 while none is usable."""
+    scales); inf / 0 while none is usable. A run of imported trials is one step."""
     curve, best, pts = [], math.inf, []
     o = spec.objective
     ref = (o.pareto_reference[0] / o.position_scale, o.pareto_reference[1] / o.force_scale)
+
+    def Now():
+        return Hypervolume(pts, ref) if spec.search.pareto else best
+
+    pending = False  # a run of imported trials: one step of the curve, at its end
     for t in sorted(trials, key=lambda t: t.number):
         if t.state.name not in ("COMPLETE", "PRUNED"):
             continue
+        imported = bool(t.user_attrs.get("imported"))
+        if pending and not imported:
+            curve.append(Now())
+        pending = imported
         if _Usable(t):
             if spec.search.pareto:
                 pts.append((t.values[0] / o.position_scale, t.values[1] / o.force_scale))
             else:
                 best = min(best, t.values[0])
-        curve.append(Hypervolume(pts, ref) if spec.search.pareto else best)
+        if not imported:
+            curve.append(Now())
+    if pending:
+        curve.append(Now())
     return curve
 
 
@@ -487,6 +509,92 @@ def _Fingerprint(spec: TuneSpec, ctrl: ControllerSearch, problem: Problem) -> st
         "truths": problem.truths, "objective": spec.objective, "constraints": spec.constraints,
         "controller": ctrl, "sampler": s.sampler, "pruner": s.pruner, "seed": s.seed,
         "pareto": s.pareto}), sort_keys=True)
+
+
+def _Problem(fingerprint: str) -> dict:
+    """The part of a study's fingerprint that makes its trials another study's data: the
+    truths, objective, constraints and the controller's search space and rules (not the
+    sampler, pruner, seed or mode)."""
+    d = json.loads(fingerprint or "{}")
+    return {k: d.get(k) for k in ("truths", "objective", "constraints", "controller")}
+
+
+def _ImportedTrial(t, spec: TuneSpec, label: str):
+    """A finished trial of another study as one of this study's (module docstring, 6), or
+    None when it holds no truth record to recompute its values from."""
+    from optuna.trial import TrialState, create_trial
+
+    truths = t.user_attrs.get("truths")
+    if t.state not in (TrialState.COMPLETE, TrialState.PRUNED) or not truths:
+        return None
+    cons = t.user_attrs.get("constraints")
+    complete = bool(t.user_attrs.get("complete_truths", False))
+    feasible = Feasible(cons)
+    attrs = {k: t.user_attrs[k] for k in ("truths", "constraints", "complete_truths", "why",
+                                          "clipped") if k in t.user_attrs}
+    attrs.update(source=f"imported: {label} trial {t.number}", imported=True)
+    # the running values a single-score study's pruner compares at each truth
+    steps = ({k + 1: Values(truths[:k + 1], spec)[0] for k in range(len(truths))}
+             if not spec.search.pareto else None)
+    if feasible and not complete:  # stopped by its own pruner
+        return create_trial(state=TrialState.PRUNED, params=t.params,
+                            distributions=t.distributions, user_attrs=attrs,
+                            intermediate_values=steps,
+                            constraints=dict(zip(CONSTRAINT_NAMES, cons)))
+    values = Values(truths, spec)
+    return create_trial(state=TrialState.COMPLETE, params=t.params,
+                        distributions=t.distributions, user_attrs=attrs,
+                        intermediate_values=steps,
+                        values=values if feasible else _Penalised(values, cons, spec),
+                        constraints=dict(zip(CONSTRAINT_NAMES, cons)))
+
+
+def ImportTrials(study, spec: TuneSpec, ctrl: ControllerSearch, problem: Problem,
+                 sources: list, log=sys.stderr) -> int:
+    """Adds to `study` the finished trials of `ctrl`'s studies (`<name>`, `<name>-pareto`) in
+    the journals of the folders `sources` (module docstring, 6); returns how many were added.
+    A source study made on another problem is refused (ConfigError), not skipped."""
+    import optuna
+
+    own = _Problem(_Fingerprint(spec, ctrl, problem))
+    done = set(study.user_attrs.get("imported_from", []))
+    # the parameters held already, the enqueued (waiting) trials' among them
+    seen = {json.dumps(t.params or t.system_attrs.get("fixed_params", {}), sort_keys=True)
+            for t in study.get_trials(deepcopy=False)}
+    added = 0
+    for src in sources:
+        path = Path(src) / JOURNAL
+        if not path.is_file():
+            raise ConfigError(f"--import-trials: {path}: no such file (a folder of an earlier "
+                              f"scripts/tune.py run)")
+        storage = Storage(Path(src))
+        names = [s.study_name for s in optuna.get_all_study_summaries(storage)]
+        for name in (ctrl.name, ctrl.name + "-pareto"):
+            key = f"{Path(src).resolve()}#{name}"
+            if name not in names or key in done:
+                continue
+            other = optuna.load_study(study_name=name, storage=storage)
+            if other._study_id == study._study_id and other._storage is study._storage:
+                continue
+            if _Problem(other.user_attrs.get("fingerprint")) != own:
+                raise ConfigError(
+                    f"--import-trials: the study '{name}' in {path} was made on another "
+                    f"problem (truths, objective, constraints or the search space differ from "
+                    f"this spec's): its trials are not this study's data")
+            n = 0
+            for t in other.get_trials(deepcopy=False):
+                pkey = json.dumps(t.params, sort_keys=True)
+                frozen = None if pkey in seen else _ImportedTrial(t, spec, f"{src}#{name}")
+                if frozen is not None:
+                    study.add_trial(frozen)
+                    seen.add(pkey)
+                    n += 1
+            done.add(key)
+            study.set_user_attr("imported_from", sorted(done))
+            print(f"{ctrl.name}: imported {n} trials of the study '{name}' in {path}",
+                  file=log, flush=True)
+            added += n
+    return added
 
 
 def MakeSampler(spec: TuneSpec):
@@ -661,17 +769,21 @@ def _Line(log, ctrl, number, state, truths, values, cons) -> None:
 
 
 def Finished(study) -> int:
-    """The trials that count against the budget: complete and pruned."""
-    return sum(t.state.name in ("COMPLETE", "PRUNED") for t in study.get_trials(deepcopy=False))
+    """The trials that count against the budget: complete and pruned, not imported."""
+    return sum(t.state.name in ("COMPLETE", "PRUNED") and not t.user_attrs.get("imported")
+               for t in study.get_trials(deepcopy=False))
 
 
 def TuneController(spec: TuneSpec, ctrl: ControllerSearch, client, out_dir: Path,
                    resume: bool = False, log=sys.stderr, problem: Problem | None = None,
-                   run=None) -> dict:
+                   run=None, import_from: list | None = None) -> dict:
     """The study of one controller (module docstring), run until the stopping rule holds or
-    the budget is spent; returns its record."""
+    the budget is spent; returns its record. `import_from`: folders whose studies' trials
+    are added first (`ImportTrials`)."""
     problem = problem if problem is not None else Problem(spec, ctrl)
     study = OpenStudy(spec, ctrl, problem, Storage(out_dir), resume, log)
+    if import_from:
+        ImportTrials(study, spec, ctrl, problem, import_from, log)
     s = spec.search
     t0 = time.perf_counter()
     wall0 = float(study.user_attrs.get("wall_s", 0.0))
@@ -716,11 +828,18 @@ def StudyRecord(study, spec: TuneSpec, ctrl: ControllerSearch, problem: Problem,
         if not spec.search.pareto else "none",
         "scenarios": [sc.scenario for sc in ctrl.scenarios],
         "controller_tag": "!" + problem.kind, "fixed": ctrl.fixed,
-        "trials_run": states.count("COMPLETE") + states.count("PRUNED"),
-        "complete": states.count("COMPLETE"), "pruned": states.count("PRUNED"),
+        "trials_run": Finished(study),
+        "complete": sum(s == "COMPLETE" and not t.user_attrs.get("imported")
+                        for s, t in zip(states, trials)),
+        "pruned": sum(s == "PRUNED" and not t.user_attrs.get("imported")
+                      for s, t in zip(states, trials)),
         "failed": states.count("FAIL"),
-        "infeasible": sum(t.state.name == "COMPLETE" and not _Usable(t) for t in trials),
-        "runs": sum(2 * len(t.user_attrs.get("truths") or []) for t in trials),
+        "infeasible": sum(t.state.name == "COMPLETE" and not _Usable(t)
+                          and not t.user_attrs.get("imported") for t in trials),
+        "runs": sum(2 * len(t.user_attrs.get("truths") or []) for t in trials
+                    if not t.user_attrs.get("imported")),
+        "imported": sum(bool(t.user_attrs.get("imported")) for t in trials),
+        "imported_from": list(study.user_attrs.get("imported_from", [])),
         "wall_s": float(study.user_attrs.get("wall_s", 0.0)), "stopped_by": stopped_by,
         "best_curve": BestCurve(trials, spec),
         "winner": None if winner is None else winner.number,
@@ -756,7 +875,8 @@ def TunedFragment(records: list[dict], spec_path: str) -> str:
 
 def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | None = None,
               scheduler: str | None = None, controllers: list[str] | None = None,
-              resume: bool = False, log=sys.stderr, client=None, run=None) -> list[dict]:
+              resume: bool = False, log=sys.stderr, client=None, run=None,
+              import_from: list | None = None) -> list[dict]:
     """Tunes the spec's controllers (all, or `controllers`) and writes out_dir/study.journal,
     out_dir/tuning.json, out_dir/tuned_gains.yaml, out_dir/report.md and the plots. Every
     input is checked (each controller's scenarios loaded, its fields found) and `out_dir`
@@ -781,12 +901,19 @@ def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | N
                           f"continue its studies, or choose another --out")
     if resume and not (out_dir / JOURNAL).exists():
         raise ConfigError(f"--resume: {out_dir / JOURNAL}: no such file (nothing to resume)")
+    for src in import_from or []:
+        if not (Path(src) / JOURNAL).is_file():
+            raise ConfigError(f"--import-trials: {Path(src) / JOURNAL}: no such file (a "
+                              f"folder of an earlier scripts/tune.py run)")
+        if Path(src).resolve() == out_dir.resolve():
+            raise ConfigError(f"--import-trials: {src} is --out itself (--resume continues "
+                              f"its studies)")
     interrupts.Arm()  # from here a signal raises Interrupted (the folder is released)
     folder = ResultsFolder(out_dir)
     try:
         folder.Acquire(f"tuning {spec_path}", clear=False)  # one tuning per folder
         records = _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems,
-                        resume, log, client, run)
+                        resume, log, client, run, import_from)
         (out_dir / "tuned_gains.yaml").write_text(TunedFragment(records, spec_path))
         from pa10_drake.tuning.tuning_report import WriteTuningReport
 
@@ -799,12 +926,13 @@ def RunTuning(*, spec: TuneSpec, spec_path: str, out_dir: Path, workers: int | N
 def _Summary(records: list[dict]) -> dict:
     return {r["name"]: {k: r[k] for k in ("mode", "sampler", "pruner", "trials_run",
                                           "complete", "pruned", "failed", "infeasible", "runs",
-                                          "wall_s", "stopped_by", "winner", "winner_values")}
+                                          "wall_s", "stopped_by", "winner", "winner_values",
+                                          "imported")}
             for r in records}
 
 
 def _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, resume, log,
-          client, run) -> list[dict]:
+          client, run, import_from=None) -> list[dict]:
     """The studies of `RunTuning` on a cluster; tuning.json after each controller."""
     from pa10_drake.sweeps.sweep_runner import _Client, _Close, _WarmUp
 
@@ -817,7 +945,7 @@ def _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, resume
         records = []
         for ctrl, problem in zip(chosen, problems):
             records.append(TuneController(spec, ctrl, client, out_dir, resume, log, problem,
-                                          run))
+                                          run, import_from))
             with interrupts.Deferred():  # never a half-written tuning.json
                 (out_dir / "tuning.json").write_text(json.dumps(Jsonable(
                     {"spec": spec_path, "summary": _Summary(records),
