@@ -472,3 +472,61 @@ def test_imported_trials_join_the_front_but_not_the_budget(tmp_path, client):
     with pytest.raises(ConfigError, match="--import-trials: .*no such file"):
         _Tune(tmp_path, client, _StudySpec(tmp_path), tmp_path / "fourth",
               import_from=[tmp_path / "nowhere"])
+
+
+def test_nudged_parameters_move_by_units_in_the_last_place():
+    from pa10_drake.tuning.objective_noise import Nudged, Spread
+
+    p = {"kp": 6000.0, "zeta": 0.7, "friction_velocity": "trajectory"}
+    assert Nudged(p, 0) == p
+    three = Nudged(p, 3)
+    assert three["kp"] == 6000.0 + 3 * np.spacing(6000.0)
+    assert three["zeta"] == 0.7 + 3 * np.spacing(0.7) and three["zeta"] != p["zeta"]
+    assert three["friction_velocity"] == "trajectory"
+    s = Spread([1.0, 1.2, 1.1, None, math.nan])
+    assert (s["min"], s["median"], s["max"]) == (1.0, 1.1, 1.2)
+    assert s["spread"] == pytest.approx(0.2 / 1.1)
+
+
+KP0 = 3000.0
+
+
+def _UlpRun(task):
+    """The rigged run, P moved by 0.01 mm per unit in the last place of K_mp above KP0."""
+    from pa10_drake.scenario.scenario_files import ParseYaml
+
+    kp = ParseYaml(task["overrides"], "overrides")["controller"]["gains"]["kp_motion"][0]
+    return _FakeRun(dict(task, rig_bad=0.01 * round((kp - KP0) / np.spacing(KP0))))
+
+
+def test_replicates_measure_the_spread_of_the_values(tmp_path, client):
+    from pa10_drake.tuning.objective_noise import Replicate
+
+    spec = LoadTuneSpec(_StudySpec(tmp_path))
+    ctrl = spec.controllers[0]
+    rec = Replicate(spec, ctrl, {"kp": KP0, "zeta": 0.7}, 3, client, run=_UlpRun)
+    # replicate r, truth k: P = 0.1 · 4000 / K_mp · (1 + 0.01 k) + 0.01 r
+    p90 = [np.percentile([0.1 * 4000 / KP0 * (1 + 0.01 * k) + 0.01 * r for k in (0, 1)], 90)
+           for r in range(3)]
+    assert rec["p90_P"]["min"] == pytest.approx(p90[0])
+    assert rec["p90_P"]["max"] == pytest.approx(p90[2])
+    assert rec["p90_P"]["spread"] == pytest.approx((p90[2] - p90[0]) / p90[1])
+    assert rec["p90_F"]["spread"] == pytest.approx(0.0, abs=1e-12)  # F does not see the ulps
+    assert rec["per_truth"][0]["P"]["spread"] == pytest.approx(0.02 / (0.4 / 3 + 0.01))
+    assert rec["feasible"] == [True, True, True] and rec["truths"] == 2
+    with pytest.raises(ValueError, match="replicates: 1"):
+        Replicate(spec, ctrl, {"kp": KP0, "zeta": 0.7}, 1, client, run=_UlpRun)
+
+
+def test_tune_noise_names_bad_input(tmp_path, capsys):
+    sys_path = REPO / "scripts"
+    import importlib.util
+
+    mod_spec = importlib.util.spec_from_file_location("tune_noise", sys_path / "tune_noise.py")
+    mod = importlib.util.module_from_spec(mod_spec)
+    mod_spec.loader.exec_module(mod)
+    assert mod.main([str(tmp_path / "nowhere")]) == 2
+    assert "tuning.json: no such file" in capsys.readouterr().err
+    (tmp_path / "tuning.json").write_text('{"spec": "x", "controllers": []}')
+    assert mod.main([str(tmp_path), "--replicates", "1"]) == 2
+    assert "--replicates: 1" in capsys.readouterr().err
