@@ -407,6 +407,12 @@ def test_the_selection_rule_on_a_front():
     assert Winner(trials, spec).number == 2
     spec.objective.pareto_force_bound = 0.02  # none within: the lowest force p90
     assert Winner(trials, spec).number == 3
+    # an inadmissible trial (refused on the truths' wall range) is neither front nor choice:
+    # without trial 2, trial 4 (3.5, 0.05) is on the front and the choice within 0.05
+    spec.objective.pareto_force_bound = 0.05
+    admissible = lambda t: t.number != 2  # noqa: E731
+    assert [t.number for t in Front(trials, admissible)] == [0, 1, 4, 3]
+    assert Winner(trials, spec, admissible).number == 4
 
 
 def test_compare_fronts_dominance_and_attainment():
@@ -530,3 +536,44 @@ def test_tune_noise_names_bad_input(tmp_path, capsys):
     (tmp_path / "tuning.json").write_text('{"spec": "x", "controllers": []}')
     assert mod.main([str(tmp_path), "--replicates", "1"]) == 2
     assert "--replicates: 1" in capsys.readouterr().err
+
+
+def test_admissible_gains_are_stable_on_every_wall_the_truths_declare():
+    """`Problem.Admissible` loads the force scenario at both ends of the truths' wall range:
+    force gains stable on the softest wall but not on the stiffest are refused, naming it."""
+    from pa10_drake.common.filters import LowPassCoefficient
+    from pa10_drake.control.stability import ContactStiffness, ForceLoopMatrix
+    from pa10_drake.scenario.scenario import LoadScenario
+
+    spec = LoadTuneSpec(SPEC, truths=2)
+    ctrl = next(c for c in spec.controllers if c.name == "multirate")
+    problem = Problem(spec, ctrl)
+    assert problem.WallRange() == [2.0e4, 2.0e5]
+    base = problem.ScenarioValues()
+
+    def Fields(scale):
+        fields = dict(base)
+        for key in ("controller.gains.kp_force", "controller.gains.ki_force"):
+            fields[key] = [scale * v for v in base[key]]
+        return fields
+
+    s = LoadScenario(filename=FIG7, scenario_name="multirate_1N")
+    T = s.controller.outer_period
+    alpha = LowPassCoefficient(base["controller.sensor_cutoff_hz"], T)
+
+    def Radius(scale, wall):
+        A = ForceLoopMatrix(scale * base["controller.gains.kp_force"][0],
+                            scale * base["controller.gains.ki_force"][0],
+                            base["controller.gains.kv_force"][0], ContactStiffness(wall), T,
+                            alpha)
+        return max(abs(np.linalg.eigvals(A)))
+
+    # scales of the shipped force gains from the closed form: one stable on every wall, one
+    # stable on 2e4 N/m but not on 2e5 N/m
+    grid = np.geomspace(0.05, 40.0, 120)
+    stable = [x for x in grid if Radius(x, 2e5) < 1.0 and Radius(x, 2e4) < 1.0]
+    scales = [x for x in grid if Radius(x, 2e4) < 1.0 and Radius(x, 2e5) > 1.001]
+    assert stable and scales
+    assert problem.Admissible(Fields(stable[-1])) == ""
+    why = problem.Admissible(Fields(scales[0]))
+    assert "on a wall of 200000 N/m" in why and "force loop unstable" in why

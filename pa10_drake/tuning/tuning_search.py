@@ -30,6 +30,11 @@ For each controller of the spec (`tuning_spec.py`):
 5. **The choice** (`Winner`): the feasible trial of lowest value that ran every truth; with
    `pareto`, on the feasible front, the lowest position p90 whose force p90 ≤
    `pareto_force_bound` (else the lowest force p90) — the same rule for every controller.
+   Only **admissible** trials are chosen and make the front (`Problem.Admissible`): gains
+   whose sampled force loop is stable on every wall the truth distribution declares (the
+   ends of the truths' `robot.wall.stiffness` range, `control/stability.CheckForceLoop`),
+   not only on the walls the study happened to draw. A trial refused there is a point of
+   the study but never its choice.
 
 The study lives in `out_dir/study.journal` (Optuna's journal file storage, one study per
 controller, `<name>` or `<name>-pareto`): `resume` continues it — on this machine or another —
@@ -245,6 +250,7 @@ class Problem:
             for path in [f.field] + f.also:
                 self.truth_bases[path] = FieldBase(scenario, path)
         self.truths = DrawSamples(spec.truths, self.truth_bases)
+        self._admissible: dict[str, str] = {}  # Admissible's answers by candidate
         self.param_bases = {}
         for sc, _, _, loaded in self.refs:
             for a in ctrl.apply:
@@ -254,6 +260,46 @@ class Problem:
                     raise ConfigError(f"controllers[{ctrl.name}].apply: {e} (in scenario "
                                       f"{sc.scenario})") from None
                 self.param_bases.setdefault(a.field, base)
+
+    def WallRange(self) -> list[float]:
+        """The wall stiffnesses the truths can draw: the ends of the truth field
+        `robot.wall.stiffness` ([] when the truths do not vary it)."""
+        for f in self.spec.truths.fields:
+            if "robot.wall.stiffness" in [f.field] + f.also and f.low is not None and \
+                    f.high is not None and not f.distribution.startswith("scale_"):
+                return [float(f.low), float(f.high)]
+        return []
+
+    def Admissible(self, field_values: dict) -> str:
+        """'' if the candidate's force scenarios pass the scenario's checks on every wall of
+        `WallRange` (module docstring, 5), else the first refusal."""
+        key = json.dumps(Jsonable(field_values), sort_keys=True)
+        if key in self._admissible:
+            return self._admissible[key]
+        from pa10_drake.scenario.scenario import LoadScenario
+
+        fixed = ParseYaml(self.ctrl.fixed, "fixed") or {}
+        values = _Broadcast(field_values, self.param_bases)
+        why = ""
+        for sc, filename, name, scenario in self.refs:
+            if why or not scenario.task_reference.force_enabled:
+                continue
+            lists = {}
+            for path in values:
+                names, index = SplitPath(path)
+                if index is not None:
+                    lists[".".join(names)] = FieldBase(scenario, ".".join(names))
+            for k in self.WallRange():
+                over = DeepMerge(copy.deepcopy(fixed), Overrides(values, lists))
+                over = DeepMerge(over, {"robot": {"wall": {"stiffness": k}}})
+                try:
+                    LoadScenario(filename=filename, scenario_name=name,
+                                 scenario_text=DumpYaml(Jsonable(over)))
+                except ConfigError as e:
+                    why = f"{sc.scenario} on a wall of {k:g} N/m: {e}"
+                    break
+        self._admissible[key] = why
+        return why
 
     def ScenarioValues(self) -> dict:
         """The scenario's own parameter fields."""
@@ -474,24 +520,26 @@ def Converged(curve: list[float], spec: TuneSpec) -> bool:
     return math.isfinite(before) and (before - now) < s.improvement * abs(before)
 
 
-def Front(trials) -> list:
-    """The usable trials no other usable trial dominates (two values, both minimised)."""
-    usable = [t for t in trials if _Usable(t)]
+def Front(trials, admissible=None) -> list:
+    """The usable (and, given `admissible(trial) -> bool`, admissible) trials no other such
+    trial dominates (two values, both minimised)."""
+    usable = [t for t in trials if _Usable(t) and (admissible is None or admissible(t))]
     return sorted((t for t in usable if not any(
         u.values[0] <= t.values[0] and u.values[1] <= t.values[1] and u.values != t.values
         for u in usable)), key=lambda t: t.values[0])
 
 
-def Winner(trials, spec: TuneSpec):
-    """The chosen trial (module docstring, 5), or None if no trial is usable."""
+def Winner(trials, spec: TuneSpec, admissible=None):
+    """The chosen trial (module docstring, 5), or None if no trial is usable (and
+    admissible, given `admissible(trial) -> bool`)."""
     if spec.search.pareto:
-        front = Front(trials)
+        front = Front(trials, admissible)
         if not front:
             return None
         within = [t for t in front if t.values[1] <= spec.objective.pareto_force_bound]
         return (min(within, key=lambda t: t.values[0]) if within
                 else min(front, key=lambda t: t.values[1]))
-    usable = [t for t in trials if _Usable(t)]
+    usable = [t for t in trials if _Usable(t) and (admissible is None or admissible(t))]
     return min(usable, key=lambda t: (t.values[0], t.number)) if usable else None
 
 
@@ -811,7 +859,14 @@ def StudyRecord(study, spec: TuneSpec, ctrl: ControllerSearch, problem: Problem,
                 stopped_by: str) -> dict:
     """The controller's record in tuning.json (and for the report and the plots)."""
     trials = study.get_trials(deepcopy=False)
-    winner = Winner(trials, spec)
+
+    def Admissible(t):
+        return not problem.Admissible(CandidateValues(ctrl, t.params))
+
+    winner = Winner(trials, spec, Admissible)
+    # the usable trials the wall range refuses (module docstring, 5)
+    refused = {t.number: problem.Admissible(CandidateValues(ctrl, t.params))
+               for t in trials if _Usable(t) and not Admissible(t)}
     states = [t.state.name for t in trials]
     hand = next((t for t in trials if t.user_attrs.get("source") == "hand design"), None)
 
@@ -820,7 +875,7 @@ def StudyRecord(study, spec: TuneSpec, ctrl: ControllerSearch, problem: Problem,
                 "params": t.params, "values": t.values, "constraints":
                 t.user_attrs.get("constraints"), "feasible": Feasible(t.user_attrs.get(
                     "constraints")), "usable": _Usable(t), "truths": t.user_attrs.get("truths"),
-                "why": t.user_attrs.get("why")}
+                "why": t.user_attrs.get("why"), "refused": refused.get(t.number)}
 
     record = {
         "name": ctrl.name, "study": study.study_name, "mode": "pareto" if spec.search.pareto
@@ -848,7 +903,9 @@ def StudyRecord(study, spec: TuneSpec, ctrl: ControllerSearch, problem: Problem,
         "winner_fields": None if winner is None else _Broadcast(
             CandidateValues(ctrl, winner.params), problem.param_bases),
         "hand_design": None if hand is None else Row(hand),
-        "front": [Row(t) for t in Front(trials)] if spec.search.pareto else None,
+        "front": [Row(t) for t in Front(trials, Admissible)] if spec.search.pareto else None,
+        "wall_range": problem.WallRange(),
+        "refused_on_the_wall_range": sorted(refused),
         "trials": [Row(t) for t in trials],
     }
     return Jsonable(record)
