@@ -96,13 +96,24 @@ def test_a_controller_row_scales_the_cases_own_gains():
 
 
 def test_every_row_loads():
+    """Every row's override names real fields and values: it loads, or only the force loop's
+    stability check refuses it (at stiff shipped gains the ×0.5 filter and ×2 integral rows
+    are unstable, and the breakdown records them as refused rows)."""
+    from pa10_drake.common.config_check import ConfigError
     from pa10_drake.scenario.scenario import LoadScenario
     from pa10_drake.scenario.scenario_files import DumpYaml
 
+    loaded = 0
     for label, override in f9.FIG9_ROWS:
         for case in ("multirate", "conventional"):
-            LoadScenario(filename=f9.FIG9, scenario_name=case,
-                         scenario_text=DumpYaml(f9._Override(f9.FIG9, case, override)))
+            try:
+                LoadScenario(filename=f9.FIG9, scenario_name=case,
+                             scenario_text=DumpYaml(f9._Override(f9.FIG9, case, override)))
+                loaded += 1
+            except ConfigError as e:
+                assert "make the sampled force loop unstable" in str(e), (label, case, str(e))
+                assert any(k in label for k in ("filter", "gains", "integral")), (label, case)
+    assert loaded >= 2 * len(f9.FIG9_ROWS) - 4
 
 
 def test_the_force_gain_scale_multiplies_under_every_row():
