@@ -54,7 +54,6 @@ its parameters enqueued again.
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import sys
@@ -278,20 +277,13 @@ class Problem:
             return self._admissible[key]
         from pa10_drake.scenario.scenario import LoadScenario
 
-        fixed = ParseYaml(self.ctrl.fixed, "fixed") or {}
         values = _Broadcast(field_values, self.param_bases)
         why = ""
         for sc, filename, name, scenario in self.refs:
             if why or not scenario.task_reference.force_enabled:
                 continue
-            lists = {}
-            for path in values:
-                names, index = SplitPath(path)
-                if index is not None:
-                    lists[".".join(names)] = FieldBase(scenario, ".".join(names))
             for k in self.WallRange():
-                over = DeepMerge(copy.deepcopy(fixed), Overrides(values, lists))
-                over = DeepMerge(over, {"robot": {"wall": {"stiffness": k}}})
+                over = self.Override(scenario, values, {"robot.wall.stiffness": k})
                 try:
                     LoadScenario(filename=filename, scenario_name=name,
                                  scenario_text=DumpYaml(Jsonable(over)))
@@ -325,22 +317,30 @@ class Problem:
                                       f.distribution.startswith("scale_"))
         return values
 
+    def Override(self, scenario, *layers: dict) -> dict:
+        """The controller's `fixed` overrides, then each layer of dotted field values (truth,
+        candidate, …) on top, as one scenario override (an indexed path keeps the scenario's
+        other entries of its list)."""
+        lists = {}
+        for layer in layers:
+            for path in layer:
+                names, index = SplitPath(path)
+                if index is not None:
+                    lists[".".join(names)] = FieldBase(scenario, ".".join(names))
+        over = ParseYaml(self.ctrl.fixed, "fixed") or {}
+        for layer in layers:
+            over = DeepMerge(over, Overrides(layer, lists))
+        return over
+
     def Tasks(self, trial: int, field_values: dict, truths: list[int],
               metrics: list[str]) -> list[dict]:
         """The worker tasks (plain data, `sweep_runner.RunTask`) of a trial on the truths."""
-        fixed = ParseYaml(self.ctrl.fixed, "fixed") or {}
         field_values = _Broadcast(field_values, self.param_bases)
         tasks = []
         for k in truths:
             truth = self.TruthValues(k)
             for sc, filename, name, scenario in self.refs:
-                lists = {}
-                for path in list(truth) + list(field_values):
-                    names, index = SplitPath(path)
-                    if index is not None:
-                        lists[".".join(names)] = FieldBase(scenario, ".".join(names))
-                over = DeepMerge(copy.deepcopy(fixed), Overrides(truth, lists))
-                over = DeepMerge(over, Overrides(field_values, lists))
+                over = self.Override(scenario, truth, field_values)
                 tasks.append(Jsonable({
                     "cell": trial * CELL + k, "scenario": sc.scenario,
                     "filename": str(filename), "name": name, "columns": {"truth": k},
@@ -492,7 +492,7 @@ def BestCurve(trials, spec: TuneSpec) -> list[float]:
     for t in sorted(trials, key=lambda t: t.number):
         if t.state.name not in ("COMPLETE", "PRUNED"):
             continue
-        imported = bool(t.user_attrs.get("imported"))
+        imported = _Imported(t)
         if pending and not imported:
             curve.append(Now())
         pending = imported
@@ -816,9 +816,14 @@ def _Line(log, ctrl, number, state, truths, values, cons) -> None:
           file=log, flush=True)
 
 
+def _Imported(t) -> bool:
+    """A trial another study ran (`ImportTrials`)."""
+    return bool(t.user_attrs.get("imported"))
+
+
 def Finished(study) -> int:
     """The trials that count against the budget: complete and pruned, not imported."""
-    return sum(t.state.name in ("COMPLETE", "PRUNED") and not t.user_attrs.get("imported")
+    return sum(t.state.name in ("COMPLETE", "PRUNED") and not _Imported(t)
                for t in study.get_trials(deepcopy=False))
 
 
@@ -860,13 +865,15 @@ def StudyRecord(study, spec: TuneSpec, ctrl: ControllerSearch, problem: Problem,
     """The controller's record in tuning.json (and for the report and the plots)."""
     trials = study.get_trials(deepcopy=False)
 
+    # why the wall range refuses a usable trial ('' if it does not; module docstring, 5)
+    why = {t.number: problem.Admissible(CandidateValues(ctrl, t.params))
+           for t in trials if _Usable(t)}
+    refused = {n: w for n, w in why.items() if w}
+
     def Admissible(t):
-        return not problem.Admissible(CandidateValues(ctrl, t.params))
+        return t.number not in refused
 
     winner = Winner(trials, spec, Admissible)
-    # the usable trials the wall range refuses (module docstring, 5)
-    refused = {t.number: problem.Admissible(CandidateValues(ctrl, t.params))
-               for t in trials if _Usable(t) and not Admissible(t)}
     states = [t.state.name for t in trials]
     hand = next((t for t in trials if t.user_attrs.get("source") == "hand design"), None)
 
@@ -884,16 +891,14 @@ def StudyRecord(study, spec: TuneSpec, ctrl: ControllerSearch, problem: Problem,
         "scenarios": [sc.scenario for sc in ctrl.scenarios],
         "controller_tag": "!" + problem.kind, "fixed": ctrl.fixed,
         "trials_run": Finished(study),
-        "complete": sum(s == "COMPLETE" and not t.user_attrs.get("imported")
-                        for s, t in zip(states, trials)),
-        "pruned": sum(s == "PRUNED" and not t.user_attrs.get("imported")
-                      for s, t in zip(states, trials)),
+        "complete": sum(s == "COMPLETE" and not _Imported(t) for s, t in zip(states, trials)),
+        "pruned": sum(s == "PRUNED" and not _Imported(t) for s, t in zip(states, trials)),
         "failed": states.count("FAIL"),
-        "infeasible": sum(t.state.name == "COMPLETE" and not _Usable(t)
-                          and not t.user_attrs.get("imported") for t in trials),
+        "infeasible": sum(t.state.name == "COMPLETE" and not _Usable(t) and not _Imported(t)
+                          for t in trials),
         "runs": sum(2 * len(t.user_attrs.get("truths") or []) for t in trials
-                    if not t.user_attrs.get("imported")),
-        "imported": sum(bool(t.user_attrs.get("imported")) for t in trials),
+                    if not _Imported(t)),
+        "imported": sum(_Imported(t) for t in trials),
         "imported_from": list(study.user_attrs.get("imported_from", [])),
         "wall_s": float(study.user_attrs.get("wall_s", 0.0)), "stopped_by": stopped_by,
         "best_curve": BestCurve(trials, spec),
