@@ -536,6 +536,16 @@ def test_tune_noise_names_bad_input(tmp_path, capsys):
     (tmp_path / "tuning.json").write_text('{"spec": "x", "controllers": []}')
     assert mod.main([str(tmp_path), "--replicates", "1"]) == 2
     assert "--replicates: 1" in capsys.readouterr().err
+    assert mod.main([str(tmp_path), "--rechoose", "--layers", "0"]) == 2
+    assert "--layers: 0" in capsys.readouterr().err
+    assert mod.main([str(tmp_path), "--rechoose", "--window", "-1"]) == 2
+    assert "--window: -1" in capsys.readouterr().err
+    assert mod.main([str(tmp_path), "--write-fragment"]) == 2
+    assert "--write-fragment: only with --rechoose" in capsys.readouterr().err
+    (tmp_path / "tuning.json").write_text(json.dumps({"spec": "x", "controllers": [
+        {"name": "multirate", "mode": "single", "winner": 0, "trials": []}]}))
+    assert mod.main([str(tmp_path), "--rechoose"]) == 2
+    assert "--rechoose: multirate's study" in capsys.readouterr().err
 
 
 def test_admissible_gains_are_stable_on_every_wall_the_truths_declare():
@@ -577,3 +587,58 @@ def test_admissible_gains_are_stable_on_every_wall_the_truths_declare():
     assert problem.Admissible(Fields(stable[-1])) == ""
     why = problem.Admissible(Fields(scales[0]))
     assert "on a wall of 200000 N/m" in why and "force loop unstable" in why
+
+
+def test_the_choice_on_replicates_sees_through_a_lucky_draw(tmp_path, client):
+    """The study's chosen point had a lucky force draw: its nudged replicates run 0.03 N
+    higher. On the median of 3 runs per truth it leaves the bound, and the rule chooses the
+    next front point; the other candidates' values are their recorded ones (the rigged run
+    does not see the ulps), and only the candidates are re-run, replicates 1 and 2 only."""
+    from pa10_drake.tuning.objective_noise import Candidates, Layers, ReplicatedChoice
+
+    bound = 0.095
+    path = _StudySpec(tmp_path, candidates=10, objective=f"{{pareto_force_bound: {bound}}}")
+    rec = _Tune(tmp_path, client, path, tmp_path / "out", pareto=True)
+    spec = LoadTuneSpec(path, pareto=True)
+    won = rec["trials"][rec["winner"]]
+    W = won["params"]["kp"]
+    assert won["values"][1] <= bound
+
+    def Lucky(task):
+        from pa10_drake.scenario.scenario_files import ParseYaml
+
+        kp = ParseYaml(task["overrides"], "overrides")["controller"]["gains"]["kp_motion"][0]
+        row = _FakeRun(task)
+        if 0 < (kp - W) / np.spacing(W) < 5 and "force_error_N.std" in row["metrics"]:
+            row["metrics"]["force_error_N.std"] += 0.03  # the lucky point's other draws
+        return row
+
+    CALLS.clear()
+    out = ReplicatedChoice(rec, spec, spec.controllers[0], 3, client, layers=2, window=2.0,
+                           run=Lucky)
+    cands = Candidates(rec, spec, 2, 2.0)
+    assert {c["number"] for c in out["candidates"]} == {t["number"] for t in cands}
+    assert len(CALLS) == out["runs"] == 2 * 2 * 2 * len(cands)  # 2 replicates × 2 truths
+    layered = [t["number"] for layer in Layers([t for t in rec["trials"] if t["usable"]], 2)
+               for t in layer]
+    assert all(t["number"] in layered and t["values"][1] <= 2 * bound for t in cands)
+    by = {c["number"]: c for c in out["candidates"]}
+    assert by[won["number"]]["values"] == pytest.approx(
+        [won["values"][0], won["values"][1] + 0.03])
+    for c in out["candidates"]:
+        if c["number"] != won["number"]:
+            assert c["values"] == pytest.approx(c["recorded_values"], rel=1e-9)
+    usable = [c for c in out["candidates"] if c["usable"]]
+    within = [c for c in usable if c["values"][1] <= bound and not any(
+        u["values"][0] <= c["values"][0] and u["values"][1] <= c["values"][1]
+        and u["values"] != c["values"] for u in usable)]
+    assert won["values"][1] + 0.03 > bound and out["winner"] != won["number"]
+    assert out["winner"] == min(within, key=lambda c: c["values"][0])["number"]
+    assert out["recorded_winner"] == won["number"] and out["winner_fields"]
+    front = Candidates(rec, spec, 1, 2.0)
+    assert all(t in rec["front"] for t in front)  # one layer: the study's front
+    with pytest.raises(ValueError, match="layers: 0"):
+        ReplicatedChoice(rec, spec, spec.controllers[0], 3, client, layers=0, run=Lucky)
+    single = dict(rec, mode="single")
+    with pytest.raises(ValueError, match="a single study"):
+        ReplicatedChoice(single, spec, spec.controllers[0], 3, client, run=Lucky)
