@@ -5,6 +5,7 @@
     python scripts/reproduce_paper.py --truth rigid      # the same on the rigid truth
     python scripts/reproduce_paper.py --quick --out tmp  # shortened runs (a few minutes)
     python scripts/reproduce_paper.py --docs             # + docs/reproduction.md, docs/images/
+    python scripts/reproduce_paper.py --workers 2        # the runs on 2 processes
     python scripts/reproduce_paper.py --report-only --out DIR [--docs]   # no simulation
 
 Runs, under one default truth (stated at the top of the report):
@@ -29,7 +30,10 @@ summary.json, log.npz, plots, replay.html), `fig3c.png`, `fig4.png`, `fig5.png`,
 the report is built from). Bad input (an --out that is a file, --report-only without a
 study.json there): one line naming it, exit 2. One study owns --out at a time. SIGINT /
 SIGTERM: the run in progress stops and keeps its results, the study ends there (exit 130 /
-143; the finished runs are in runs/).
+143; the finished runs are in runs/); with --workers the runs in progress are abandoned (the
+workers killed) and the finished ones kept. --workers N: the runs on N local Dask worker
+processes (the sweeps' runner), the longest first, each worker its own Meshcat for the
+replays; the results are the serial study's.
 """
 
 from __future__ import annotations
@@ -67,9 +71,14 @@ def main(argv=None) -> int:
     parser.add_argument("--report-only", action="store_true",
                         help="rebuild claims.json / report.md from OUT/study.json, no runs")
     parser.add_argument("--no-meshcat", action="store_true", help="skip the replays")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="run the experiments on N local worker processes, the longest "
+                             "first (default 1: one after the other, one Meshcat)")
     args = parser.parse_args(argv)
     out = Path(args.out).resolve() if args.out else DefaultOut(args.truth)
     try:
+        if args.workers < 1:
+            raise ConfigError(f"--workers: {args.workers}; must be >= 1")
         if args.report_only:
             study = ReadStudy(out)
         ResultsFolder(out).Check()
@@ -125,12 +134,13 @@ def _Study(args, out: Path, study: dict | None) -> int:
         (out / "study.json").write_text(json.dumps(Jsonable(study), indent=2))
     else:
         meshcat = None
-        if not args.no_meshcat:
+        if not args.no_meshcat and args.workers == 1:
             from pydrake.geometry import Meshcat, MeshcatParams
 
             meshcat = Meshcat(MeshcatParams(port=0))  # one, reused by every run (replays)
         study = RunStudy(quick=args.quick, out=out, meshcat=meshcat, truth=args.truth,
-                         only=tuple(args.only))
+                         only=tuple(args.only), workers=args.workers,
+                         replay=not args.no_meshcat)
     claims = WriteOutputs(out, study)
     if args.docs:
         print(f"wrote {WriteDocs(out, study)}")

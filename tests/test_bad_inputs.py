@@ -303,3 +303,10 @@ def test_a_float_field_takes_a_big_but_finite_integer():
     s = LoadScenario(filename=FIG7, scenario_name="multirate_1N",
                      scenario_text="{safety: {max_contact_force: 100000000000000000000}}")
     assert s.safety.max_contact_force == 1e20 and math.isfinite(s.safety.max_contact_force)
+
+
+def test_reproduce_workers_must_be_positive(tmp_path):
+    out = tmp_path / "never"
+    _OneLine(_Run("reproduce_paper.py", "--workers", "0", "--out", out), "--workers: 0",
+             "must be >= 1")
+    assert not out.exists()

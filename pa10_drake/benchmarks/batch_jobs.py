@@ -68,15 +68,18 @@ def Study(opts: Options, log) -> dict:
     out_dir = Path(tempfile.mkdtemp(prefix="pa10_benchmark_study_"))
     args = ["--quick", "--only", "fig3c"] if opts.quick else []
     try:
+        # the runs on the Monte-Carlo's 2 workers, the longest first (reproduce_paper.py
+        # --workers; before it the study ran one run after the other: 163 s quiet)
         r = _Timed([sys.executable, str(REPO / "scripts" / "reproduce_paper.py"), "--no-meshcat",
-                    "--out", str(out_dir), *args], _Env(_Package()))
+                    "--workers", str(WORKERS), "--out", str(out_dir), *args],
+                   _Env(_Package()))
         study = out_dir / "study.json"
         if study.exists():
             runs = json.loads(study.read_text()).get("runs", {})
             r["runs"] = len(runs) if hasattr(runs, "__len__") else None
     finally:
         shutil.rmtree(out_dir, ignore_errors=True)
-    r.update(target_s=STUDY_TARGET_S, quick=opts.quick,
+    r.update(target_s=STUDY_TARGET_S, quick=opts.quick, workers=WORKERS,
              met=bool(r["returncode"] == 0 and not opts.quick and r["wall_s"] < STUDY_TARGET_S))
     log(f"study: {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU ({r.get('error', 'ok')})")
     return r

@@ -461,14 +461,82 @@ def _Rel(path: Path | None) -> str:
     return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
 
 
+_WORKER_MESHCAT = []  # a worker process's one Meshcat (replays), made at its first run
+
+
+def _RunOne(key: str, quick: bool, out: str, truth: str, replay: bool) -> tuple[dict, dict]:
+    """One experiment (by key) in a worker of the parallel study; a broken scenario gives
+    its `_NotRun` record, as in the serial study."""
+    exp = next(e for e in EXPERIMENTS if e.key == key)
+    meshcat = None
+    if replay:
+        if not _WORKER_MESHCAT:
+            from pydrake.geometry import Meshcat, MeshcatParams
+
+            _WORKER_MESHCAT.append(Meshcat(MeshcatParams(port=0)))
+        meshcat = _WORKER_MESHCAT[0]
+    try:
+        return RunExperiment(exp, quick=quick, meshcat=meshcat,
+                             out_dir=Path(out) / "runs" / f"{exp.file}_{exp.name}", truth=truth)
+    except Exception as e:
+        s = _NotRun(exp.key, f"{type(e).__name__}: {e}")
+        s["traceback"] = traceback.format_exc()
+        return s, {}
+
+
+def Cost(exp: Experiment, quick: bool) -> float:
+    """A run's expected cost (its plant steps: duration / time step), to start the longest
+    first when the study runs in parallel; 0 when its scenario does not load."""
+    from pa10_drake.scenario.scenario import LoadScenario
+
+    try:
+        sc = LoadScenario(filename=DIAGRAMS / f"{exp.file}.yaml", scenario_name=exp.name)
+        duration = min(exp.quick_duration, sc.duration) if quick else sc.duration
+        return duration / sc.robot.plant.time_step
+    except Exception:  # RunExperiment reports it
+        return 0.0
+
+
+def _Parallel(selected: list, workers: int, quick: bool, out: Path, truth: str,
+              replay: bool, done) -> None:
+    """The selected experiments on `workers` local Dask worker processes (the sweeps'
+    runner, docs/sweeps.md), the longest first; `done(exp, summary, logs, seconds)` as each
+    finishes. A signal ends the study: the workers are killed, the finished runs kept."""
+    from dask.distributed import as_completed
+
+    from pa10_drake.sweeps.sweep_runner import _Client, _Close, _WarmUp
+
+    order = sorted(selected, key=lambda e: -Cost(e, quick))
+    client, cluster = _Client(workers, None)
+    killed = False
+    try:
+        client.run(_WarmUp)
+        t0 = time.perf_counter()
+        futures = {client.submit(_RunOne, e.key, quick, str(out), truth, replay,
+                                 key=f"study-{e.key}", pure=False): e for e in order}
+        for fut in as_completed(futures):
+            s, lg = fut.result()
+            done(futures[fut], s, lg, s.get("wall_s") or time.perf_counter() - t0)
+            interrupts.Check()
+    except BaseException:
+        killed = True
+        raise
+    finally:
+        _Close(client, cluster, kill=killed)
+
+
 def RunStudy(*, quick: bool, out: Path, meshcat=None, truth: str = "default",
-             only: tuple[str, ...] = ()) -> dict:
+             only: tuple[str, ...] = (), workers: int = 1, replay: bool | None = None) -> dict:
     """Runs the study on `truth` ("default" or "rigid"), writes every output; returns the
-    study record."""
+    study record. `workers` > 1: the runs in that many worker processes (each its own
+    Meshcat for the replays when `replay`, default: `meshcat` given), the longest first;
+    the results are the serial study's, in the table's order."""
     import os
 
     if truth not in TRUTHS:
         raise ValueError(f"truth: '{truth}'; valid: {', '.join(TRUTHS)}")
+    if workers < 1:
+        raise ValueError(f"workers: {workers}; must be >= 1")
     out.mkdir(parents=True, exist_ok=True)
     started = datetime.datetime.now().isoformat(timespec="seconds")
     gains_text = GainsText(truth)
@@ -476,7 +544,19 @@ def RunStudy(*, quick: bool, out: Path, meshcat=None, truth: str = "default",
     summaries, logs = {}, {}
     wall0 = time.perf_counter()
     selected = [e for e in EXPERIMENTS if not only or any(o in e.key for o in only)]
-    for i, exp in enumerate(selected):
+
+    def Done(exp, s, lg, seconds):
+        s.setdefault("run", exp.key)
+        s.setdefault("figure", exp.figure)
+        summaries[exp.key], logs[exp.key] = s, lg
+        print(f"[{len(summaries):2d}/{len(selected)}] {exp.key:42s} {s['status']:12s} "
+              f"{seconds:6.1f} s  {reproduction_report.Headline(s)}", flush=True)
+
+    if workers > 1:
+        _Parallel(selected, workers, quick, out, truth,
+                  meshcat is not None if replay is None else replay, Done)
+        summaries = {e.key: summaries[e.key] for e in selected if e.key in summaries}
+    for exp in selected if workers == 1 else ():
         run_dir = out / "runs" / f"{exp.file}_{exp.name}"
         t0 = time.perf_counter()
         try:
@@ -485,18 +565,16 @@ def RunStudy(*, quick: bool, out: Path, meshcat=None, truth: str = "default",
         except Exception as e:  # one broken scenario must not hide the others' results
             s, lg = _NotRun(exp.key, f"{type(e).__name__}: {e}"), {}
             s["traceback"] = traceback.format_exc()
-        s.setdefault("run", exp.key)
-        s.setdefault("figure", exp.figure)
-        summaries[exp.key], logs[exp.key] = s, lg
-        print(f"[{i + 1:2d}/{len(selected)}] {exp.key:42s} {s['status']:12s} "
-              f"{time.perf_counter() - t0:6.1f} s  {reproduction_report.Headline(s)}", flush=True)
+        Done(exp, s, lg, time.perf_counter() - t0)
         interrupts.Check()  # a signal stopped that run (results kept): the study ends here
     figures = MakeFigures(out, logs, summaries)
     study = {
         "command": "python scripts/reproduce_paper.py" + (" --quick" if quick else "")
                    + (f" --truth {truth}" if truth != "default" else "")
-                   + (f" --out {out}" if out != DefaultOut(truth) else ""),
-        "quick": quick, "started": started, "wall_s": time.perf_counter() - wall0,
+                   + (f" --out {out}" if out != DefaultOut(truth) else "")
+                   + (f" --workers {workers}" if workers > 1 else ""),
+        "workers": workers, "quick": quick, "started": started,
+        "wall_s": time.perf_counter() - wall0,
         "cpu_count": os.cpu_count(), "out": str(out), "truth": truth_text,
         "truth_name": truth, "notes": notes, "gains": gains_text, "figures": figures,
         "runs": list(summaries.values()),
