@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Reproduces every experiment of the paper's Section III and writes a claims report.
 
-    python scripts/reproduce_paper.py                    # the reference study (~7 min, 2 cores)
+    python scripts/reproduce_paper.py                    # the reference study (~3 min)
     python scripts/reproduce_paper.py --truth rigid      # the same on the rigid truth
     python scripts/reproduce_paper.py --quick --out tmp  # shortened runs (a few minutes)
     python scripts/reproduce_paper.py --docs             # + docs/reproduction.md, docs/images/

@@ -1,7 +1,9 @@
 """scripts/tune.py's procedure (pa10_drake/tuning/tuning_search.py): the rules, the constraints,
 the spec's checks and the shipped spec's plans; and small Optuna studies on 2 truths whose runs
 are rigged (`_FakeRun`: metrics from the trial's gains, no simulation) — resumed from the
-journal, a constraint respected, the hand design enqueued, the pruner pruning, the front."""
+journal, a constraint respected, the hand design enqueued, the pruner pruning, the front — and
+one of real short runs (2 truths) that resumes, respects a constraint and starts from the
+hand design."""
 
 import json
 import math
@@ -30,7 +32,7 @@ def test_shipped_spec_plans_for_both_controllers_with_the_same_truths():
     assert [c.name for c in spec.controllers] == ["multirate", "conventional"]
     problems = [Problem(spec, c) for c in spec.controllers]
     assert problems[0].truths == problems[1].truths  # same seeded draws for both
-    assert len(problems[0].truths) == spec.truths.samples >= 16
+    assert len(problems[0].truths) == spec.truths.samples >= 8
     # every candidate of each controller loads as a scenario (the field paths exist)
     from pa10_drake.scenario.scenario import LoadScenario
 
@@ -642,3 +644,54 @@ def test_the_choice_on_replicates_sees_through_a_lucky_draw(tmp_path, client):
     single = dict(rec, mode="single")
     with pytest.raises(ValueError, match="a single study"):
         ReplicatedChoice(single, spec, spec.controllers[0], 3, client, run=Lucky)
+
+
+def test_a_study_of_real_short_runs_resumes_respects_a_constraint_and_starts_from_the_hand_design(
+        tmp_path, client):
+    """The whole procedure on simulated runs (2 truths; Fig 4 0.5 s, Fig 7 1 N 4 s, long
+    enough to touch the wall): the hand design is trial 1; the scenario values (trial 0) have
+    the better value on this objective (position only: the force scale 10 N) but break the
+    torque-rate limit, so the hand design is chosen; the resume runs only the new trial."""
+    path = tmp_path / "tune.yaml"
+    path.write_text(f"""
+objective: {{force_scale: 10.0}}
+truths: {{samples: 2, seed: 1,
+          fields: [{{field: robot.wall.stiffness, distribution: uniform, low: 4.0e4,
+                    high: 6.0e4}}]}}
+constraints: {{max_torque_rate_rms: 3000.0}}
+search: {{candidates: 2, min_trials: 2, startup_trials: 2, seed: 0, pruner: none, batch: 1}}
+controllers:
+  - name: conventional
+    scenarios: [{{scenario: {FIG4}#conventional, duration: 0.5}},
+                {{scenario: {FIG7}#conventional_1N, duration: 4.0}}]
+    parameters:
+      - {{name: kp, distribution: loguniform, low: 1000.0, high: 64000.0}}
+      - {{name: zeta, distribution: uniform, low: 0.5, high: 1.2}}
+    apply:
+      - {{field: controller.gains.kp_motion, rule: set, source: kp}}
+      - {{field: controller.gains.kd_motion, rule: damping, source: kp, ratio: zeta}}
+""")
+    rec = _Tune(tmp_path, client, path, tmp_path / "out", run=None)
+    t0, t1 = rec["trials"]
+    assert (t0["source"], t1["source"]) == ("scenario values", "hand design")
+    # real runs: the force run touched the wall, the metrics are finite; the infeasible
+    # trial stopped after its first truth, the hand design ran both
+    assert [len(t["truths"]) for t in (t0, t1)] == [1, 2]
+    for t in (t0, t1):
+        assert all(r["F"] is not None and r["loss"] == 0.0 for r in t["truths"])
+    rate = [max(r["rate"] for r in t["truths"]) for t in (t0, t1)]
+    assert rate[0] > 3000.0 > rate[1]  # the scenario values break the limit
+    assert t0["constraints"][3] == pytest.approx(rate[0] / 3000.0 - 1.0)
+    assert t0["constraints"][3] > 0
+    assert not t0["feasible"] and t1["feasible"]
+    J = [t["truths"][0]["P"] / 0.1 + t["truths"][0]["F"] / 10.0 for t in (t0, t1)]
+    assert J[0] < J[1]  # on truth 0 the infeasible one is better on the value alone ...
+    assert rec["winner"] == 1  # ... and is not chosen
+    assert rec["runs"] == 2 * 1 + 2 * 2
+    again = _Tune(tmp_path, client, path, tmp_path / "out", run=None, candidates=3,
+                  resume=True)
+    assert again["trials_run"] == 3 and [t["number"] for t in again["trials"]] == [0, 1, 2]
+    assert again["trials"][0]["values"] == t0["values"]  # told, not run again
+    assert again["runs"] == rec["runs"] + 2 * 2  # only trial 2's runs
+    usable = [t for t in again["trials"] if t["usable"]]
+    assert again["winner"] == min(usable, key=lambda t: t["values"][0])["number"]

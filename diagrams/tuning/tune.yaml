@@ -1,11 +1,14 @@
 # One robust tuning procedure for both OSCs (scripts/tune.py, docs/tuning.md): each searches
-# its own gains with the same budget, judged on the same 16 sampled truths by the same
+# its own gains with the same budget, judged on the same 8 sampled truths by the same
 # objective (Fig 4 RMS at the true tool tip over 0.1 mm + Fig 7 1 N force std over 0.05 N,
 # 90th percentile over the truths) and the same constraints, by an Optuna study each.
 #   python scripts/tune.py diagrams/tuning/tune.yaml --out results/tuning --write-fragment
 #   python scripts/tune.py diagrams/tuning/tune.yaml --pareto --out results/pareto --write-docs
 truths:
-  samples: 16
+  # 8: what the shipped studies ran (issue 27; a trial is 16 runs, ~30–35 s on 2 workers).
+  # The Monte-Carlo's 32 other truths test the choice (docs/reproduction.md); 16 here doubles
+  # every trial's cost
+  samples: 8
   seed: 7  # the Monte-Carlo's truths are seed 11
   # the project's truth distribution (docs/truth.md, issue 26)
   inherit: [../fragments/truth_distribution.yaml]
@@ -27,7 +30,8 @@ constraints:
 search:
   # the trial budget per controller (complete + pruned), the same for both; each trial runs
   # its truths one at a time and the pruner stops the hopeless ones (docs/tuning.md)
-  candidates: 160
+  # (240: the shipped fronts; both stopped by the rule before it, at 84 and 168 own trials)
+  candidates: 240
   batch: 4  # trials per round, their truths in parallel on the Dask workers
   sampler: tpe  # with the constraints (set_constraint); cmaes: the constraints as a penalty
   pruner: successive_halving
