@@ -187,10 +187,11 @@ CALLS: list = []  # every rigged run (the client's workers are threads of this p
 
 
 def _StudySpec(tmp_path, search=", batch: 2", truths=2, pruner="none", candidates=4,
-               objective="{}"):
+               objective="{}", constraints="{}", durations=(0.1, 0.1)):
     path = tmp_path / "tune.yaml"
     path.write_text(f"""
 objective: {objective}
+constraints: {constraints}
 truths: {{samples: {truths}, seed: 1,
           fields: [{{field: robot.wall.stiffness, distribution: uniform, low: 4.0e4,
                     high: 6.0e4}}]}}
@@ -198,8 +199,8 @@ search: {{candidates: {candidates}, min_trials: {candidates}, startup_trials: 2,
           pruner: {pruner}{search}}}
 controllers:
   - name: conventional
-    scenarios: [{{scenario: {FIG4}#conventional, duration: 0.1}},
-                {{scenario: {FIG7}#conventional_1N, duration: 0.1}}]
+    scenarios: [{{scenario: {FIG4}#conventional, duration: {durations[0]}}},
+                {{scenario: {FIG7}#conventional_1N, duration: {durations[1]}}}]
     parameters:
       - {{name: kp, distribution: loguniform, low: 1000.0, high: 64000.0}}
       - {{name: zeta, distribution: uniform, low: 0.5, high: 1.2}}
@@ -652,25 +653,9 @@ def test_a_study_of_real_short_runs_resumes_respects_a_constraint_and_starts_fro
     enough to touch the wall): the hand design is trial 1; the scenario values (trial 0) have
     the better value on this objective (position only: the force scale 10 N) but break the
     torque-rate limit, so the hand design is chosen; the resume runs only the new trial."""
-    path = tmp_path / "tune.yaml"
-    path.write_text(f"""
-objective: {{force_scale: 10.0}}
-truths: {{samples: 2, seed: 1,
-          fields: [{{field: robot.wall.stiffness, distribution: uniform, low: 4.0e4,
-                    high: 6.0e4}}]}}
-constraints: {{max_torque_rate_rms: 3000.0}}
-search: {{candidates: 2, min_trials: 2, startup_trials: 2, seed: 0, pruner: none, batch: 1}}
-controllers:
-  - name: conventional
-    scenarios: [{{scenario: {FIG4}#conventional, duration: 0.5}},
-                {{scenario: {FIG7}#conventional_1N, duration: 4.0}}]
-    parameters:
-      - {{name: kp, distribution: loguniform, low: 1000.0, high: 64000.0}}
-      - {{name: zeta, distribution: uniform, low: 0.5, high: 1.2}}
-    apply:
-      - {{field: controller.gains.kp_motion, rule: set, source: kp}}
-      - {{field: controller.gains.kd_motion, rule: damping, source: kp, ratio: zeta}}
-""")
+    path = _StudySpec(tmp_path, search=", batch: 1", candidates=2,
+                      objective="{force_scale: 10.0}",
+                      constraints="{max_torque_rate_rms: 3000.0}", durations=(0.5, 4.0))
     rec = _Tune(tmp_path, client, path, tmp_path / "out", run=None)
     t0, t1 = rec["trials"]
     assert (t0["source"], t1["source"]) == ("scenario values", "hand design")
