@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -194,9 +195,11 @@ def _WriteRechoice(out: dict, data: dict, folder: Path, write_fragment: bool) ->
                folder / "pareto_replicated.png")
     chosen = ", ".join(f"{n} trial {r['winner']} ({_V(r['winner_values'])})"
                        for n, r in out.items())
-    head = (f"# The choice on replicates (scripts/tune_noise.py {folder} --rechoose): each "
-            f"front's candidates\n# run {next(iter(out.values()))['replicates']} times, each "
-            f"truth's metrics their median, the spec's rule: {chosen}.\n")
+    reps = next(iter(out.values()))["replicates"]
+    head = "".join(f"# {line}\n" for line in textwrap.wrap(
+        f"The choice on replicates (scripts/tune_noise.py DIR --rechoose, DIR = "
+        f"{folder.name}; docs/tuning.md): each front's candidates run {reps} times, each "
+        f"truth's metrics their median, the spec's rule on those values: {chosen}.", 92))
     text = head + TunedFragment(list(out.values()), data["spec"])
     (folder / "tuned_gains_replicated.yaml").write_text(text)
     print(table + f"wrote {folder}/rechoice.json, rechoice.md, pareto_replicated.png, "
