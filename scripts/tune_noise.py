@@ -69,7 +69,11 @@ def RechoiceTable(records: dict) -> str:
             L.append(f"| {c['number']}{mark} | {_V(c['recorded_values'])} | {_V(c['values'])} "
                      f"| {100 * spread:.0f} % | {c['feasible']} | {c['number'] in front} |")
         L.append("")
-    return "\n".join(L)
+    from pa10_drake.tuning.tuning_report import _FrontsCompared
+
+    return "\n".join(L + [line.replace("## The fronts compared", "## The replicated fronts "
+                                        "compared") for line in _FrontsCompared(
+                                            list(records.values()))])
 
 
 def _V(values) -> str:
