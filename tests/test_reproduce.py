@@ -293,7 +293,8 @@ def test_quick_study_writes_every_output(tmp_path):
 def test_the_study_on_two_workers_is_the_serial_study(tmp_path):
     """--workers 2 runs the experiments in two processes, the longest first; the study
     record lists them in the table's order with the serial study's results, to the bit."""
-    only = ["fig4_line/multirate", "fig3c_joint_tracking/ijc"]
+    only = ["fig4_line/multirate_ideal", "fig4_line/multirate_paper",
+            "fig3c_joint_tracking/ijc"]
     studies = {}
     for name, extra in (("serial", []), ("parallel", ["--workers", "2"])):
         out = tmp_path / name
@@ -306,13 +307,13 @@ def test_the_study_on_two_workers_is_the_serial_study(tmp_path):
     a, b = studies["serial"], studies["parallel"]
     assert (a["workers"], b["workers"]) == (1, 2) and "--workers 2" in b["command"]
     assert [r["run"] for r in b["runs"]] == [r["run"] for r in a["runs"]]
-    assert len(a["runs"]) == 4
+    assert len(a["runs"]) == 3
     for ra, rb in zip(a["runs"], b["runs"]):
         assert ra["status"] == rb["status"] == "ok", ra["run"]
         for key in ("joint_error_mrad", "position_error_mm", "torque", "joint_error_encoder_mrad"):
             assert ra.get(key) == rb.get(key), (ra["run"], key)
         assert ra.get("position_error_mm") or ra.get("joint_error_mrad"), ra["run"]
-    assert (tmp_path / "parallel" / "runs" / "fig4_line_multirate" / "summary.json").exists()
+    assert (tmp_path / "parallel" / "runs" / "fig4_line_multirate_paper" / "summary.json").exists()
     claims = {n: [(c["id"], c["measured"], c["holds"]) for c in json.loads(
         (tmp_path / n / "claims.json").read_text())] for n in studies}
     assert claims["parallel"] == claims["serial"]
