@@ -33,7 +33,8 @@ FLOORS = (
      "the paper's baseline device · what a person sees · the LCM boundary's settings"),
     (("scenario",), "the typed Scenario: every section of a run, loaded and checked"),
     (("simulation",), "one run: diagram, simulate, stop, judge, write"),
-    (("hardware", "benchmarks"), "a run split over LCM · the speed measurements"),
+    (("hardware", "benchmarks", "sweeps.cluster"),
+     "a run split over LCM · the speed measurements · the Dask cluster"),
     (("paper", "sweeps"), "the paper's study · parameter sweeps on Dask"),
     (("identification", "tuning"), "identifying friction and stiffness · choosing gains"),
 )

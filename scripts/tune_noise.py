@@ -153,7 +153,7 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
 
-    from pa10_drake.sweeps.sweep_runner import _Client, _Close, _WarmUp
+    from pa10_drake.sweeps.cluster import _Client, _Close, _WarmUp
     from pa10_drake.tuning.objective_noise import Replicate, ReplicatedChoice
 
     client, cluster = _Client(args.workers, None)

@@ -187,7 +187,7 @@ CALLS: list = []  # every rigged run (the client's workers are threads of this p
 
 
 def _StudySpec(tmp_path, search=", batch: 2", truths=2, pruner="none", candidates=4,
-               objective="{}", constraints="{}", durations=(0.1, 0.1)):
+               objective="{}", constraints="{}", durations=(0.1, 0.1), fixed=""):
     path = tmp_path / "tune.yaml"
     path.write_text(f"""
 objective: {objective}
@@ -199,6 +199,7 @@ search: {{candidates: {candidates}, min_trials: {candidates}, startup_trials: 2,
           pruner: {pruner}{search}}}
 controllers:
   - name: conventional
+    fixed: "{fixed}"
     scenarios: [{{scenario: {FIG4}#conventional, duration: {durations[0]}}},
                 {{scenario: {FIG7}#conventional_1N, duration: {durations[1]}}}]
     parameters:
@@ -652,13 +653,18 @@ def test_a_study_of_real_short_runs_resumes_respects_a_constraint_and_starts_fro
     """The whole procedure on simulated runs (2 truths; Fig 4 0.5 s, Fig 7 1 N 4 s, long
     enough to touch the wall): the hand design is trial 1; the scenario values (trial 0) have
     the better value on this objective (position only: the force scale 10 N) but break the
-    torque-rate limit, so the hand design is chosen; the resume runs only the new trial."""
+    torque-rate limit, so the hand design is chosen; the resume runs only the new trial. The
+    scenario values are pinned by `fixed` (K_mp 20 000, ζ 0.7), not the shipped fragment's."""
+    kd = 2 * 0.7 * math.sqrt(20000.0)
     path = _StudySpec(tmp_path, search=", batch: 1", candidates=2,
                       objective="{force_scale: 10.0}",
-                      constraints="{max_torque_rate_rms: 3000.0}", durations=(0.5, 4.0))
+                      constraints="{max_torque_rate_rms: 3000.0}", durations=(0.5, 4.0),
+                      fixed=f"{{controller: {{gains: {{kp_motion: [{', '.join(['20000.0'] * 6)}], "
+                            f"kd_motion: [{', '.join([repr(kd)] * 6)}]}}}}}}")
     rec = _Tune(tmp_path, client, path, tmp_path / "out", run=None)
     t0, t1 = rec["trials"]
     assert (t0["source"], t1["source"]) == ("scenario values", "hand design")
+    assert t0["params"]["kp"] == pytest.approx(20000.0)
     # real runs: the force run touched the wall, the metrics are finite; the infeasible
     # trial stopped after its first truth, the hand design ran both
     assert [len(t["truths"]) for t in (t0, t1)] == [1, 2]

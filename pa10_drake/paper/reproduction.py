@@ -504,7 +504,7 @@ def _Parallel(selected: list, workers: int, quick: bool, out: Path, truth: str,
     finishes. A signal ends the study: the workers are killed, the finished runs kept."""
     from dask.distributed import as_completed
 
-    from pa10_drake.sweeps.sweep_runner import _Client, _Close, _WarmUp
+    from pa10_drake.sweeps.cluster import _Client, _Close, _WarmUp
 
     order = sorted(selected, key=lambda e: -Cost(e, quick))
     client, cluster = _Client(workers, None)

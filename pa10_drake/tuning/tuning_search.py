@@ -996,7 +996,7 @@ def _Summary(records: list[dict]) -> dict:
 def _Tune(spec, spec_path, out_dir, workers, scheduler, chosen, problems, resume, log,
           client, run, import_from=None) -> list[dict]:
     """The studies of `RunTuning` on a cluster; tuning.json after each controller."""
-    from pa10_drake.sweeps.sweep_runner import _Client, _Close, _WarmUp
+    from pa10_drake.sweeps.cluster import _Client, _Close, _WarmUp
 
     own = client is None
     cluster = None
