@@ -131,24 +131,16 @@ def main(argv=None) -> int:
         jobs = []
         for name in chosen:
             rec = records[name]
-            if args.rechoose:
-                if rec["mode"] != "pareto":
-                    raise ConfigError(f"--rechoose: {name}'s study in {path} is "
-                                      f"{rec['mode']}; it reads a front (tune.py --pareto)")
-                if rec["winner"] is None:
-                    raise ConfigError(f"{name}: no chosen trial in {path} (none was usable)")
-                spec = LoadTuneSpec(spec_path, truths=len(rec["trials"][rec["winner"]][
-                    "truths"]), pareto=True)
-                ctrl = next(c for c in spec.controllers if c.name == name)
-                jobs.append((name, rec, spec, ctrl, None))
-                continue
+            if args.rechoose and rec["mode"] != "pareto":
+                raise ConfigError(f"--rechoose: {name}'s study in {path} is "
+                                  f"{rec['mode']}; it reads a front (tune.py --pareto)")
             if rec["winner"] is None:
                 raise ConfigError(f"{name}: no chosen trial in {path} (none was usable)")
             win = rec["trials"][rec["winner"]]
             spec = LoadTuneSpec(spec_path, truths=len(win["truths"]),
                                 pareto=rec["mode"] == "pareto" or None)
             ctrl = next(c for c in spec.controllers if c.name == name)
-            jobs.append((name, rec["winner"], spec, ctrl, win["params"]))
+            jobs.append((name, rec, spec, ctrl, win["params"]))
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -168,8 +160,9 @@ def main(argv=None) -> int:
                 print(f"{name}: {len(out[name]['candidates'])} candidates; chosen trial "
                       f"{out[name]['winner']} ({_V(out[name]['winner_values'])}); the "
                       f"study's {rec['winner']}", flush=True)
-            return _WriteRechoice(out, data, Path(args.dir), args.write_fragment)
-        for name, trial, spec, ctrl, params in jobs:
+            return _WriteRechoice(out, data, jobs[0][2], Path(args.dir), args.write_fragment)
+        for name, rec, spec, ctrl, params in jobs:
+            trial = rec["winner"]
             print(f"{name}: trial {trial}, {args.replicates} replicates on "
                   f"{spec.truths.samples} truths", flush=True)
             out[name] = dict(Replicate(spec, ctrl, params, args.replicates, client),
@@ -183,17 +176,16 @@ def main(argv=None) -> int:
     return 0
 
 
-def _WriteRechoice(out: dict, data: dict, folder: Path, write_fragment: bool) -> int:
+def _WriteRechoice(out: dict, data: dict, spec, folder: Path, write_fragment: bool) -> int:
+    """The choice on replicates' files (module docstring); `spec`: the study's (its objective
+    labels the plot)."""
     from pa10_drake.tuning.tuning_report import ParetoPlot
     from pa10_drake.tuning.tuning_search import TunedFragment
-    from pa10_drake.tuning.tuning_spec import LoadTuneSpec
 
     (folder / "rechoice.json").write_text(json.dumps(out, indent=1))
     table = RechoiceTable(out)
     (folder / "rechoice.md").write_text("# The choice on replicates (scripts/tune_noise.py "
                                         "--rechoose)\n\n" + table)
-    spec = LoadTuneSpec(Path(data["spec"]) if Path(data["spec"]).is_absolute()
-                        else REPO / data["spec"], pareto=True)
     ParetoPlot([{"name": n, "front": r["front"], "trials": r["candidates"],
                  "winner_values": r["winner_values"]} for n, r in out.items()], spec,
                folder / "pareto_replicated.png")

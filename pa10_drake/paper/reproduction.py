@@ -556,17 +556,18 @@ def RunStudy(*, quick: bool, out: Path, meshcat=None, truth: str = "default",
         _Parallel(selected, workers, quick, out, truth,
                   meshcat is not None if replay is None else replay, Done)
         summaries = {e.key: summaries[e.key] for e in selected if e.key in summaries}
-    for exp in selected if workers == 1 else ():
-        run_dir = out / "runs" / f"{exp.file}_{exp.name}"
-        t0 = time.perf_counter()
-        try:
-            s, lg = RunExperiment(exp, quick=quick, meshcat=meshcat, out_dir=run_dir,
-                                  truth=truth)
-        except Exception as e:  # one broken scenario must not hide the others' results
-            s, lg = _NotRun(exp.key, f"{type(e).__name__}: {e}"), {}
-            s["traceback"] = traceback.format_exc()
-        Done(exp, s, lg, time.perf_counter() - t0)
-        interrupts.Check()  # a signal stopped that run (results kept): the study ends here
+    else:
+        for exp in selected:
+            run_dir = out / "runs" / f"{exp.file}_{exp.name}"
+            t0 = time.perf_counter()
+            try:
+                s, lg = RunExperiment(exp, quick=quick, meshcat=meshcat, out_dir=run_dir,
+                                      truth=truth)
+            except Exception as e:  # one broken scenario must not hide the others' results
+                s, lg = _NotRun(exp.key, f"{type(e).__name__}: {e}"), {}
+                s["traceback"] = traceback.format_exc()
+            Done(exp, s, lg, time.perf_counter() - t0)
+            interrupts.Check()  # a signal stopped that run (results kept): the study ends here
     figures = MakeFigures(out, logs, summaries)
     study = {
         "command": "python scripts/reproduce_paper.py" + (" --quick" if quick else "")

@@ -49,6 +49,7 @@ from pa10_drake.tuning.tuning_search import (
     Front,
     Problem,
     TruthResult,
+    Values,
     Winner,
     _Broadcast,
     _Metrics,
@@ -165,7 +166,6 @@ def ReplicatedChoice(record: dict, spec, ctrl, replicates: int, client, layers: 
     cands = Candidates(record, spec, layers, window)
     jobs = [{"params": t["params"], "k": r} for t in cands for r in range(1, replicates)]
     ran = iter(_Runs(problem, spec, ctrl, jobs, client, run))
-    q = spec.objective.percentile
     out, objs = [], []
     for t in cands:
         per = [t["truths"]] + [next(ran) for _ in range(1, replicates)]
@@ -173,8 +173,7 @@ def ReplicatedChoice(record: dict, spec, ctrl, replicates: int, client, layers: 
         med = {key: [float(np.median([res[k][key] for res in per])) if all(
             res[k][key] is not None for res in per) else None for k in range(len(per[0]))]
             for key in ("P", "F")}
-        values = [float(np.percentile([x for x in med[key] if x is not None], q))
-                  if any(x is not None for x in med[key]) else math.nan for key in ("P", "F")]
+        values = Values([{"P": p, "F": f} for p, f in zip(med["P"], med["F"])], spec)
         ok = Feasible(cons) and all(x is not None for key in med for x in med[key])
         out.append({"number": t["number"], "source": t.get("source"), "params": t["params"],
                     "recorded_values": t["values"], "values": values, "constraints": cons,
