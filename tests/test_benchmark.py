@@ -183,6 +183,17 @@ def test_truth_block(quick):
     assert truth["elastic"] is True
     # the arm holds its pose under its gravity torques (friction and the drives' springs)
     assert truth["held_drift_rad"] < 1e-3
+    # pressed on the wall: the bare plant's wall carries the push (J⁺ᵀ of τ − g, settling:
+    # the quick run is 0.3 s); the truth's joint friction holds most of it, but the tip stays
+    # on the wall (measured 0.84 N of 10)
+    contact = truth["contact"]
+    for key in ("rtf", "us_per_step", "plant_only_us_per_step"):
+        assert _Positive(contact[key]), key
+    assert 0.5 < contact["plant_only_contact_force_N"] / contact["push_N"] < 1.5
+    assert contact["contact_force_N"] > 0.1
+    floor = quick[0]["conclusions"]["floor"]
+    assert set(floor) == {"free_truth_alone", "free_plant_alone", "contact_truth_alone",
+                          "contact_plant_alone"} or not quick[0]["mujoco"].get("available")
 
 
 def test_profile_per_simulated_ms(quick):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from pa10_drake.benchmarks.common import (
     _F,
     DEFAULT_PLANT_STEP,
@@ -39,6 +41,22 @@ def _ExperimentsAgainstMujoco(data: dict) -> dict:
     return out
 
 
+def _RatioCeiling(data: dict) -> dict:
+    """The truth alone's RTF over the MuJoCo job's (median CPU RTF of its runs): the ratio a
+    run could reach if everything but the truth cost nothing — free (Fig 4) and pressed on
+    the wall (Fig 7 in contact)."""
+    truth, mj = data.get("truth", {}), data.get("mujoco", {})
+    out = {}
+    for key, t, job in (("free", truth, "free"), ("contact", truth.get("contact", {}),
+                                                   "contact")):
+        runs = mj.get(job, {}).get("runs", []) if isinstance(mj.get(job), dict) else []
+        rtfs = [r["cpu_rtf"] for r in runs if _Finite(r.get("cpu_rtf"))]
+        if t and "rtf" in t and rtfs:
+            out[f"{key}_truth_alone"] = t["rtf"] / float(np.median(rtfs))
+            out[f"{key}_plant_alone"] = t["plant_only_rtf"] / float(np.median(rtfs))
+    return out
+
+
 def Conclusions(data: dict) -> dict:
     out = {"targets": {}, "rate_sweep": {}}
     tick = data.get("tick_us", {})
@@ -67,6 +85,7 @@ def Conclusions(data: dict) -> dict:
             out["targets"][name] = {"target": job.get("target_s"), "wall": job.get("wall_s"),
                                     "cpu": job.get("cpu_s"), "met": bool(job.get("met")),
                                     "quick": bool(job.get("quick"))}
+    out["floor"] = _RatioCeiling(data)
     tp = data.get("throughput")
     if tp:
         out["targets"]["throughput_pairs_per_hour"] = {
@@ -276,7 +295,7 @@ def _Truth(data: dict) -> list[str]:
     truth = data.get("truth", {})
     if not truth or "error" in truth:
         return []
-    return [
+    L = [
         "## The truth robot alone",
         "",
         "The default truth (flexible drives, motor-side friction, sensors) commanded its "
@@ -288,8 +307,24 @@ def _Truth(data: dict) -> list[str]:
         f"| truth robot (`MakeRobot`) | {truth['rtf']:.2f} | {truth['us_per_step']:.1f} |",
         f"| its MultibodyPlant alone | {truth['plant_only_rtf']:.2f} | "
         f"{truth['plant_only_us_per_step']:.1f} |",
-        "",
     ]
+    contact = truth.get("contact", {})
+    if contact and "error" not in contact:
+        L += [
+            f"| truth robot pressed {contact['push_N']:g} N on the wall | "
+            f"{contact['rtf']:.2f} | {contact['us_per_step']:.1f} |",
+            f"| its MultibodyPlant alone, pressed | {contact['plant_only_rtf']:.2f} | "
+            f"{contact['plant_only_us_per_step']:.1f} |",
+            "",
+            f"Contact force at the end: {contact['contact_force_N']:.2f} N (truth), "
+            f"{contact['plant_only_contact_force_N']:.2f} N (plant alone).",
+        ]
+    floor = Conclusions(data).get("floor", {})
+    if floor:
+        L += ["", "The ratio to the MuJoCo job (whole job, its Python controller included) that "
+              "the truth alone allows, before any controller, reference, safety check or log: "
+              + ", ".join(f"{k} {_F(v, '{:.2f}')}" for k, v in floor.items()) + "."]
+    return L + [""]
 
 
 def _RealTime(data: dict) -> list[str]:

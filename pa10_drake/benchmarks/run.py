@@ -9,7 +9,9 @@ the reading of a full run). Sections (`--sections`, default all, in this order):
 
 - `truth` — the default truth robot alone (`MakeRobot`: flexible drives, friction, sensors)
   under constant gravity-holding torques, no controller, and its bare MultibodyPlant
-  (`truth.py`): `{"rtf", "us_per_step", "plant_only_us_per_step"}`.
+  (`truth.py`): `{"rtf", "us_per_step", "plant_only_us_per_step"}`; under `contact` the
+  same pressed 10 N against the wall (`TruthRobotContactCost`), the floor under every
+  contact run, and `conclusions.floor` the MuJoCo ratios it allows.
 - `mujoco` — rounds of the MuJoCo job (`mujoco_job.py`, free and contact) alternated with the
   project's Fig 4 multi-rate and Fig 7 1 N multi-rate runs; their RTFs (wall, CPU) and ratios
   (`side_by_side.py`); without mujoco (`pip install -e ".[bench]"`) a note says so.
@@ -55,7 +57,7 @@ from pa10_drake.benchmarks.realtime import Ablation, RealTimeFactors
 from pa10_drake.benchmarks.report import Conclusions, Markdown
 from pa10_drake.benchmarks.side_by_side import SideBySide
 from pa10_drake.benchmarks.ticks import FloorCosts, TickCosts
-from pa10_drake.benchmarks.truth import TruthRobotCost
+from pa10_drake.benchmarks.truth import TruthRobotContactCost, TruthRobotCost
 from pa10_drake.common.jsonable import Jsonable
 
 SECTIONS = ("truth", "mujoco", "ticks", "rtf", "study", "montecarlo", "throughput", "floor",
@@ -111,6 +113,8 @@ def run(
         try:
             data["truth"] = TruthRobotCost(duration=0.5 if quick else 2.0,
                                            repeats=1 if quick else 3)
+            data["truth"]["contact"] = TruthRobotContactCost(duration=0.2 if quick else 1.0,
+                                                             repeats=1 if quick else 3)
         except Exception as e:
             data["truth"] = {"error": _Err(e)}
 
