@@ -581,6 +581,30 @@ def test_free_space_hold_with_null_sinusoid_in_simulator():
     assert y["contact_time"][0] == -1.0 and y["approach_failed"][0] == 0.0
 
 
+def test_posture_before_the_main_phase_holds_the_sinusoid_at_its_phase():
+    """Before t_s the rest posture is q_rest₀ + a sin(φ) e_j, still (the sinusoid at τ = 0),
+    and after the force ran once, an earlier time's output has none of it (each evaluation
+    starts from the run's fixed parts)."""
+    cfg = TaskReferenceConfig(
+        kind="line", start_delay=0.5, line_displacement=[0.0, 0.2, 0.0], line_duration=2.0,
+        force_enabled=True, force_axis=0, force_target=10.0, force_ramp_time=1.0,
+        null_joint=3, null_amplitude=0.2, null_frequency=0.5, null_phase=math.pi / 6)
+    dut = TaskReferenceSource(cfg, P0, QUAT0, Q_REST, PERIOD)
+    context = dut.CreateDefaultContext()
+    dut.GetInputPort("measured_wrench").FixValue(context, np.zeros(6))
+    context.SetTime(1.5)
+    assert Outputs(dut, context)["force_active"][0] == 1.0
+    context.SetTime(0.2)
+    y = Outputs(dut, context)
+    expected = Q_REST + np.array([0, 0, 0, 0.2 * 0.5, 0, 0, 0])  # 0.2 sin(π/6) on joint 4
+    np.testing.assert_allclose(y["null_posture"][:7], expected, atol=1e-15)
+    np.testing.assert_array_equal(y["null_posture"][7:], 0.0)
+    np.testing.assert_array_equal(y["force_desired"], 0.0)
+    np.testing.assert_array_equal(y["force_selection"], 0.0)
+    assert y["force_active"][0] == 0.0
+    np.testing.assert_allclose(y["pose_desired"], X_WE_START, atol=1e-15)
+
+
 # ----------------------------------------------------------------------------------------
 # Configuration
 # ----------------------------------------------------------------------------------------

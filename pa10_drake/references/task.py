@@ -30,7 +30,8 @@ from pydrake.systems.framework import (
 from pydrake.systems.primitives import Demultiplexer
 
 from pa10_drake.common.config_check import ConfigError
-from pa10_drake.common.task_reference import TASK_REFERENCE_FIELDS
+from pa10_drake.common.records import Size
+from pa10_drake.common.task_reference import TASK_REFERENCE, TASK_REFERENCE_FIELDS
 from pa10_drake.references.task_trajectories import (
     HoldTrajectory,
     LineTrajectory,
@@ -296,6 +297,19 @@ class TaskReferenceLaw(LeafSystem):
         self._zero3 = np.zeros(3)
         self._zero6 = np.zeros(6)
         self._p_m = None  # (t_m, p_m) of the latest main-phase start (`_MainStartPosition`)
+        # The output's parts that do not change in a run, written by one copy per evaluation
+        # (`_CalcReference`): the held orientation (ω = α = 0) and the task frame; zero force
+        # parts and a still rest posture until they are written
+        self._fixed = np.zeros(Size(TASK_REFERENCE))
+        self._fixed[TASK_REFERENCE.pose_desired.start + 3:TASK_REFERENCE.pose_desired.stop] = \
+            self._orientation.orientation(0.0)
+        self._fixed[TASK_REFERENCE.task_frame] = self._R_WT.reshape(9)  # row-major
+        self._null_hold = np.concatenate([self._q_rest_hold, np.zeros(7)])
+        L = TASK_REFERENCE  # the translational parts of the pose, twist and acceleration
+        self._p_d, self._v_d, self._a_d = (slice(f.start, f.start + 3) for f in (
+            L.pose_desired, L.velocity_desired, L.acceleration_desired))
+        self._q_rest_part = slice(L.null_posture.start, L.null_posture.start + 7)
+        self._null_still = np.concatenate([q_rest, np.zeros(7)])
 
         # Latch state [t_c, t_fail, f_engage] and its periodic update.
         self.DeclareDiscreteState(np.array([-1.0, -1.0, 0.0, 0.0]))
@@ -417,46 +431,40 @@ class TaskReferenceLaw(LeafSystem):
     # --- the output --------------------------------------------------------------
 
     def _CalcReference(self, context, output):
-        """Every reference at t (the class docstring), into the `OUTPUTS` vector."""
+        """Every reference at t (the class docstring), into the `OUTPUTS` vector: the fixed
+        parts by one copy, then the translation, the force and the rest posture."""
         cfg = self._config
         t = context.get_time()
         x = _LatchState(context)
         value = output.get_mutable_value()
-        S = self._slices
-        pose = value[S["pose_desired"]]
-        twist = value[S["velocity_desired"]]
-        acceleration = value[S["acceleration_desired"]]
-        pose[:3], twist[:3], acceleration[:3] = self._Translation(t, x)
-        pose[3:] = self._orientation.orientation(t)
-        twist[3:] = self._orientation.angular_velocity(t)
-        acceleration[3:] = self._orientation.angular_acceleration(t)
+        value[:] = self._fixed  # orientation held (ω = α = 0), task frame; zeros elsewhere
+        L = TASK_REFERENCE
+        value[self._p_d], value[self._v_d], value[self._a_d] = self._Translation(t, x)
         target = self._Operator(self._force_target_port, context, cfg.force_target)
         f_d = self._ForceMagnitude(t, x, target)
-        # F_desired = diag(R_WT, R_WT) f_d eₐ
-        value[S["force_desired"]] = self._zero6 if f_d is None else f_d * self._w_W
-        value[S["force_selection"]] = self._zero6 if f_d is None else self._selection
-        value[S["force_active"]] = 0.0 if f_d is None else 1.0
-        value[S["task_frame"]] = self._R_WT.reshape(9)  # row-major
-        null = value[S["null_posture"]]
+        if f_d is not None:
+            # F_desired = diag(R_WT, R_WT) f_d eₐ
+            value[L.force_desired] = f_d * self._w_W
+            value[L.force_selection] = self._selection
+            value[L.force_active] = 1.0
         a = self._Operator(self._null_amplitude_port, context, cfg.null_amplitude)
         t_m = self._MainStart(x)
         if t_m is None or t < t_m:
             # q_rest₀ + a sin(φ) e_j, still
-            null[:7] = self._q_rest_hold if a == cfg.null_amplitude else \
-                SinusoidalRestPosture(0.0, self._q_rest0, cfg.null_joint, a, 0.0,
-                                      cfg.null_phase)[0]
-            null[7:] = 0.0
+            if a == cfg.null_amplitude:
+                value[L.null_posture] = self._null_hold
+            else:
+                value[self._q_rest_part] = SinusoidalRestPosture(
+                    0.0, self._q_rest0, cfg.null_joint, a, 0.0, cfg.null_phase)[0]
         elif a == 0.0:  # q_rest₀, still (SinusoidalRestPosture with a = 0)
-            null[:7] = self._q_rest0
-            null[7:] = 0.0
+            value[L.null_posture] = self._null_still
         else:
             q_rest, q_rest_dot = SinusoidalRestPosture(
                 t - t_m, self._q_rest0, cfg.null_joint, a, cfg.null_frequency,
                 cfg.null_phase)
-            null[:7] = q_rest
-            null[7:] = q_rest_dot
-        value[S["contact_time"]] = x[_T_CONTACT]
-        value[S["approach_failed"]] = 1.0 if x[_T_FAIL] >= 0.0 else 0.0
+            value[L.null_posture] = np.concatenate([q_rest, q_rest_dot])
+        value[L.contact_time] = x[_T_CONTACT]
+        value[L.approach_failed] = 1.0 if x[_T_FAIL] >= 0.0 else 0.0
 
 
 class TaskReferenceSource(Diagram):
