@@ -319,7 +319,7 @@ def _Truth(data: dict) -> list[str]:
             f"Contact force at the end: {contact['contact_force_N']:.2f} N (truth), "
             f"{contact['plant_only_contact_force_N']:.2f} N (plant alone).",
         ]
-    floor = Conclusions(data).get("floor", {})
+    floor = _RatioCeiling(data)
     if floor:
         L += ["", "The ratio to the MuJoCo job (whole job, its Python controller included) that "
               "the truth alone allows, before any controller, reference, safety check or log: "

@@ -12,22 +12,24 @@ import time
 
 import numpy as np
 
+from pa10_drake.benchmarks.mujoco_job import TIP_RADIUS
 from pa10_drake.truth.robot import MakeRobot, RobotConfig, SetRobotInitialState
 
 FIG4_START = [0.0, 0.35, 0.0, 1.75, 0.0, -0.53, 0.0]  # [rad] diagrams/fig4_line.yaml
 
 
-def _Time(simulator, duration: float) -> float:
+def _Time(simulator, duration: float, settle: float = 0.0) -> float:
+    """Wall seconds of `duration` simulated after `Initialize` and `settle` s untimed."""
     simulator.Initialize()
+    if settle > 0.0:
+        simulator.AdvanceTo(settle)
     t0 = time.perf_counter()
     simulator.AdvanceTo(simulator.get_context().get_time() + duration)
     return time.perf_counter() - t0
 
 
 def _GravityTorque(plant, instance, q) -> np.ndarray:
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, instance, np.asarray(q, float))
-    return -plant.CalcGravityGeneralizedForces(context)
+    return -plant.CalcGravityGeneralizedForces(_Posed(plant, instance, q))
 
 
 def _Bare(config: RobotConfig):
@@ -104,29 +106,29 @@ def TruthRobotCost(config: RobotConfig | None = None, duration: float = 2.0,
     }
 
 
-TIP_IN_TOOL = [0.0, 0.0, 0.11]  # [m] the tip sphere's centre in the tool frame (pa10.urdf)
-TIP_RADIUS = 0.01  # [m]
+def _Posed(plant, instance, q):
+    """A context of `plant` at positions q."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, instance, np.asarray(q, float))
+    return context
 
 
 def _Pressing(plant, instance, q, push: float) -> np.ndarray:
-    """τ = −g(q) + J_tipᵀ [push, 0, 0]: gravity held and the tip pushed along world +x (into
-    the wall) by `push` [N]."""
+    """τ = −g(q) + J_tipᵀ [push, 0, 0]: gravity held and the tip (the URDF's `tool_tip`
+    frame) pushed along world +x (into the wall) by `push` [N]."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, instance, np.asarray(q, float))
-    tool = plant.GetFrameByName("tool", instance)
+    context = _Posed(plant, instance, q)
     J = plant.CalcJacobianTranslationalVelocity(
-        context, JacobianWrtVariable.kV, tool, np.asarray(TIP_IN_TOOL), plant.world_frame(),
-        plant.world_frame())
+        context, JacobianWrtVariable.kV, plant.GetFrameByName("tool_tip", instance),
+        np.zeros(3), plant.world_frame(), plant.world_frame())
     return -plant.CalcGravityGeneralizedForces(context) + J.T @ np.array([push, 0.0, 0.0])
 
 
 def _TipX(plant, instance, q) -> float:
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, instance, np.asarray(q, float))
-    tool = plant.GetFrameByName("tool", instance)
-    return float(tool.CalcPoseInWorld(context).multiply(np.asarray(TIP_IN_TOOL))[0])
+    """World x of the tip (the probe sphere's centre) at q [m]."""
+    tip = plant.GetFrameByName("tool_tip", instance)
+    return float(tip.CalcPoseInWorld(_Posed(plant, instance, q)).translation()[0])
 
 
 def _ContactForce(plant, plant_context) -> float:
@@ -166,11 +168,7 @@ def TruthRobotContactCost(config: RobotConfig | None = None, duration: float = 1
         for _ in range(repeats):
             simulator = Simulator(diagram)
             set_state(simulator.get_mutable_context())
-            simulator.Initialize()
-            simulator.AdvanceTo(settle)
-            t0 = time.perf_counter()
-            simulator.AdvanceTo(settle + duration)
-            seconds.append(time.perf_counter() - t0)
+            seconds.append(_Time(simulator, duration, settle))
             force = _ContactForce(plant, plant.GetMyContextFromRoot(simulator.get_context()))
         return min(seconds), force
 

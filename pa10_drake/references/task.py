@@ -322,13 +322,8 @@ class TaskReferenceLaw(LeafSystem):
         # Optional operator inputs (unconnected: the config's values).
         self._force_target_port = self.DeclareVectorInputPort(name="force_target", size=1)
         self._null_amplitude_port = self.DeclareVectorInputPort(name="null_amplitude", size=1)
-        self._slices = {}
-        i = 0
-        for name, size in OUTPUTS:
-            self._slices[name] = slice(i, i + size)
-            i += size
         self.DeclareVectorOutputPort(
-            name="task_reference", size=i, calc=self._CalcReference,
+            name="task_reference", size=Size(TASK_REFERENCE), calc=self._CalcReference,
             prerequisites_of_calc={
                 self.time_ticket(), self.xd_ticket(),
                 self.input_port_ticket(self._force_target_port.get_index()),
