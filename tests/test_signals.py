@@ -200,6 +200,65 @@ def test_sigterm_ends_a_sweep_and_a_second_sweep_is_refused(script, tmp_path):
     assert not (out / LOCK_NAME).exists()
 
 
+# The signal inside an Optuna journal call (a deterministic form of what CI met once: the
+# signal landed in `study.ask()` just after the journal's lock file was made, so the lock was
+# never removed and the `finally` that records the wall time waited out Optuna's 30 s grace
+# period). The driver runs scripts/tune.py with the lock's `acquire` sending SIGINT to its own
+# process right after it made the lock file, the first time inside `Study.ask`.
+_SIGNAL_IN_JOURNAL = """
+import os, runpy, signal, sys, time
+from optuna.storages.journal import JournalFileOpenLock
+import optuna.study
+acquire, ask, state = JournalFileOpenLock.acquire, optuna.study.Study.ask, {"ask": 0, "sent": 0}
+def Acquire(self):
+    got = acquire(self)
+    if state["ask"] and not state["sent"]:
+        state["sent"] = 1
+        print(f"signal sent at {time.monotonic()!r}", file=sys.stderr, flush=True)
+        os.kill(os.getpid(), signal.SIGINT)  # the handler runs here, the lock file made
+    return got
+def Ask(self, *a, **k):
+    state["ask"] += 1
+    try:
+        return ask(self, *a, **k)
+    finally:
+        state["ask"] -= 1
+JournalFileOpenLock.acquire, optuna.study.Study.ask = Acquire, Ask
+sys.argv = sys.argv[1:]
+runpy.run_path(sys.argv[0], run_name="__main__")
+"""
+
+
+def test_a_signal_inside_a_journal_call_leaves_no_lock_and_ends_promptly(tmp_path):
+    spec = tmp_path / "tune.yaml"
+    spec.write_text(f"""
+truths: {{samples: 1, seed: 1}}
+search: {{candidates: 2, min_trials: 2, batch: 1, seed: 0}}
+controllers:
+  - name: conventional
+    scenarios:
+      - {{scenario: {FIG4}#conventional, duration: 1000.0}}
+      - {{scenario: {FIG7}#conventional_1N, duration: 1000.0}}
+    parameters: [{{name: kp, distribution: loguniform, low: 1000.0, high: 4000.0}}]
+    apply: [{{field: controller.gains.kp_motion, rule: set, source: kp}}]
+""")
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-c", _SIGNAL_IN_JOURNAL, str(SCRIPTS / "tune.py"),
+                        str(spec), "--workers", "1", "--out", str(out)], cwd=REPO,
+                       capture_output=True, text=True, timeout=240)
+    ended = time.monotonic()  # the system's monotonic clock: the driver's too
+    assert r.returncode == 130, r.stderr
+    sent = float(r.stderr.split("signal sent at ")[1].split()[0])
+    assert ended - sent < PROMPT, f"ended {ended - sent:.1f} s after the signal:\n{r.stderr}"
+    assert "Traceback" not in r.stderr and "interrupted by SIGINT" in r.stderr, r.stderr
+    assert "lock file" not in r.stderr, r.stderr  # Optuna waited for none
+    assert "conventional: trial" not in r.stderr  # it ended before any trial ran
+    assert not (out / LOCK_NAME).exists()
+    assert not (out / "study.journal.lock").exists()  # the journal is free for --resume
+    # the wall time was recorded (the finally's journal write did not wait out the lock)
+    assert "wall_s" in (out / "study.journal").read_text()
+
+
 def test_sigint_ends_a_tuning(script, tmp_path):
     spec = tmp_path / "tune.yaml"
     spec.write_text(f"""

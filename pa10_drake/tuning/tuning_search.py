@@ -747,7 +747,14 @@ class _Quiet:
 
 def RunBatch(study, trials: list, spec: TuneSpec, problem: Problem, client, log=sys.stderr,
              run=None) -> None:
-    """Evaluates the asked trials truth by truth (module docstring, 2–3) and tells them."""
+    """Evaluates the asked trials truth by truth (module docstring, 2–3) and tells them. A
+    signal is acted on between Optuna's calls only (`TuneController`): after each truth, or
+    at a poll of the runs."""
+    with interrupts.Deferred():
+        _RunBatch(study, trials, spec, problem, client, log, run)
+
+
+def _RunBatch(study, trials, spec, problem, client, log, run) -> None:
     from optuna.trial import TrialState
 
     from pa10_drake.sweeps.sweep_runner import Execute
@@ -772,32 +779,31 @@ def RunBatch(study, trials: list, spec: TuneSpec, problem: Problem, client, log=
             results[n].append(res)
             cons = ConstraintValues(results[n], spec)
             values = Values(results[n], spec)
-            with interrupts.Deferred():  # a trial is told whole
-                trial.set_user_attr("truths", Jsonable([
-                    {key: r[key] for key in ("P", "F", "J", "stops", "loss", "sat", "rate")}
-                    for r in results[n]]))
-                trial.set_user_attr("constraints", cons)
-                if not Feasible(cons):
+            trial.set_user_attr("truths", Jsonable([
+                {key: r[key] for key in ("P", "F", "J", "stops", "loss", "sat", "rate")}
+                for r in results[n]]))
+            trial.set_user_attr("constraints", cons)
+            if not Feasible(cons):
+                trial.set_user_attr("complete_truths", False)
+                trial.set_user_attr("why", res["why"] + [f"truth {k}: constraints {cons}"])
+                _Tell(study, trial, cons, _Penalised(values, cons, spec))
+                del live[n]
+                _Line(log, ctrl, trial.number, "infeasible", k + 1, values, cons)
+                continue
+            if k + 1 == n_truths:
+                trial.set_user_attr("complete_truths", True)
+                _Tell(study, trial, cons, values)
+                del live[n]
+                _Line(log, ctrl, trial.number, "complete", k + 1, values, cons)
+                continue
+            if not spec.search.pareto:
+                trial.report(values[0], k + 1)
+                if trial.should_prune():
                     trial.set_user_attr("complete_truths", False)
-                    trial.set_user_attr("why", res["why"] + [f"truth {k}: constraints {cons}"])
-                    _Tell(study, trial, cons, _Penalised(values, cons, spec))
+                    _Tell(study, trial, cons, state=TrialState.PRUNED)
                     del live[n]
-                    _Line(log, ctrl, trial.number, "infeasible", k + 1, values, cons)
-                    continue
-                if k + 1 == n_truths:
-                    trial.set_user_attr("complete_truths", True)
-                    _Tell(study, trial, cons, values)
-                    del live[n]
-                    _Line(log, ctrl, trial.number, "complete", k + 1, values, cons)
-                    continue
-                if not spec.search.pareto:
-                    trial.report(values[0], k + 1)
-                    if trial.should_prune():
-                        trial.set_user_attr("complete_truths", False)
-                        _Tell(study, trial, cons, state=TrialState.PRUNED)
-                        del live[n]
-                        _Line(log, ctrl, trial.number, "pruned", k + 1, values, cons)
-        interrupts.Check()
+                    _Line(log, ctrl, trial.number, "pruned", k + 1, values, cons)
+        interrupts.Check()  # here, with every trial of this truth told whole
 
 
 def _Penalised(values, cons, spec: TuneSpec):
@@ -832,11 +838,24 @@ def TuneController(spec: TuneSpec, ctrl: ControllerSearch, client, out_dir: Path
                    run=None, import_from: list | None = None) -> dict:
     """The study of one controller (module docstring), run until the stopping rule holds or
     the budget is spent; returns its record. `import_from`: folders whose studies' trials
-    are added first (`ImportTrials`)."""
+    are added first (`ImportTrials`).
+
+    A signal is acted on only between Optuna's calls (`interrupts.Check`: before each batch,
+    after each truth, at each poll of the runs): one raised inside a call can leave the
+    journal's lock file behind (made, never removed), and the next write — the wall time in
+    the `finally` — then waits out Optuna's 30 s grace period."""
+    with interrupts.Deferred():
+        return _TuneController(spec, ctrl, client, out_dir, resume, log, problem, run,
+                               import_from)
+
+
+def _TuneController(spec, ctrl, client, out_dir, resume, log, problem, run,
+                    import_from) -> dict:
     problem = problem if problem is not None else Problem(spec, ctrl)
     study = OpenStudy(spec, ctrl, problem, Storage(out_dir), resume, log)
     if import_from:
         ImportTrials(study, spec, ctrl, problem, import_from, log)
+    interrupts.Check()
     s = spec.search
     t0 = time.perf_counter()
     wall0 = float(study.user_attrs.get("wall_s", 0.0))
@@ -845,6 +864,7 @@ def TuneController(spec: TuneSpec, ctrl: ControllerSearch, client, out_dir: Path
     stopped_by = "budget"
     try:
         while True:
+            interrupts.Check()
             done = Finished(study)
             if done >= s.candidates:
                 stopped_by = "budget"
@@ -855,8 +875,7 @@ def TuneController(spec: TuneSpec, ctrl: ControllerSearch, client, out_dir: Path
             trials = [study.ask() for _ in range(min(s.batch, s.candidates - done))]
             RunBatch(study, trials, spec, problem, client, log, run)
     finally:
-        with interrupts.Deferred():
-            study.set_user_attr("wall_s", wall0 + time.perf_counter() - t0)
+        study.set_user_attr("wall_s", wall0 + time.perf_counter() - t0)
     return StudyRecord(study, spec, ctrl, problem, stopped_by)
 
 
