@@ -200,6 +200,23 @@ def test_sigterm_ends_a_sweep_and_a_second_sweep_is_refused(script, tmp_path):
     assert not (out / LOCK_NAME).exists()
 
 
+def _LongTuning(tmp_path: Path) -> Path:
+    """A tuning spec whose first trial runs for hours (1000 s simulated per scenario)."""
+    spec = tmp_path / "tune.yaml"
+    spec.write_text(f"""
+truths: {{samples: 1, seed: 1}}
+search: {{candidates: 2, min_trials: 2, batch: 1, seed: 0}}
+controllers:
+  - name: conventional
+    scenarios:
+      - {{scenario: {FIG4}#conventional, duration: 1000.0}}
+      - {{scenario: {FIG7}#conventional_1N, duration: 1000.0}}
+    parameters: [{{name: kp, distribution: loguniform, low: 1000.0, high: 4000.0}}]
+    apply: [{{field: controller.gains.kp_motion, rule: set, source: kp}}]
+""")
+    return spec
+
+
 # The signal inside an Optuna journal call (a deterministic form of what CI met once: the
 # signal landed in `study.ask()` just after the journal's lock file was made, so the lock was
 # never removed and the `finally` that records the wall time waited out Optuna's 30 s grace
@@ -230,18 +247,7 @@ runpy.run_path(sys.argv[0], run_name="__main__")
 
 
 def test_a_signal_inside_a_journal_call_leaves_no_lock_and_ends_promptly(tmp_path):
-    spec = tmp_path / "tune.yaml"
-    spec.write_text(f"""
-truths: {{samples: 1, seed: 1}}
-search: {{candidates: 2, min_trials: 2, batch: 1, seed: 0}}
-controllers:
-  - name: conventional
-    scenarios:
-      - {{scenario: {FIG4}#conventional, duration: 1000.0}}
-      - {{scenario: {FIG7}#conventional_1N, duration: 1000.0}}
-    parameters: [{{name: kp, distribution: loguniform, low: 1000.0, high: 4000.0}}]
-    apply: [{{field: controller.gains.kp_motion, rule: set, source: kp}}]
-""")
+    spec = _LongTuning(tmp_path)
     out = tmp_path / "out"
     r = subprocess.run([sys.executable, "-c", _SIGNAL_IN_JOURNAL, str(SCRIPTS / "tune.py"),
                         str(spec), "--workers", "1", "--out", str(out)], cwd=REPO,
@@ -260,18 +266,7 @@ controllers:
 
 
 def test_sigint_ends_a_tuning(script, tmp_path):
-    spec = tmp_path / "tune.yaml"
-    spec.write_text(f"""
-truths: {{samples: 1, seed: 1}}
-search: {{candidates: 2, min_trials: 2, batch: 1, seed: 0}}
-controllers:
-  - name: conventional
-    scenarios:
-      - {{scenario: {FIG4}#conventional, duration: 1000.0}}
-      - {{scenario: {FIG7}#conventional_1N, duration: 1000.0}}
-    parameters: [{{name: kp, distribution: loguniform, low: 1000.0, high: 4000.0}}]
-    apply: [{{field: controller.gains.kp_motion, rule: set, source: kp}}]
-""")
+    spec = _LongTuning(tmp_path)
     out = tmp_path / "out"
     s = script("tune.py", spec, "--workers", "1", "--out", out)
     s.WaitFor("conventional: study 'conventional', 0 of 2 trials done")
